@@ -24,20 +24,14 @@ within `close_gate` of the object: closing on air would be a guaranteed drop.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import mink
 import mujoco
 import numpy as np
 
-from models.mobile_manipulator import (
-    ARM_ACTUATORS,
-    ARM_JOINTS,
-    BASE_BODY,
-    GRIP_SITE,
-    base_pose,
-    base_twist,
-)
+from models.mobile_manipulator import ARM_ACTUATORS, ARM_JOINTS, BASE_BODY, GRIP_SITE, BaseReader
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.world import OBJECT_BODY
 
@@ -82,14 +76,18 @@ class ArmIKController:
         self.arm, self.manip = params.arm, params.manipulation
         self._qadr = np.array([model.joint(j).qposadr[0] for j in ARM_JOINTS])
         self._dadr = np.array([model.joint(j).dofadr[0] for j in ARM_JOINTS])
-        self._act = [model.actuator(a).id for a in ARM_ACTUATORS]
+        self._act = np.array([model.actuator(a).id for a in ARM_ACTUATORS])
         self._base_q = model.joint("base_free").qposadr[0]
         self._base_body = model.body(BASE_BODY).id
+        self._base = BaseReader(model)
         self._grip = model.site(GRIP_SITE).id
         self._object = model.body(OBJECT_BODY).id if _has_body(model, OBJECT_BODY) else None
-        self._lo = model.jnt_range[:, 0].copy()
-        self._hi = model.jnt_range[:, 1].copy()
-        self._limited = model.jnt_limited.astype(bool)
+        # frozen joints pressed past their range are clamped before each solve
+        limited = model.jnt_limited.astype(bool) & (model.jnt_type != mujoco.mjtJoint.mjJNT_FREE)
+        self._clamp_adr = model.jnt_qposadr[limited]
+        self._clamp_lo, self._clamp_hi = model.jnt_range[limited, 0], model.jnt_range[limited, 1]
+        self._q_lo = np.array([lim[0] for lim in params.arm.joint_limits])
+        self._q_hi = np.array([lim[1] for lim in params.arm.joint_limits])
 
         self.config = mink.Configuration(model)
         self.frame_task = mink.FrameTask(GRIP_SITE, "site", position_cost=1.0,
@@ -132,22 +130,20 @@ class ArmIKController:
         else:
             target_b, pitch, phase = self._target(t, data, obj_b, grip_b)
             settled = (phase == "hold" and self._last_hold is not None
-                       and np.allclose(target_b, self._last_hold, atol=1e-9)
-                       and np.linalg.norm(grip_b - target_b) < HOLD_SETTLED)
+                       and float(np.abs(target_b - self._last_hold).max()) <= 1e-9
+                       and _norm(grip_b - target_b) < HOLD_SETTLED)
             if not settled:  # a carry pose reached and fixed on the base needs no QP
                 self.solve(data, target_b, pitch, world_fixed=phase != "hold")
-            self._last_hold = target_b.copy() if phase == "hold" else None
+            self._last_hold = target_b if phase == "hold" else None
         self.apply(data)
-        return ArmCommand(self.q_cmd.copy(), self.tau, phase, target_b,
-                          float(np.linalg.norm(grip_b - target_b)))
+        return ArmCommand(self.q_cmd.copy(), self.tau, phase, target_b, _norm(grip_b - target_b))
 
     def measured_q(self, data: mujoco.MjData) -> np.ndarray:
         return data.qpos[self._qadr].copy()
 
     def apply(self, data: mujoco.MjData) -> None:
         """Write the commanded joints to the arm servos."""
-        for a, q in zip(self._act, self.q_cmd, strict=True):
-            data.ctrl[a] = q
+        data.ctrl[self._act] = self.q_cmd
 
     # -- tau ---------------------------------------------------------------------------
     def _advance_tau(self, tau_plan: float, grip_b: np.ndarray, obj_b: np.ndarray | None) -> None:
@@ -157,7 +153,7 @@ class ArmIKController:
         rate = s.catch_up / m.duration
         nxt = min(float(tau_plan), self.tau + rate * self.dt)
         if (nxt > m.close_tau >= self.tau and obj_b is not None
-                and np.linalg.norm(grip_b - obj_b) > s.close_gate):
+                and _norm(grip_b - obj_b) > s.close_gate):
             nxt = min(nxt, m.close_tau)  # the hand is not at the object yet: wait
         self.tau = max(self.tau, nxt)
 
@@ -228,19 +224,19 @@ class ArmIKController:
 
     def _point(self, yaw: float, r: float, z: float) -> np.ndarray:
         mx, my = self.arm.mount_xy
-        return np.array([mx + r * np.cos(yaw), my + r * np.sin(yaw), z])
+        return np.array([mx + r * math.cos(yaw), my + r * math.sin(yaw), z])
 
     def _cylindrical(self, p_b: np.ndarray) -> tuple[float, float, float]:
         mx, my = self.arm.mount_xy
-        return (float(np.arctan2(p_b[1] - my, p_b[0] - mx)), float(np.hypot(p_b[0] - mx,
-                p_b[1] - my)), float(p_b[2]))
+        dx, dy = float(p_b[0]) - mx, float(p_b[1]) - my
+        return math.atan2(dy, dx), math.hypot(dx, dy), float(p_b[2])
 
     def _max_radius(self, z: float) -> float:
         """Horizontal grip radius reachable at height z with a level hand (reach_share)."""
         a = self.arm
         span = (a.upper_arm + a.forearm) * self.settings.reach_share
         dz = min(abs(z - a.shoulder_height), span)
-        return float(np.sqrt(span * span - dz * dz) + a.hand)
+        return math.sqrt(span * span - dz * dz) + a.hand
 
     def _clip(self, p_b: np.ndarray) -> np.ndarray:
         """Pull an unreachable target back onto the reachable horizontal radius."""
@@ -258,50 +254,39 @@ class ArmIKController:
         q = data.qpos.copy()
         q[self._qadr] = self.q_cmd
         # Feed the base motion forward: solve where the base will be, not where it was.
-        x0, y0, th0 = base_pose(self.model, data)
-        vx, vy, om = base_twist(self.model, data)
+        x0, y0, th0 = self._base.pose(data)
+        vx, vy, om = self._base.twist(data)
         la = self.settings.lookahead
         x, y, th = x0 + vx * la, y0 + vy * la, th0 + om * la
         b = self._base_q
-        q[b:b + 3] = [x, y, q[b + 2]]
-        q[b + 3:b + 7] = [np.cos(th / 2), 0.0, 0.0, np.sin(th / 2)]
-        lim = self._limited & (self.model.jnt_type != mujoco.mjtJoint.mjJNT_FREE)
-        for j in np.flatnonzero(lim):  # a frozen joint pressed past its range: clamp it
-            adr = self.model.jnt_qposadr[j]
-            q[adr] = np.clip(q[adr], self._lo[j], self._hi[j])
+        z = q[b + 2]
+        q[b:b + 7] = [x, y, z, math.cos(th / 2), 0.0, 0.0, math.sin(th / 2)]
+        q[self._clamp_adr] = np.clip(q[self._clamp_adr], self._clamp_lo, self._clamp_hi)
         self.config.update(q)
 
         if world_fixed:
-            world = np.array([x0, y0, q[b + 2]]) + _rz(th0) @ target_b
-            c, s = np.cos(th), np.sin(th)
-            ahead = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ (
-                world - np.array([x, y, q[b + 2]]))
+            world = np.array([x0, y0, z]) + _rz(th0) @ target_b
+            ahead = (world - np.array([x, y, z])) @ _rz(th)
         else:
             ahead = np.asarray(target_b, dtype=float)
-            world = np.array([x, y, q[b + 2]]) + _rz(th) @ ahead
+            world = np.array([x, y, z]) + _rz(th) @ ahead
         yaw, _, _ = self._cylindrical(ahead)  # the hand points radially at the target
-        rot = _rz(th) @ _rz(yaw) @ _ry(-pitch)
+        rot = _rz(th + yaw) @ _ry(-pitch)
         self.frame_task.set_target(mink.SE3.from_rotation_and_translation(
             mink.SO3.from_matrix(rot), world))
-        posture = q.copy()
-        posture[self._qadr] = self.q_cmd
-        self.posture.set_target(posture)
+        self.posture.set_target(q)  # q holds the commanded arm joints
         try:
             vel = mink.solve_ik(self.config, [self.frame_task, self.posture], self.dt, "daqp",
                                 damping=1e-4, limits=self.limits, constraints=self.constraints)
         except mink.NoSolutionFound:
             self.ik_failures += 1
             return
-        qd = vel[self._dadr]
-        lo = np.array([lim[0] for lim in self.arm.joint_limits])
-        hi = np.array([lim[1] for lim in self.arm.joint_limits])
-        self.q_cmd = np.clip(self.q_cmd + qd * self.dt, lo, hi)
+        self.q_cmd = np.clip(self.q_cmd + vel[self._dadr] * self.dt, self._q_lo, self._q_hi)
 
     # -- frames ------------------------------------------------------------------------
     def _to_base(self, data: mujoco.MjData, p_world: np.ndarray) -> np.ndarray:
         rot = data.xmat[self._base_body].reshape(3, 3)
-        origin = data.xpos[self._base_body]
-        return rot.T @ (np.asarray(p_world) - origin)
+        return (p_world - data.xpos[self._base_body]) @ rot
 
     def _to_world(self, data: mujoco.MjData, p_base: np.ndarray) -> np.ndarray:
         rot = data.xmat[self._base_body].reshape(3, 3)
@@ -320,6 +305,10 @@ def _has_body(model: mujoco.MjModel, name: str) -> bool:
     return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) >= 0
 
 
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(float(v @ v))
+
+
 def _smooth(s: float) -> float:
     s = min(1.0, max(0.0, float(s)))
     return s * s * (3.0 - 2.0 * s)
@@ -330,10 +319,10 @@ def _wrap(a: float) -> float:
 
 
 def _rz(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def _ry(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING
 
 import mujoco
 
-from models.g1 import HANDS, mujoco_spec
-from models.world import OBJECT_BODY, add_object, add_obstacles
+from models.g1 import HANDS, PELVIS, mujoco_spec
+from models.world import OBJECT_BODY, add_contact_sensors, add_object, add_obstacles
 
 if TYPE_CHECKING:  # scenarios depend on models, not the other way
     from scenarios.schema import Scenario
@@ -32,7 +32,7 @@ def build_humanoid_world(scenario: Scenario) -> mujoco.MjSpec:
     spec = mujoco_spec(floor=True)
     spec.modelname = scenario.name
     spec.worldbody.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1])
-    add_obstacles(spec, scenario.obstacles)
+    add_contact_sensors(spec, PELVIS, add_obstacles(spec, scenario.obstacles))
     if scenario.object is not None:
         add_object(spec, scenario.object)
         for side, link in HANDS.items():

@@ -12,6 +12,8 @@ collides with everything. See models/world.py for the world's side of the bitmas
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
@@ -159,17 +161,34 @@ def _robot_geom(body: mujoco.MjsBody, **kwargs: object) -> mujoco.MjsGeom:
     return body.add_geom(**kwargs)
 
 
+class BaseReader:
+    """The measured base pose and twist, with the body and dof resolved once: controllers
+    read them every tick."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.body = model.body(BASE_BODY).id
+        self.dof = int(model.joint("base_free").dofadr[0])
+
+    def pose(self, data: mujoco.MjData) -> np.ndarray:
+        """Planar base pose (x, y, theta) from the base body's frame."""
+        p, rot = data.xpos[self.body], data.xmat[self.body]
+        return np.array([p[0], p[1], math.atan2(rot[3], rot[0])])
+
+    def twist(self, data: mujoco.MjData) -> np.ndarray:
+        """Planar base velocity (vx, vy, omega) in the world frame."""
+        v = data.qvel
+        d = self.dof
+        return np.array([v[d], v[d + 1], v[d + 5]])
+
+
 def base_pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Measured planar base pose (x, y, theta) from the base body's frame."""
-    body = model.body(BASE_BODY).id
-    rot = data.xmat[body].reshape(3, 3)
-    return np.array([data.xpos[body, 0], data.xpos[body, 1], np.arctan2(rot[1, 0], rot[0, 0])])
+    return BaseReader(model).pose(data)
 
 
 def base_twist(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Measured planar base velocity (vx, vy, omega) in the world frame."""
-    dof = model.joint("base_free").dofadr[0]
-    return np.array([data.qvel[dof], data.qvel[dof + 1], data.qvel[dof + 5]])
+    return BaseReader(model).twist(data)
 
 
 def stow_qpos(model: mujoco.MjModel, data: mujoco.MjData,

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import mujoco
 
-from models.mobile_manipulator import ROBOT_BIT, WORLD_BIT, add_mobile_manipulator
+from models.mobile_manipulator import BASE_BODY, ROBOT_BIT, WORLD_BIT, add_mobile_manipulator
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 
 if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
@@ -25,6 +25,7 @@ OBSTACLE_PREFIX = "obstacle_"
 OBJECT_BODY = "object"
 OBJECT_GEOM = "object_box"
 TIMESTEP = 0.002
+CONTACT_SENSOR_PREFIX = "contact_"
 
 
 def new_world_spec(name: str = "world", timestep: float = TIMESTEP) -> mujoco.MjSpec:
@@ -60,6 +61,26 @@ def add_obstacles(spec: mujoco.MjSpec, boxes: Iterable[Box]) -> list[mujoco.MjsG
     return geoms
 
 
+def contact_sensor_name(root: str, obstacle: str) -> str:
+    return f"{CONTACT_SENSOR_PREFIX}{root}_{obstacle}"
+
+
+def add_contact_sensors(spec: mujoco.MjSpec, root: str,
+                        obstacles: Iterable[mujoco.MjsGeom]) -> None:
+    """One contact sensor per obstacle counting its contacts with the robot below `root`.
+
+    They cost almost nothing inside mj_step and let the run monitor (sim/metrics.py) see,
+    on every physics step, whether any robot-obstacle contact exists at all without reading
+    the contact list from Python; only when one does is the list read, pair by pair.
+    """
+    for geom in obstacles:
+        spec.add_sensor(name=contact_sensor_name(root, geom.name),
+                        type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=root,
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom.name,
+                        intprm=[1, 0, 1])  # data "found", no reduction, one slot
+
+
 def add_object(spec: mujoco.MjSpec, obj: ObjectSpec) -> mujoco.MjsBody:
     """The object: a free box with torsional and rolling friction (condim 6) for the grasp."""
     body = spec.worldbody.add_body(name=OBJECT_BODY, pos=list(obj.position))
@@ -76,7 +97,7 @@ def build_world(scenario: Scenario, params: MobileManipulatorParams = MOBILE_MAN
     """The mobile manipulator's world for `scenario`; call .compile() for the MjModel."""
     spec = new_world_spec(scenario.name)
     add_floor(spec)
-    add_obstacles(spec, scenario.obstacles)
+    add_contact_sensors(spec, BASE_BODY, add_obstacles(spec, scenario.obstacles))
     if scenario.object is not None:
         add_object(spec, scenario.object)
     start = scenario.start

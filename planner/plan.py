@@ -12,15 +12,16 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 WAYPOINT_FIELDS = ("t", "x", "y", "theta", "v", "tau")
 
 
-@dataclass(frozen=True)
-class Reference:
-    """The plan's reference at one instant (omega is the heading rate)."""
+class Reference(NamedTuple):
+    """The plan's reference at one instant (omega is the heading rate); a named tuple
+    because controllers ask for one every tick."""
 
     t: float
     x: float
@@ -36,8 +37,8 @@ class Reference:
 class Plan:
     """Timed waypoints and search statistics; `found` is False when no solution exists.
 
-    Treat the waypoint arrays as read-only: `at` caches them as lists (replace an array,
-    do not edit it in place, to change a plan).
+    Treat the waypoint arrays as read-only: `at` caches them as lists, and replacing an
+    array drops that cache (an array edited in place would not).
     """
 
     t: np.ndarray
@@ -93,14 +94,19 @@ class Plan:
             primitive=self.primitive[i + 1] if s > 0 else self.primitive[i],
         )
 
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in WAYPOINT_FIELDS:
+            self.__dict__.pop("_cache", None)
+        object.__setattr__(self, name, value)
+
     def _columns(self) -> tuple[list[float], ...]:
-        """The waypoint columns as lists, rebuilt whenever a column is replaced."""
-        arrays = tuple(getattr(self, k) for k in WAYPOINT_FIELDS)
+        """The waypoint columns as lists, rebuilt after a column is replaced."""
         cache = self.__dict__.get("_cache")
-        if cache is None or any(a is not b for a, b in zip(cache[0], arrays, strict=True)):
-            cache = (arrays, tuple(a.tolist() for a in arrays))
+        if cache is None:
+            cache = tuple(np.asarray(getattr(self, k), dtype=float).tolist()
+                          for k in WAYPOINT_FIELDS)
             self.__dict__["_cache"] = cache
-        return cache[1]
+        return cache
 
     def summary(self) -> dict:
         """The `plan` block of the result file."""

@@ -15,6 +15,7 @@ scenario (goal.tau == 0) the object is not judged.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -22,7 +23,7 @@ import mujoco
 import numpy as np
 
 from models.mobile_manipulator import BASE_BODY, FINGER_PADS, base_pose
-from models.world import OBJECT_BODY, OBJECT_GEOM, OBSTACLE_PREFIX
+from models.world import OBJECT_BODY, OBJECT_GEOM, OBSTACLE_PREFIX, contact_sensor_name
 from sim.result import ExecutionResult
 
 if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
@@ -31,8 +32,9 @@ if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
 LIFT_THRESHOLD = 0.02    # m above the object's initial height
 MAX_QACC = 1e5           # beyond this the integration is not physics any more
 FALL_TILT = 0.5          # rad of base tilt that counts as tipped over
-_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
-             mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)
+_WARNINGS = np.array([int(w) for w in (
+    mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)])
 
 
 def robot_geom_mask(model: mujoco.MjModel, root: str = BASE_BODY) -> np.ndarray:
@@ -44,6 +46,22 @@ def robot_geom_mask(model: mujoco.MjModel, root: str = BASE_BODY) -> np.ndarray:
     return in_tree[model.geom_bodyid]
 
 
+def _sensor_slice(model: mujoco.MjModel, root: str, obstacle: np.ndarray) -> slice | None:
+    """The sensordata slice of the contact sensors covering every obstacle for `root`, or
+    None when any is missing or they are not side by side (then each step reads the
+    contact list): a slice, because a view of sensordata must follow every step."""
+    index = []
+    for g in np.flatnonzero(obstacle):
+        name = contact_sensor_name(root, model.geom(int(g)).name)
+        sensor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
+        if sensor < 0:
+            return None
+        index.append(int(model.sensor_adr[sensor]))
+    if not index or index != list(range(index[0], index[0] + len(index))):
+        return None
+    return slice(index[0], index[0] + len(index))
+
+
 def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
     names = [model.geom(g).name for g in range(model.ngeom)]
     return np.array([n.startswith(OBSTACLE_PREFIX) for n in names], dtype=bool)
@@ -52,7 +70,13 @@ def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
 @dataclass
 class RunMonitor:
     """Per-step physics watch: collisions (counted by onset) and divergence, for the
-    robot whose bodies hang below `root` (the base, or the humanoid's pelvis)."""
+    robot whose bodies hang below `root` (the base, or the humanoid's pelvis).
+
+    When the world carries the contact sensors of models/world.py for this root (one per
+    obstacle), a step with no robot-obstacle contact costs one look at their counts; the
+    contact list is read only when one of them is non-zero or a pair was touching.
+    Without them every step reads the contact list.
+    """
 
     model: mujoco.MjModel
     root: str = BASE_BODY
@@ -67,9 +91,30 @@ class RunMonitor:
         obstacle = obstacle_geom_mask(self.model)
         # pair table: True where a contact between the two geoms is a collision
         self._hits = np.outer(robot, obstacle) | np.outer(obstacle, robot)
+        self._any_obstacle = bool(obstacle.any())
+        self._gate = _sensor_slice(self.model, self.root, obstacle)
+        self._views: tuple[mujoco.MjData, np.ndarray | None, np.ndarray] | None = None
+
+    @property
+    def touching(self) -> frozenset[tuple[int, int]]:
+        """The robot-obstacle geom pairs in contact after the last step."""
+        return frozenset(self._touching)
+
+    def _data_views(self, data: mujoco.MjData) -> tuple[np.ndarray | None, np.ndarray]:
+        """The sensor counts and qacc as views into `data`, made once per data."""
+        if self._views is None or self._views[0] is not data:
+            gate = None if self._gate is None else data.sensordata[self._gate]
+            self._views = (data, gate, data.qacc)
+        return self._views[1], self._views[2]
 
     def after_step(self, data: mujoco.MjData) -> None:
         """Count robot-obstacle contact pairs that start touching in this step."""
+        if not self._any_obstacle:
+            return
+        if not self._touching:
+            gate = self._data_views(data)[0]
+            if gate is not None and not gate.any():
+                return
         now: set[tuple[int, int]] = set()
         if data.ncon:
             geom = data.contact.geom
@@ -84,11 +129,12 @@ class RunMonitor:
             self._touching = now
 
     def check_divergence(self, data: mujoco.MjData) -> bool:
-        if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+        qacc = self._data_views(data)[1]
+        if not math.isfinite(float(data.qpos.sum() + data.qvel.sum())):
             self.diverged, self.divergence_reason = True, "non-finite state"
-        elif np.abs(data.qacc).max(initial=0.0) > MAX_QACC:
+        elif np.abs(qacc).max(initial=0.0) > MAX_QACC:
             self.diverged, self.divergence_reason = True, "acceleration beyond bound"
-        elif any(data.warning[w].number > 0 for w in _WARNINGS):
+        elif data.warning.number[_WARNINGS].any():
             self.diverged, self.divergence_reason = True, "MuJoCo warning"
         return self.diverged
 

@@ -24,7 +24,7 @@ from models.mobile_manipulator import (
     BASE_BODY,
     WHEEL_ACTUATORS,
     WHEEL_JOINTS,
-    base_pose,
+    BaseReader,
     stow_qpos,
 )
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
@@ -82,6 +82,7 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
     arm.reset(data)
     gripper = Gripper(model, params)
     monitor = RunMonitor(model)
+    base = BaseReader(model)
     wheel_act = [model.actuator(a).id for a in WHEEL_ACTUATORS]
     wheel_dof = [model.joint(j).dofadr[0] for j in WHEEL_JOINTS]
     entities = _entity_bodies(model)
@@ -97,7 +98,7 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
             break
         t = float(data.time)
         ref = plan.at(t0_plan + t)
-        pose = base_pose(model, data)
+        pose = base.pose(data)
         base_cmd = tracker.command(t0_plan + t, pose, ref)
         data.ctrl[wheel_act[0]], data.ctrl[wheel_act[1]] = base_cmd.wheel_left, base_cmd.wheel_right
         arm_cmd = arm.command(t, ref.tau, data)

@@ -92,30 +92,28 @@ def time_optimal(lengths: list[float], limits: list[float], v_start: float, v_en
     s0, t0, v0, acc = [], [], [], []
     s = t = 0.0
     for k, (length, lim) in enumerate(segs):
-        for ds, v, a in _trapezoid(w[k], w[k + 1], lim, accel, length):
+        for ds, v, a, v_out in _trapezoid(w[k], w[k + 1], lim, accel, length):
             if ds <= 0:
                 continue
             s0.append(s)
             t0.append(t)
             v0.append(v)
             acc.append(a)
-            t += (2 * ds / (v + _end(v, a, ds))) if v + _end(v, a, ds) > 0 else 0.0
+            t += (2 * ds / (v + v_out)) if v + v_out > 0 else 0.0
             s += ds
     return SpeedProfile(np.array(s0), np.array(t0), np.array(v0), np.array(acc), s, t, w[-1])
 
 
-def _end(v: float, a: float, ds: float) -> float:
-    return math.sqrt(max(v * v + 2 * a * ds, 0.0))
-
-
 def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: float):
-    """Phases (distance, start speed, acceleration) of the fastest run over `length`
-    from v_in to v_out under `lim`: accelerate, cruise, brake."""
+    """Phases (distance, start speed, acceleration, end speed) of the fastest run over
+    `length` from v_in to v_out under `lim`: accelerate, cruise, brake. The end speeds
+    are the known ones, not sqrt(v^2 + 2 a ds): near a stop that square root cancels
+    catastrophically (1e-17 under the root is 4e-9 m/s, and a phase time that is off)."""
     peak2 = (v_in * v_in + v_out * v_out) / 2 + accel * length
     peak = min(math.sqrt(peak2), lim)
     d_up = max((peak * peak - v_in * v_in) / (2 * accel), 0.0)
     d_down = max((peak * peak - v_out * v_out) / (2 * accel), 0.0)
     cruise = max(length - d_up - d_down, 0.0)
     scale = length / (d_up + d_down + cruise) if d_up + d_down + cruise > 0 else 0.0
-    return [(d_up * scale, v_in, accel), (cruise * scale, peak, 0.0),
-            (d_down * scale, peak, -accel)]
+    return [(d_up * scale, v_in, accel, peak), (cruise * scale, peak, 0.0, peak),
+            (d_down * scale, peak, -accel, v_out)]

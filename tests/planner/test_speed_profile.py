@@ -47,3 +47,13 @@ def test_trapezoid_duration():
     prof = time_optimal([2.0], [0.5], 0.0, 0.0, 0.5)
     # 1 s up over 0.25 m, 1.5 m cruise at 0.5 m/s (3 s), 1 s down over 0.25 m
     assert abs(prof.duration - (1.0 + 3.0 + 1.0)) < 1e-9
+
+
+def test_rest_to_rest_duration_is_exact_even_when_the_length_is_off_by_an_ulp():
+    """A stop ends at the known speed 0, not at sqrt(v^2 - 2 a ds) of a rounded length
+    (1e-17 under that root used to shorten the braking phase by 7 ns)."""
+    for length in (0.125, 0.12500000000000003, 0.7):
+        prof = time_optimal([0.0, length, 0.0], [0.12, 0.3, 0.12], 0.0, 0.0, 0.4)
+        peak = min(np.sqrt(0.4 * length), 0.3)
+        exact = 2 * peak / 0.4 + max(length - peak**2 / 0.4, 0.0) / peak
+        assert abs(prof.duration - exact) < 1e-12
