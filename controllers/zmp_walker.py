@@ -241,7 +241,10 @@ class ZmpWalker:
         self.D = np.eye(4)          # MuJoCo world -> placo world
         self.replans = 0
         self.drift_corrections = 0
-        self.telemetry: dict[str, float] = {}
+        self._q_index = np.array([robot.get_joint_offset(n) for n in self.joint_names])
+        self._ctrl, self._qfrc = data.ctrl, data.qfrc_applied  # views: data never moves
+        self._zero_acc = np.zeros(len(self.joint_names))
+        self._last_tick: tuple | None = None
 
     # ------------------------------------------------------------------ setup
     @staticmethod
@@ -482,90 +485,110 @@ class ZmpWalker:
 
     # ------------------------------------------------------------------ control tick
     def control(self, t: float) -> None:
-        """One control tick at simulated time t: replan, feedback, IK, actuator targets."""
-        tau = float(np.clip(t - self.t_walk, 0.0, self.trajectory.t_end - 1e-6))
+        """One control tick at simulated time t: replan, feedback, IK, actuator targets.
+
+        Every trajectory query is made once per tick and planar frames are handled as
+        (x, y, yaw) floats: a tick runs 100 times per simulated second, next to five
+        physics steps that cost about as much as the whole tick may.
+        """
+        tau = min(max(t - self.t_walk, 0.0), self.trajectory.t_end - 1e-6)
         self._maybe_replan(tau)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, tau)
-        com_ref = np.asarray(traj.get_p_world_CoM(tau))
-        shift = np.zeros(2)
+        side = None if traj.support_is_both(tau) else self._side(traj.support_side(tau))
+        if side is None:
+            feet = {"left": _planar(traj.get_T_world_left(tau)),
+                    "right": _planar(traj.get_T_world_right(tau))}
+        else:
+            feet = {side: _planar(traj.get_T_world_left(tau) if side == "left"
+                                  else traj.get_T_world_right(tau))}
+        com_ref = np.array(self.tasks.com_task.target_world)  # just set from the trajectory
+        com_m, vel_m = self.measured_com()
+        shift = (0.0, 0.0)
         if "dcm" in self.feedback:
-            shift = self._dcm_feedback(traj, tau)
-            self.tasks.com_task.target_world = com_ref + np.array([shift[0], shift[1], 0.0])
+            shift = self._dcm_feedback(traj, tau, feet, side, com_ref, com_m, vel_m)
+            self.tasks.com_task.target_world = com_ref + (shift[0], shift[1], 0.0)
         for hook in self.task_hooks:
             hook(self, t)
-        self.robot.update_kinematics()
-        self.solver.solve(True)
-        if not traj.support_is_both(tau):
-            self.robot.update_support_side(self._side(traj.support_side(tau)))
+        self.solver.solve(True)  # the kinematics are current since the last tick's update
+        if side is not None:
+            self.robot.update_support_side(side)
             self.robot.ensure_on_floor()
         self.robot.update_kinematics()
-        q_des = np.array([self.robot.get_joint(n) for n in self.joint_names])
-        self.data.ctrl[self._act] = _quantize(q_des, CTRL_QUANTUM)
-        self.data.qfrc_applied[:] = 0.0
+        ctrl, qfrc = self._ctrl, self._qfrc
+        ctrl[self._act] = _quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
+        # the LIPM's ZMP, c - c''/omega^2 (what get_p_world_ZMP returns, at a third of its cost)
+        acc = traj.get_a_world_CoM(tau)
+        w2 = self.omega * self.omega
+        zmp = (float(com_ref[0] - acc[0] / w2), float(com_ref[1] - acc[1] / w2))
         if "torques" in self.feedback:
-            self.data.qfrc_applied[self._dadr] = _quantize(self._feedforward(traj, tau),
-                                                           TORQUE_QUANTUM)
-        self._log(traj, tau, com_ref, shift)
+            qfrc[self._dadr] = _quantize(self._feedforward(zmp, feet), TORQUE_QUANTUM)
+        else:
+            qfrc[:] = 0.0
+        self._last_tick = (tau, 0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
+                           shift, com_m, vel_m)
 
     @staticmethod
     def _side(side) -> str:
         return "left" if str(side).endswith("left") else "right"
 
-    def _stance_frames(self, traj, tau: float) -> tuple[np.ndarray, np.ndarray]:
-        """Planned (placo) and measured (MuJoCo) stance reference frames on the floor."""
-        if traj.support_is_both(tau):
-            P = [_flat(traj.get_T_world_left(tau)), _flat(traj.get_T_world_right(tau))]
-            M = [_flat(self._site_pose(self._sole_site[s])) for s in SIDES]
-            return _mean_frame(*P), _mean_frame(*M)
-        side = self._side(traj.support_side(tau))
-        P = _flat(traj.get_T_world_left(tau) if side == "left" else traj.get_T_world_right(tau))
-        return P, _flat(self._site_pose(self._sole_site[side]))
+    def _measured_sole(self, side: str) -> tuple[float, float, float]:
+        site = self._sole_site[side]
+        p, rot = self.data.site_xpos[site], self.data.site_xmat[site]
+        return float(p[0]), float(p[1]), math.atan2(rot[3], rot[0])
 
-    def _dcm_feedback(self, traj, tau: float) -> np.ndarray:
-        P, M = self._stance_frames(traj, tau)
-        com_p = np.asarray(traj.get_p_world_CoM(tau))[:2]
-        vel_p = np.asarray(traj.get_v_world_CoM(tau))[:2]
-        com_m, vel_m = self.measured_com()
-        Rp, Rm = P[:2, :2], M[:2, :2]
-        e = Rm.T @ (com_m[:2] - M[:2, 3]) - Rp.T @ (com_p - P[:2, 3])
-        de = Rm.T @ vel_m[:2] - Rp.T @ vel_p
-        dcm_err = e + de / self.omega
-        shift = -self.p.dcm_gain * dcm_err
-        n = float(np.linalg.norm(shift))
-        if n > self.p.dcm_clip:
-            shift *= self.p.dcm_clip / n
-        return Rp @ shift
-
-    def _feedforward(self, traj, tau: float) -> np.ndarray:
-        """Joint torques holding the planned contact forces (ZMP split over the corners)."""
-        zmp = np.asarray(traj.get_p_world_ZMP(tau, self.omega))
-        forces = np.zeros(8)
-        weight = self._mass * 9.81
-        if traj.support_is_both(tau):
-            Tl, Tr = _flat(traj.get_T_world_left(tau)), _flat(traj.get_T_world_right(tau))
-            a, b = Tl[:2, 3], Tr[:2, 3]
-            ab = b - a
-            s = float(np.clip(np.dot(zmp - a, ab) / max(np.dot(ab, ab), 1e-9), 0.0, 1.0))
-            shares = {"left": 1.0 - s, "right": s}
-            frames = {"left": Tl, "right": Tr}
+    def _dcm_feedback(self, traj, tau: float, feet: dict[str, tuple[float, float, float]],
+                      side: str | None, com_p: np.ndarray, com_m: np.ndarray,
+                      vel_m: np.ndarray) -> tuple[float, float]:
+        """CoM target shift against the capture-point error, both relative to the stance
+        (the mid-foot frame in double support): planned in placo's frame, measured in
+        MuJoCo's, so drift between the two worlds is not mistaken for a fall."""
+        if side is None:
+            P = _mean_planar(feet["left"], feet["right"])
+            M = _mean_planar(*(self._measured_sole(s) for s in SIDES))
         else:
-            side = self._side(traj.support_side(tau))
-            T = _flat(traj.get_T_world_left(tau) if side == "left"
-                      else traj.get_T_world_right(tau))
-            shares, frames = {side: 1.0}, {side: T}
+            P, M = feet[side], self._measured_sole(side)
+        vel_p = traj.get_v_world_CoM(tau)
+        w = 1.0 / self.omega
+        # capture points (CoM + velocity / omega) relative to the stance, in its axes
+        mx, my = _to_local(M, float(com_m[0] + vel_m[0] * w) - M[0],
+                           float(com_m[1] + vel_m[1] * w) - M[1])
+        px, py = _to_local(P, float(com_p[0] + vel_p[0] * w) - P[0],
+                           float(com_p[1] + vel_p[1] * w) - P[1])
+        sx, sy = -self.p.dcm_gain * (mx - px), -self.p.dcm_gain * (my - py)
+        n = math.hypot(sx, sy)
+        if n > self.p.dcm_clip:
+            sx, sy = sx * self.p.dcm_clip / n, sy * self.p.dcm_clip / n
+        c, s = math.cos(P[2]), math.sin(P[2])
+        return c * sx - s * sy, s * sx + c * sy
+
+    def _feedforward(self, zmp: tuple[float, float], feet: dict[str, tuple[float, float, float]]
+                     ) -> np.ndarray:
+        """Joint torques holding the planned contact forces (ZMP split over the corners)."""
+        weight = self._mass * 9.81
+        if len(feet) == 2:
+            (ax, ay, _), (bx, by, _) = feet["left"], feet["right"]
+            abx, aby = bx - ax, by - ay
+            s = ((zmp[0] - ax) * abx + (zmp[1] - ay) * aby) / max(abx * abx + aby * aby, 1e-9)
+            s = min(1.0, max(0.0, s))
+            shares = {"left": 1.0 - s, "right": s}
+        else:
+            shares = {side: 1.0 for side in feet}
+        forces = [0.0] * 8
         hx, hy = self.p.foot_length / 2, self.p.foot_width / 2
+        zx, zy = zmp
         for side, share in shares.items():
             if share <= 0:
                 continue
-            local = (np.linalg.inv(frames[side]) @ np.array([zmp[0], zmp[1], 0.0, 1.0]))[:2]
-            u = float(np.clip((local[0] + hx) / (2 * hx), 0.0, 1.0))   # 0 heel .. 1 toe
-            v = float(np.clip((local[1] + hy) / (2 * hy), 0.0, 1.0))   # 0 right .. 1 left
-            w = np.array([u * v, u * (1 - v), (1 - u) * (1 - v), (1 - u) * v])
+            foot = feet[side]
+            lx, ly = _to_local(foot, zx - foot[0], zy - foot[1])
+            u = min(1.0, max(0.0, (lx + hx) / (2 * hx)))   # 0 heel .. 1 toe
+            v = min(1.0, max(0.0, (ly + hy) / (2 * hy)))   # 0 right .. 1 left
             base = 0 if side == "left" else 4
-            forces[base:base + 4] = share * weight * w
-        acc = np.zeros(len(self.joint_names))
-        tau_ff = np.asarray(self.robot.get_torques(acc, forces, False))
+            f = share * weight
+            forces[base:base + 4] = (f * u * v, f * u * (1 - v), f * (1 - u) * (1 - v),
+                                     f * (1 - u) * v)
+        tau_ff = np.asarray(self.robot.get_torques(self._zero_acc, np.array(forces), False))
         return tau_ff[-len(self.joint_names):]
 
     # ------------------------------------------------------------------ measurements
@@ -581,14 +604,15 @@ class ZmpWalker:
         return (self.data.subtree_com[self._pelvis].copy(),
                 self.data.subtree_linvel[self._pelvis].copy())
 
-    def fallen(self) -> bool:
-        """Pelvis too low or trunk tilted too far: the walk is over."""
+    def fallen(self, tilt: float | None = None) -> bool:
+        """Pelvis too low or trunk tilted too far (pass `tilt` if already measured)."""
         z = float(self.data.xpos[self._pelvis][2])
-        return z < self.p.fall_pelvis_height or self.tilt() > self.p.fall_tilt
+        tilt = self.tilt() if tilt is None else tilt
+        return z < self.p.fall_pelvis_height or tilt > self.p.fall_tilt
 
     def tilt(self) -> float:
-        zaxis = self.data.xmat[self._torso].reshape(3, 3)[:, 2]
-        return float(math.acos(float(np.clip(zaxis[2], -1.0, 1.0))))
+        cos_tilt = float(self.data.xmat[self._torso][8])  # the trunk z axis' world z
+        return math.acos(min(1.0, max(-1.0, cos_tilt)))
 
     def finished(self, t: float) -> bool:
         return (self.trajectory is not None and self._final_window
@@ -601,28 +625,46 @@ class ZmpWalker:
             return 0
         return 1 if self._side(self.trajectory.support_side(tau)) == "left" else 2
 
-    def _log(self, traj, tau: float, com_ref: np.ndarray, shift: np.ndarray) -> None:
+    @property
+    def telemetry(self) -> dict[str, float]:
+        """The last tick's CoM, ZMP and DCM against the plan, in the MuJoCo world (built on
+        demand: a recording asks for it at 50 Hz, the tick runs at 100 Hz)."""
+        if self._last_tick is None:
+            return {}
+        tau, support, com_ref, zmp, shift, com_m, vel_m = self._last_tick
         Dinv = np.linalg.inv(self.D)
-        com_m, vel_m = self.measured_com()
         ref_w = (Dinv @ np.append(com_ref, 1.0))[:2]
-        zmp = np.asarray(traj.get_p_world_ZMP(tau, self.omega))
         zmp_w = (Dinv @ np.array([zmp[0], zmp[1], 0.0, 1.0]))[:2]
         dcm = com_m[:2] + vel_m[:2] / self.omega
-        self.telemetry = {
+        return {
             "com_x": float(com_m[0]), "com_y": float(com_m[1]),
             "com_planned_x": float(ref_w[0]), "com_planned_y": float(ref_w[1]),
             "zmp_planned_x": float(zmp_w[0]), "zmp_planned_y": float(zmp_w[1]),
             "dcm_x": float(dcm[0]), "dcm_y": float(dcm[1]),
-            "support": float(self.support_code(self.t_walk + tau)),
+            "support": float(support),
             "com_tracking_error": float(np.linalg.norm(com_m[:2] - ref_w)),
-            "dcm_shift": float(np.linalg.norm(shift)),
+            "dcm_shift": float(math.hypot(*shift)),
         }
 
 
 def _quantize(x: np.ndarray, quantum: float) -> np.ndarray:
-    return np.round(np.asarray(x) / quantum) * quantum
+    out = np.divide(x, quantum)
+    np.rint(out, out=out)
+    out *= quantum
+    return out
 
 
-def _mean_frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    yaw = _yaw(a) + 0.5 * _wrap(_yaw(b) - _yaw(a))
-    return _frame(0.5 * (a[0, 3] + b[0, 3]), 0.5 * (a[1, 3] + b[1, 3]), yaw)
+def _planar(T: np.ndarray) -> tuple[float, float, float]:
+    """(x, y, yaw) of a 4x4 pose on the floor."""
+    return float(T[0, 3]), float(T[1, 3]), math.atan2(T[1, 0], T[0, 0])
+
+
+def _mean_planar(a: tuple[float, float, float], b: tuple[float, float, float]
+                 ) -> tuple[float, float, float]:
+    return (0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), a[2] + 0.5 * _wrap(b[2] - a[2]))
+
+
+def _to_local(frame: tuple[float, float, float], dx: float, dy: float) -> tuple[float, float]:
+    """A world-frame vector (dx, dy) in the axes of planar `frame`."""
+    c, s = math.cos(frame[2]), math.sin(frame[2])
+    return c * dx + s * dy, -s * dx + c * dy

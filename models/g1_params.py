@@ -34,7 +34,7 @@ class G1WalkParams:
     # --- footsteps from a plan ---
     max_step_length: float = 0.10           # m forward per step (the recipe's limit)
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
-    preview_steps: int = 6                  # footsteps planned ahead of the current one
+    preview_steps: int = 3                  # footsteps planned ahead of the current one
     step_catchup: float = 1.3               # a footstep may stretch to 1.3 nominal steps
     # --- control ---
     control_dt: float = 0.01                # s, 100 Hz kinematics solver and feedback

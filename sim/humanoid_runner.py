@@ -151,10 +151,11 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
         if on_control is not None:
             on_control(data)
         for _ in range(substeps):
-            data.xfrc_applied[:] = 0.0
-            for push, body in zip(pushes, push_bodies, strict=True):
-                if push.t <= data.time < push.t + push.duration:
-                    data.xfrc_applied[body, :3] += push.force
+            if pushes:
+                data.xfrc_applied[:] = 0.0
+                for push, body in zip(pushes, push_bodies, strict=True):
+                    if push.t <= data.time < push.t + push.duration:
+                        data.xfrc_applied[body, :3] += push.force
             mujoco.mj_step(model, data)
             monitor.after_step(data)
         if grasp is not None:
@@ -172,7 +173,7 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
                 scalars.update(_arm_scalars(arm, grasp, data))
             recorder.frame(float(data.time), _poses(data, entities), scalars)
         tick += 1
-        if walker.fallen():
+        if walker.fallen(tilt):
             fell = True
             break
     wall = time.perf_counter() - start

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import mujoco
 import numpy as np
@@ -67,6 +67,15 @@ def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
     return np.array([n.startswith(OBSTACLE_PREFIX) for n in names], dtype=bool)
 
 
+class _Views(NamedTuple):
+    data: mujoco.MjData
+    gate: np.ndarray | None   # the contact sensors' counts
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc: np.ndarray
+    warnings: np.ndarray      # warning counters, by mjtWarning
+
+
 @dataclass
 class RunMonitor:
     """Per-step physics watch: collisions (counted by onset) and divergence, for the
@@ -93,26 +102,27 @@ class RunMonitor:
         self._hits = np.outer(robot, obstacle) | np.outer(obstacle, robot)
         self._any_obstacle = bool(obstacle.any())
         self._gate = _sensor_slice(self.model, self.root, obstacle)
-        self._views: tuple[mujoco.MjData, np.ndarray | None, np.ndarray] | None = None
+        self._views: _Views | None = None
 
     @property
     def touching(self) -> frozenset[tuple[int, int]]:
         """The robot-obstacle geom pairs in contact after the last step."""
         return frozenset(self._touching)
 
-    def _data_views(self, data: mujoco.MjData) -> tuple[np.ndarray | None, np.ndarray]:
-        """The sensor counts and qacc as views into `data`, made once per data."""
-        if self._views is None or self._views[0] is not data:
+    def _data_views(self, data: mujoco.MjData) -> _Views:
+        """Views into `data` (its arrays never move), made once per data."""
+        if self._views is None or self._views.data is not data:
             gate = None if self._gate is None else data.sensordata[self._gate]
-            self._views = (data, gate, data.qacc)
-        return self._views[1], self._views[2]
+            self._views = _Views(data, gate, data.qpos, data.qvel, data.qacc,
+                                 data.warning.number)
+        return self._views
 
     def after_step(self, data: mujoco.MjData) -> None:
         """Count robot-obstacle contact pairs that start touching in this step."""
         if not self._any_obstacle:
             return
         if not self._touching:
-            gate = self._data_views(data)[0]
+            gate = self._data_views(data).gate
             if gate is not None and not gate.any():
                 return
         now: set[tuple[int, int]] = set()
@@ -129,12 +139,18 @@ class RunMonitor:
             self._touching = now
 
     def check_divergence(self, data: mujoco.MjData) -> bool:
-        qacc = self._data_views(data)[1]
-        if not math.isfinite(float(data.qpos.sum() + data.qvel.sum())):
+        v = self._data_views(data)
+        # fast path, once per tick: sums of squares are finite and small only if every
+        # entry is, and no warning at all means none of the bad ones
+        state = float(v.qpos @ v.qpos) + float(v.qvel @ v.qvel)
+        if (math.isfinite(state) and float(v.qacc @ v.qacc) <= MAX_QACC * MAX_QACC
+                and not v.warnings.any()):
+            return self.diverged
+        if not (np.isfinite(v.qpos).all() and np.isfinite(v.qvel).all()):
             self.diverged, self.divergence_reason = True, "non-finite state"
-        elif np.abs(qacc).max(initial=0.0) > MAX_QACC:
+        elif np.abs(v.qacc).max(initial=0.0) > MAX_QACC:
             self.diverged, self.divergence_reason = True, "acceleration beyond bound"
-        elif data.warning.number[_WARNINGS].any():
+        elif v.warnings[_WARNINGS].any():
             self.diverged, self.divergence_reason = True, "MuJoCo warning"
         return self.diverged
 
