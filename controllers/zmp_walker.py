@@ -290,6 +290,7 @@ class ZmpWalker:
             T_pelvis = robot.get_T_world_frame("trunk")
             rel = np.linalg.inv(T_body) @ T_pelvis
             offset = offset + rel[:2, 3]
+        self._hold_upper_body()
         # body_to_foot: sole centres in the pelvis floor frame
         T_pf = _flat(robot.get_T_world_frame("trunk"))
         self.body_to_foot = {
@@ -313,6 +314,20 @@ class ZmpWalker:
         self.solver, self.tasks = solver, tasks
         self.posture_tasks = {g: self._add_posture(g) for g in self._posture_targets}
         self.hand_tasks = {}
+        self._masked: set[str] = set()
+
+    def _hold_upper_body(self) -> None:
+        """Walking mode: the waist and arms hold their posture rigidly. Masked DoFs leave
+        the QP (the solve takes half the time); an arm is unmasked when it reaches out.
+        (After reach_initial_pose only: placo 0.10 moves masked joints inside it.)"""
+        for group in list(self.posture_tasks):
+            self.solver.remove_task(self.posture_tasks.pop(group))
+        for group, targets in self._posture_targets.items():
+            for name, q in targets.items():
+                self.robot.set_joint(name, q)
+                self.solver.mask_dof(name)
+            self._masked.add(group)
+        self.robot.update_kinematics()
 
     def _add_posture(self, group: str, weight: float = 1.0):
         """A soft joint task holding one group (waist, left arm, right arm) at its posture."""
@@ -462,6 +477,10 @@ class ZmpWalker:
         target = (self.D @ np.append(np.asarray(position, float), 1.0))[:3]
         task = self.hand_tasks.get(side)
         if task is None:
+            if side in self._masked:
+                for name in self._posture_targets[side]:
+                    self.solver.unmask_dof(name)
+                self._masked.discard(side)
             posture = self.posture_tasks.pop(side, None)
             if posture is not None:
                 self.solver.remove_task(posture)
@@ -476,7 +495,8 @@ class ZmpWalker:
         task.target_world = target
 
     def clear_hand_target(self, side: str) -> None:
-        """Drop the hand task and give the arm back to its posture."""
+        """Drop the hand task and give the arm back to its posture (a soft task: the arm
+        stays in the QP, it has to travel back)."""
         task = self.hand_tasks.pop(side, None)
         if task is not None:
             self.solver.remove_task(task)
