@@ -36,6 +36,9 @@ from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulat
 from models.world import OBJECT_BODY
 
 HOLD_SETTLED = 0.002  # m: a held carry pose this close to its fixed target keeps its joints
+# Levenberg-Marquardt regulariser of the QP. (A posture task at the commanded joints would
+# have zero error: it would only add its cost squared, 1e-6, to this.)
+IK_DAMPING = 1e-4
 
 
 @dataclass(frozen=True)
@@ -43,7 +46,6 @@ class ArmIKSettings:
     lookahead: float = 0.05       # s of base motion fed forward into the IK
     task_gain: float = 0.6        # share of the frame error corrected per tick
     orientation_cost: float = 0.2
-    posture_cost: float = 1e-3
     close_gate: float = 0.012     # m, grip error allowed when the fingers start closing
     catch_up: float = 1.5         # executed tau may rise this much faster than planned
     lift_time: float = 0.8        # s to lift the held object by lift_height
@@ -93,7 +95,8 @@ class ArmIKController:
         self.frame_task = mink.FrameTask(GRIP_SITE, "site", position_cost=1.0,
                                          orientation_cost=settings.orientation_cost,
                                          gain=settings.task_gain)
-        self.posture = mink.PostureTask(model, cost=settings.posture_cost)
+        self._tasks = [self.frame_task]
+        self._q = np.empty(model.nq)
         frozen = sorted(set(range(model.nv)) - set(self._dadr.tolist()))
         self.constraints = [mink.DofFreezingTask(model, dof_indices=frozen)]
         speed = {j: self.arm.max_joint_speed for j in ARM_JOINTS}
@@ -107,13 +110,16 @@ class ArmIKController:
         self._held_target: np.ndarray | None = None
         self._held_since = 0.0
         self._close_world: np.ndarray | None = None
+        self._last_hold: np.ndarray | None = None
+        self._stowed = True
 
     # -- public ------------------------------------------------------------------------
     def reset(self, data: mujoco.MjData) -> None:
         """Start from the measured arm joints."""
         self.q_cmd = data.qpos[self._qadr].copy()
         self.tau, self._held_target, self._close_world = 0.0, None, None
-        self._last_hold: np.ndarray | None = None
+        self._last_hold = None
+        self._stowed = False
 
     def command(self, t: float, tau_plan: float, data: mujoco.MjData) -> ArmCommand:
         """Advance the executed tau, build the target from measured state, solve one QP."""
@@ -122,9 +128,11 @@ class ArmIKController:
                  else None)
         self._advance_tau(tau_plan, grip_b, obj_b)
         if self.tau <= 0.0 or obj_b is None:
-            step = np.clip(self._stow - self.q_cmd, -self.arm.max_joint_speed * self.dt,
-                           self.arm.max_joint_speed * self.dt)
-            self.q_cmd = self.q_cmd + step
+            if not self._stowed:
+                step = np.clip(self._stow - self.q_cmd, -self.arm.max_joint_speed * self.dt,
+                               self.arm.max_joint_speed * self.dt)
+                self.q_cmd = self.q_cmd + step
+                self._stowed = bool(np.array_equal(self.q_cmd, self._stow))
             target_b = self._stow_b
             phase = "stow"
         else:
@@ -251,7 +259,8 @@ class ArmIKController:
         A world-fixed target (the object on its table) stays where it is while the base
         moves on by `lookahead`; a base-fixed one (the held object) moves with the base.
         """
-        q = data.qpos.copy()
+        q = self._q
+        q[:] = data.qpos
         q[self._qadr] = self.q_cmd
         # Feed the base motion forward: solve where the base will be, not where it was.
         x0, y0, th0 = self._base.pose(data)
@@ -259,25 +268,30 @@ class ArmIKController:
         la = self.settings.lookahead
         x, y, th = x0 + vx * la, y0 + vy * la, th0 + om * la
         b = self._base_q
-        z = q[b + 2]
-        q[b:b + 7] = [x, y, z, math.cos(th / 2), 0.0, 0.0, math.sin(th / 2)]
+        z = float(q[b + 2])
+        q[b:b + 7] = (x, y, z, math.cos(th / 2), 0.0, 0.0, math.sin(th / 2))
         q[self._clamp_adr] = np.clip(q[self._clamp_adr], self._clamp_lo, self._clamp_hi)
         self.config.update(q)
 
-        if world_fixed:
-            world = np.array([x0, y0, z]) + _rz(th0) @ target_b
-            ahead = (world - np.array([x, y, z])) @ _rz(th)
+        tx, ty, tz = (float(v) for v in target_b)
+        c, s = math.cos(th), math.sin(th)
+        if world_fixed:  # world point, then back into the base frame ahead
+            c0, s0 = math.cos(th0), math.sin(th0)
+            wx, wy = x0 + c0 * tx - s0 * ty, y0 + s0 * tx + c0 * ty
+            ax, ay = c * (wx - x) + s * (wy - y), -s * (wx - x) + c * (wy - y)
         else:
-            ahead = np.asarray(target_b, dtype=float)
-            world = np.array([x, y, z]) + _rz(th) @ ahead
-        yaw, _, _ = self._cylindrical(ahead)  # the hand points radially at the target
-        rot = _rz(th + yaw) @ _ry(-pitch)
-        self.frame_task.set_target(mink.SE3.from_rotation_and_translation(
-            mink.SO3.from_matrix(rot), world))
-        self.posture.set_target(q)  # q holds the commanded arm joints
+            ax, ay = tx, ty
+            wx, wy = x + c * tx - s * ty, y + s * tx + c * ty
+        mx, my = self.arm.mount_xy
+        yaw = math.atan2(ay - my, ax - mx)  # the hand points radially at the target
+        # orientation Rz(th + yaw) Ry(-pitch) as a quaternion (w, x, y, z)
+        hz, hy = (th + yaw) / 2, -pitch / 2
+        cz, sz, cy, sy = math.cos(hz), math.sin(hz), math.cos(hy), math.sin(hy)
+        self.frame_task.set_target(mink.SE3(np.array(
+            [cz * cy, -sz * sy, cz * sy, sz * cy, wx, wy, z + tz])))
         try:
-            vel = mink.solve_ik(self.config, [self.frame_task, self.posture], self.dt, "daqp",
-                                damping=1e-4, limits=self.limits, constraints=self.constraints)
+            vel = mink.solve_ik(self.config, self._tasks, self.dt, "daqp", damping=IK_DAMPING,
+                                limits=self.limits, constraints=self.constraints)
         except mink.NoSolutionFound:
             self.ik_failures += 1
             return
@@ -317,12 +331,3 @@ def _smooth(s: float) -> float:
 def _wrap(a: float) -> float:
     return float((a + np.pi) % (2 * np.pi) - np.pi)
 
-
-def _rz(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def _ry(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])

@@ -89,6 +89,8 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
 
     t0_plan = float(plan.t[0])
     end_time = plan.duration + settle_time
+    ctrl, left, right = data.ctrl, wheel_act[0], wheel_act[1]
+    step, after_step = mujoco.mj_step, monitor.after_step  # looked up once: 5 calls a tick
     start = time.perf_counter()
     timed_out = False
     tick = 0
@@ -98,16 +100,15 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
             break
         t = float(data.time)
         ref = plan.at(t0_plan + t)
-        pose = base.pose(data)
-        base_cmd = tracker.command(t0_plan + t, pose, ref)
-        data.ctrl[wheel_act[0]], data.ctrl[wheel_act[1]] = base_cmd.wheel_left, base_cmd.wheel_right
+        base_cmd = tracker.command(t0_plan + t, base.pose(data), ref)
+        ctrl[left], ctrl[right] = base_cmd.wheel_left, base_cmd.wheel_right
         arm_cmd = arm.command(t, ref.tau, data)
         finger_target = gripper.apply(data, arm_cmd.tau)
         if on_control is not None:
             on_control(data)
         for _ in range(substeps):
-            mujoco.mj_step(model, data)
-            monitor.after_step(data)
+            step(model, data)
+            after_step(data)
         if monitor.check_divergence(data):
             break
         if recorder is not None and tick % record_every == 0:
