@@ -12,11 +12,12 @@ grip-point target built from the object pose *measured* in MuJoCo (never the pla
   then drawn in over the base (inside the footprint the planner checks), so the object is
   carried wherever the base drives.
 
-Each tick solves one mink QP (daqp) on the whole model with every non-arm DoF frozen
-(DofFreezingTask as an equality constraint), ConfigurationLimit and VelocityLimit. The IK
-configuration's base is the measured base pose advanced by `lookahead` seconds along the
-measured base twist: that feed-forward lets the arm keep up while the base drives instead
-of chasing a target that moved since the last tick.
+Each tick solves one mink QP (daqp) with ConfigurationLimit and VelocityLimit on the arm
+alone (models/mobile_manipulator.arm_ik_model: the same arm on a base fixed at the origin),
+in the frame of the measured base advanced by `lookahead` seconds along the measured base
+twist. The base's DoFs are frozen by construction (they are not variables of the QP), and
+that feed-forward lets the arm keep up while the base drives instead of chasing a target
+that moved since the last tick.
 
 The executed tau follows the plan's tau but never passes close_tau before the grip point is
 within `close_gate` of the object: closing on air would be a guaranteed drop.
@@ -31,7 +32,14 @@ import mink
 import mujoco
 import numpy as np
 
-from models.mobile_manipulator import ARM_ACTUATORS, ARM_JOINTS, BASE_BODY, GRIP_SITE, BaseReader
+from models.mobile_manipulator import (
+    ARM_ACTUATORS,
+    ARM_JOINTS,
+    BASE_BODY,
+    GRIP_SITE,
+    BaseReader,
+    arm_ik_model,
+)
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.world import OBJECT_BODY
 
@@ -77,30 +85,26 @@ class ArmIKController:
         self.model, self.dt, self.params, self.settings = model, control_dt, params, settings
         self.arm, self.manip = params.arm, params.manipulation
         self._qadr = np.array([model.joint(j).qposadr[0] for j in ARM_JOINTS])
-        self._dadr = np.array([model.joint(j).dofadr[0] for j in ARM_JOINTS])
         self._act = np.array([model.actuator(a).id for a in ARM_ACTUATORS])
-        self._base_q = model.joint("base_free").qposadr[0]
         self._base_body = model.body(BASE_BODY).id
         self._base = BaseReader(model)
         self._grip = model.site(GRIP_SITE).id
         self._object = model.body(OBJECT_BODY).id if _has_body(model, OBJECT_BODY) else None
-        # frozen joints pressed past their range are clamped before each solve
-        limited = model.jnt_limited.astype(bool) & (model.jnt_type != mujoco.mjtJoint.mjJNT_FREE)
-        self._clamp_adr = model.jnt_qposadr[limited]
-        self._clamp_lo, self._clamp_hi = model.jnt_range[limited, 0], model.jnt_range[limited, 1]
         self._q_lo = np.array([lim[0] for lim in params.arm.joint_limits])
         self._q_hi = np.array([lim[1] for lim in params.arm.joint_limits])
 
-        self.config = mink.Configuration(model)
+        self.ik_model = arm_ik_model(params)
+        self._ik_qadr = np.array([self.ik_model.joint(j).qposadr[0] for j in ARM_JOINTS])
+        self._ik_dadr = np.array([self.ik_model.joint(j).dofadr[0] for j in ARM_JOINTS])
+        self._ik_q = self.ik_model.qpos0.copy()
+        self.config = mink.Configuration(self.ik_model)
         self.frame_task = mink.FrameTask(GRIP_SITE, "site", position_cost=1.0,
                                          orientation_cost=settings.orientation_cost,
                                          gain=settings.task_gain)
         self._tasks = [self.frame_task]
-        self._q = np.empty(model.nq)
-        frozen = sorted(set(range(model.nv)) - set(self._dadr.tolist()))
-        self.constraints = [mink.DofFreezingTask(model, dof_indices=frozen)]
         speed = {j: self.arm.max_joint_speed for j in ARM_JOINTS}
-        self.limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, speed)]
+        self.limits = [mink.ConfigurationLimit(self.ik_model),
+                       mink.VelocityLimit(self.ik_model, speed)]
         self._stow = np.array(self.arm.stow, dtype=float)
         self._stow_b = self._forward_base(self._stow)
         self._stow_cyl = self._cylindrical(self._stow_b)
@@ -259,43 +263,34 @@ class ArmIKController:
         A world-fixed target (the object on its table) stays where it is while the base
         moves on by `lookahead`; a base-fixed one (the held object) moves with the base.
         """
-        q = self._q
-        q[:] = data.qpos
-        q[self._qadr] = self.q_cmd
         # Feed the base motion forward: solve where the base will be, not where it was.
         x0, y0, th0 = self._base.pose(data)
         vx, vy, om = self._base.twist(data)
         la = self.settings.lookahead
         x, y, th = x0 + vx * la, y0 + vy * la, th0 + om * la
-        b = self._base_q
-        z = float(q[b + 2])
-        q[b:b + 7] = (x, y, z, math.cos(th / 2), 0.0, 0.0, math.sin(th / 2))
-        q[self._clamp_adr] = np.clip(q[self._clamp_adr], self._clamp_lo, self._clamp_hi)
-        self.config.update(q)
+        self._ik_q[self._ik_qadr] = self.q_cmd
+        self.config.update(self._ik_q)
 
         tx, ty, tz = (float(v) for v in target_b)
-        c, s = math.cos(th), math.sin(th)
-        if world_fixed:  # world point, then back into the base frame ahead
+        if world_fixed:  # the world point, seen from the base ahead
             c0, s0 = math.cos(th0), math.sin(th0)
-            wx, wy = x0 + c0 * tx - s0 * ty, y0 + s0 * tx + c0 * ty
-            ax, ay = c * (wx - x) + s * (wy - y), -s * (wx - x) + c * (wy - y)
-        else:
-            ax, ay = tx, ty
-            wx, wy = x + c * tx - s * ty, y + s * tx + c * ty
+            wx, wy = x0 + c0 * tx - s0 * ty - x, y0 + s0 * tx + c0 * ty - y
+            c, s = math.cos(th), math.sin(th)
+            tx, ty = c * wx + s * wy, -s * wx + c * wy
         mx, my = self.arm.mount_xy
-        yaw = math.atan2(ay - my, ax - mx)  # the hand points radially at the target
-        # orientation Rz(th + yaw) Ry(-pitch) as a quaternion (w, x, y, z)
-        hz, hy = (th + yaw) / 2, -pitch / 2
+        yaw = math.atan2(ty - my, tx - mx)  # the hand points radially at the target
+        # orientation Rz(yaw) Ry(-pitch) in the base frame, as a quaternion (w, x, y, z)
+        hz, hy = yaw / 2, -pitch / 2
         cz, sz, cy, sy = math.cos(hz), math.sin(hz), math.cos(hy), math.sin(hy)
         self.frame_task.set_target(mink.SE3(np.array(
-            [cz * cy, -sz * sy, cz * sy, sz * cy, wx, wy, z + tz])))
+            [cz * cy, -sz * sy, cz * sy, sz * cy, tx, ty, tz])))
         try:
             vel = mink.solve_ik(self.config, self._tasks, self.dt, "daqp", damping=IK_DAMPING,
-                                limits=self.limits, constraints=self.constraints)
+                                limits=self.limits)
         except mink.NoSolutionFound:
             self.ik_failures += 1
             return
-        self.q_cmd = np.clip(self.q_cmd + vel[self._dadr] * self.dt, self._q_lo, self._q_hi)
+        self.q_cmd = np.clip(self.q_cmd + vel[self._ik_dadr] * self.dt, self._q_lo, self._q_hi)
 
     # -- frames ------------------------------------------------------------------------
     def _to_base(self, data: mujoco.MjData, p_world: np.ndarray) -> np.ndarray:

@@ -50,6 +50,22 @@ def build_mobile_manipulator(params: MobileManipulatorParams = MOBILE_MANIPULATO
     return spec
 
 
+def arm_ik_model(params: MobileManipulatorParams = MOBILE_MANIPULATOR) -> mujoco.MjModel:
+    """The arm alone on a base fixed at the origin: the model the arm IK solves on.
+
+    Same bodies, sites and joint limits as the simulated robot (built by the same code),
+    but only the four arm joints move: in base-frame coordinates the base's DoFs are not
+    variables of the IK at all (frozen), and the QP stays four-dimensional.
+    """
+    spec = build_mobile_manipulator(params)
+    for actuator in list(spec.actuators):
+        spec.delete(actuator)
+    for joint in list(spec.joints):
+        if joint.name not in ARM_JOINTS:
+            spec.delete(joint)
+    return spec.compile()
+
+
 def add_mobile_manipulator(spec: mujoco.MjSpec, parent: mujoco.MjsBody,
                            params: MobileManipulatorParams = MOBILE_MANIPULATOR,
                            pose: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> mujoco.MjsBody:

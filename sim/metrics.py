@@ -69,11 +69,12 @@ def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
 
 class _Views(NamedTuple):
     data: mujoco.MjData
-    gate: np.ndarray | None   # the contact sensors' counts
+    gate: memoryview | None   # the contact sensors' counts (any() on it costs 60 ns)
     qpos: np.ndarray
     qvel: np.ndarray
     qacc: np.ndarray
     warnings: np.ndarray      # warning counters, by mjtWarning
+    any_warning: memoryview   # the same counters
 
 
 @dataclass
@@ -112,9 +113,10 @@ class RunMonitor:
     def _data_views(self, data: mujoco.MjData) -> _Views:
         """Views into `data` (its arrays never move), made once per data."""
         if self._views is None or self._views.data is not data:
-            gate = None if self._gate is None else data.sensordata[self._gate]
-            self._views = _Views(data, gate, data.qpos, data.qvel, data.qacc,
-                                 data.warning.number)
+            gate = None if self._gate is None else memoryview(data.sensordata[self._gate])
+            warnings = data.warning.number
+            self._views = _Views(data, gate, data.qpos, data.qvel, data.qacc, warnings,
+                                 memoryview(warnings))
         return self._views
 
     def after_step(self, data: mujoco.MjData) -> None:
@@ -122,8 +124,10 @@ class RunMonitor:
         if not self._any_obstacle:
             return
         if not self._touching:
-            gate = self._data_views(data).gate
-            if gate is not None and not gate.any():
+            views = self._views
+            if views is None or views.data is not data:
+                views = self._data_views(data)
+            if views.gate is not None and not any(views.gate):
                 return
         now: set[tuple[int, int]] = set()
         if data.ncon:
@@ -144,7 +148,7 @@ class RunMonitor:
         # entry is, and no warning at all means none of the bad ones
         state = float(v.qpos @ v.qpos) + float(v.qvel @ v.qvel)
         if (math.isfinite(state) and float(v.qacc @ v.qacc) <= MAX_QACC * MAX_QACC
-                and not v.warnings.any()):
+                and not any(v.any_warning)):
             return self.diverged
         if not (np.isfinite(v.qpos).all() and np.isfinite(v.qvel).all()):
             self.diverged, self.divergence_reason = True, "non-finite state"

@@ -13,6 +13,7 @@ from models.mobile_manipulator import (
     GRIP_SITE,
     WHEEL_ACTUATORS,
     add_mobile_manipulator,
+    arm_ik_model,
     base_pose,
     build_mobile_manipulator,
     stow_qpos,
@@ -47,6 +48,29 @@ def test_grip_site_matches_arm_model_forward(model: mujoco.MjModel) -> None:
         mujoco.mj_kinematics(model, data)
         grip = data.site(GRIP_SITE).xpos - data.body(BASE_BODY).xpos  # base at the origin
         assert np.linalg.norm(grip - ARM.forward(q)) < 1e-3, q
+
+
+def test_ik_model_is_the_arm_of_the_simulated_robot_on_a_fixed_base(model) -> None:
+    """The arm IK solves on this model in base-frame coordinates: its grip site (position
+    and orientation) must be the simulated robot's, seen from the base, everywhere."""
+    ik = arm_ik_model()
+    assert [ik.joint(j).name for j in range(ik.njnt)] == list(ARM_JOINTS) and ik.nu == 0
+    np.testing.assert_allclose(ik.jnt_range, [model.joint(j).range for j in ARM_JOINTS])
+    full, fixed = mujoco.MjData(model), mujoco.MjData(ik)
+    rng = np.random.default_rng(1)
+    lo, hi = ik.jnt_range[:, 0], ik.jnt_range[:, 1]
+    for _ in range(50):
+        q = rng.uniform(lo, hi)
+        _set_arm(model, full, q)
+        _set_arm(ik, fixed, q)
+        mujoco.mj_kinematics(model, full)
+        mujoco.mj_kinematics(ik, fixed)
+        base_rot = full.body(BASE_BODY).xmat.reshape(3, 3)
+        in_base = base_rot.T @ (full.site(GRIP_SITE).xpos - full.body(BASE_BODY).xpos)
+        np.testing.assert_allclose(fixed.site(GRIP_SITE).xpos, in_base, atol=1e-12)
+        np.testing.assert_allclose(fixed.site(GRIP_SITE).xmat.reshape(3, 3),
+                                   base_rot.T @ full.site(GRIP_SITE).xmat.reshape(3, 3),
+                                   atol=1e-12)
 
 
 def test_inverse_of_arm_model_puts_mujoco_grip_on_target_with_level_hand(
