@@ -16,9 +16,8 @@ so a saturated wheel never bends the commanded path.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, BaseParams, wheel_speeds
 from planner.plan import Plan, Reference
@@ -57,13 +56,13 @@ class UnicycleTracker:
             raise ValueError("cannot track an empty plan")
         self.plan, self.base, self.gains = plan, base, gains
 
-    def command(self, t: float, pose: np.ndarray, ref: Reference | None = None
+    def command(self, t: float, pose: Sequence[float], ref: Reference | None = None
                 ) -> TrackingCommand:
         """(v, omega) and wheel speeds for measured pose (x, y, theta) at time t
         (pass `ref` when the caller already has plan.at(t))."""
         ref = self.plan.at(t) if ref is None else ref
         g = self.gains
-        x, y, theta = (float(p) for p in pose)
+        x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
         dx, dy = ref.x - x, ref.y - y
         c, s = math.cos(theta), math.sin(theta)
         along, cross = c * dx + s * dy, -s * dx + c * dy

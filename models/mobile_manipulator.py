@@ -185,26 +185,26 @@ class BaseReader:
         self.body = model.body(BASE_BODY).id
         self.dof = int(model.joint("base_free").dofadr[0])
 
-    def pose(self, data: mujoco.MjData) -> np.ndarray:
+    def pose(self, data: mujoco.MjData) -> tuple[float, float, float]:
         """Planar base pose (x, y, theta) from the base body's frame."""
         p, rot = data.xpos[self.body], data.xmat[self.body]
-        return np.array([p[0], p[1], math.atan2(rot[3], rot[0])])
+        return float(p[0]), float(p[1]), math.atan2(rot[3], rot[0])
 
-    def twist(self, data: mujoco.MjData) -> np.ndarray:
+    def twist(self, data: mujoco.MjData) -> tuple[float, float, float]:
         """Planar base velocity (vx, vy, omega) in the world frame."""
         v = data.qvel
         d = self.dof
-        return np.array([v[d], v[d + 1], v[d + 5]])
+        return float(v[d]), float(v[d + 1]), float(v[d + 5])
 
 
 def base_pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Measured planar base pose (x, y, theta) from the base body's frame."""
-    return BaseReader(model).pose(data)
+    return np.array(BaseReader(model).pose(data))
 
 
 def base_twist(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """Measured planar base velocity (vx, vy, omega) in the world frame."""
-    return BaseReader(model).twist(data)
+    return np.array(BaseReader(model).twist(data))
 
 
 def stow_qpos(model: mujoco.MjModel, data: mujoco.MjData,
