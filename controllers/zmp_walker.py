@@ -229,6 +229,8 @@ class ZmpWalker:
         self._dadr = np.array([model.jnt_dofadr[model.joint(n).id] for n in self.joint_names])
         self._act = np.array([model.actuator(n).id for n in self.joint_names])
         self._sole_site = {s: model.site(SOLE_SITES[s]).id for s in SIDES}
+        self._sole_pos = {s: data.site_xpos[i] for s, i in self._sole_site.items()}  # views
+        self._sole_rot = {s: data.site_xmat[i] for s, i in self._sole_site.items()}
         self._pelvis = model.body(PELVIS).id
         self._torso = model.body(TORSO).id
         self._mass = float(model.body_subtreemass[self._pelvis])
@@ -361,6 +363,9 @@ class ZmpWalker:
         self.footsteps = plan_footsteps(plan, self.p, first_swing, self.body_to_foot)
         self.D = np.eye(4)
         self._replanned_support = None
+        self._quiet_until = -math.inf   # trajectory time before which no replan can be due
+        self._support_side: str | None = None  # what placo's robot was last told
+        self._steps_since_replan = 0
         feet = [self._current_foot(self.footsteps[0].side),
                 self._current_foot(self.footsteps[1].side)]
         self.step_index = 0   # index (in self.footsteps) of the current stance foot
@@ -420,12 +425,18 @@ class ZmpWalker:
         re-estimated from the measured stance sole, so the next footsteps land where the
         plan wants them in the real world, whatever the slips so far.
         """
+        if tau < self._quiet_until:  # still in a support already handled
+            return
         traj = self.trajectory
-        if traj.support_is_both(tau) or not self.walk.can_replan_supports(traj, tau):
+        if traj.support_is_both(tau):
+            self._quiet_until = traj.get_part_t_end(tau)
+            return
+        if not self.walk.can_replan_supports(traj, tau):
             return
         support = traj.get_support(tau)
         key = round(support.t_start, 4)
         if key == self._replanned_support:
+            self._quiet_until = traj.get_part_t_end(tau)
             return
         self._replanned_support = key
         stance_side = self._side(support.side())
@@ -435,6 +446,7 @@ class ZmpWalker:
                and self.footsteps[self.step_index].side != stance_side):
             self.step_index += 1
         P = _flat(support.footstep_frame(_PLACO_SIDE[stance_side]))
+        corrected = False
         if "reanchor" in self.feedback:
             M = _flat(self._site_pose(self._sole_site[stance_side]))
             D_new = P @ np.linalg.inv(M)
@@ -443,7 +455,13 @@ class ZmpWalker:
             if dpos > self.p.replan_threshold or dyaw > math.radians(2.0):
                 self.D = D_new
                 self.drift_corrections += 1
-        self._replan(tau, support, stance_side, P)
+                corrected = True
+        # The window slides every `replan_every` steps (it keeps at least
+        # preview_steps - replan_every + 1 steps ahead); a drift correction re-plans now.
+        self._steps_since_replan += 1
+        if corrected or self._steps_since_replan >= self.p.replan_every:
+            self._steps_since_replan = 0
+            self._replan(tau, support, stance_side, P)
 
     def _replan(self, tau: float, support, stance_side: str, P: np.ndarray) -> bool:
         """Replace the trajectory from tau on: same CoM state, new footsteps after P."""
@@ -515,7 +533,8 @@ class ZmpWalker:
         self._maybe_replan(tau)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, tau)
-        side = None if traj.support_is_both(tau) else self._side(traj.support_side(tau))
+        side = (None if traj.support_is_both(tau) else
+                "left" if traj.support_side(tau) == _PLACO_SIDE["left"] else "right")
         if side is None:
             feet = {"left": _planar(traj.get_T_world_left(tau)),
                     "right": _planar(traj.get_T_world_right(tau))}
@@ -532,15 +551,17 @@ class ZmpWalker:
             hook(self, t)
         self.solver.solve(True)  # the kinematics are current since the last tick's update
         if side is not None:
-            self.robot.update_support_side(side)
+            if side != self._support_side:
+                self.robot.update_support_side(side)
+                self._support_side = side
             self.robot.ensure_on_floor()
         self.robot.update_kinematics()
         ctrl, qfrc = self._ctrl, self._qfrc
         ctrl[self._act] = _quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
         # the LIPM's ZMP, c - c''/omega^2 (what get_p_world_ZMP returns, at a third of its cost)
-        acc = traj.get_a_world_CoM(tau)
+        ax, ay, _ = traj.get_a_world_CoM(tau).tolist()
         w2 = self.omega * self.omega
-        zmp = (float(com_ref[0] - acc[0] / w2), float(com_ref[1] - acc[1] / w2))
+        zmp = (float(com_ref[0]) - ax / w2, float(com_ref[1]) - ay / w2)
         if "torques" in self.feedback:
             qfrc[self._dadr] = _quantize(self._feedforward(zmp, feet), TORQUE_QUANTUM)
         else:
@@ -553,9 +574,9 @@ class ZmpWalker:
         return "left" if str(side).endswith("left") else "right"
 
     def _measured_sole(self, side: str) -> tuple[float, float, float]:
-        site = self._sole_site[side]
-        p, rot = self.data.site_xpos[site], self.data.site_xmat[site]
-        return float(p[0]), float(p[1]), math.atan2(rot[3], rot[0])
+        x, y, _ = self._sole_pos[side].tolist()
+        c, s = self._sole_rot[side][[0, 3]].tolist()
+        return x, y, math.atan2(s, c)
 
     def _dcm_feedback(self, traj, tau: float, feet: dict[str, tuple[float, float, float]],
                       side: str | None, com_p: np.ndarray, com_m: np.ndarray,
@@ -568,13 +589,12 @@ class ZmpWalker:
             M = _mean_planar(*(self._measured_sole(s) for s in SIDES))
         else:
             P, M = feet[side], self._measured_sole(side)
-        vel_p = traj.get_v_world_CoM(tau)
         w = 1.0 / self.omega
+        cm, vm = com_m.tolist(), vel_m.tolist()
+        cp, vp = com_p.tolist(), traj.get_v_world_CoM(tau).tolist()
         # capture points (CoM + velocity / omega) relative to the stance, in its axes
-        mx, my = _to_local(M, float(com_m[0] + vel_m[0] * w) - M[0],
-                           float(com_m[1] + vel_m[1] * w) - M[1])
-        px, py = _to_local(P, float(com_p[0] + vel_p[0] * w) - P[0],
-                           float(com_p[1] + vel_p[1] * w) - P[1])
+        mx, my = _to_local(M, cm[0] + vm[0] * w - M[0], cm[1] + vm[1] * w - M[1])
+        px, py = _to_local(P, cp[0] + vp[0] * w - P[0], cp[1] + vp[1] * w - P[1])
         sx, sy = -self.p.dcm_gain * (mx - px), -self.p.dcm_gain * (my - py)
         n = math.hypot(sx, sy)
         if n > self.p.dcm_clip:
@@ -586,18 +606,18 @@ class ZmpWalker:
                      ) -> np.ndarray:
         """Joint torques holding the planned contact forces (ZMP split over the corners)."""
         weight = self._mass * 9.81
+        zx, zy = zmp
         if len(feet) == 2:
             (ax, ay, _), (bx, by, _) = feet["left"], feet["right"]
             abx, aby = bx - ax, by - ay
-            s = ((zmp[0] - ax) * abx + (zmp[1] - ay) * aby) / max(abx * abx + aby * aby, 1e-9)
+            s = ((zx - ax) * abx + (zy - ay) * aby) / max(abx * abx + aby * aby, 1e-9)
             s = min(1.0, max(0.0, s))
-            shares = {"left": 1.0 - s, "right": s}
+            shares = (("left", 1.0 - s), ("right", s))
         else:
-            shares = {side: 1.0 for side in feet}
+            shares = ((next(iter(feet)), 1.0),)
         forces = [0.0] * 8
         hx, hy = self.p.foot_length / 2, self.p.foot_width / 2
-        zx, zy = zmp
-        for side, share in shares.items():
+        for side, share in shares:
             if share <= 0:
                 continue
             foot = feet[side]

@@ -135,6 +135,7 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
     pelvis = model.body(PELVIS).id
     sim_limit = plan.duration + SIM_MARGIN
 
+    step, after_step = mujoco.mj_step, monitor.after_step  # looked up once: 5 calls a tick
     start = time.perf_counter()
     timed_out = fell = False
     max_tilt, min_z = 0.0, math.inf
@@ -156,8 +157,8 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
                 for push, body in zip(pushes, push_bodies, strict=True):
                     if push.t <= data.time < push.t + push.duration:
                         data.xfrc_applied[body, :3] += push.force
-            mujoco.mj_step(model, data)
-            monitor.after_step(data)
+            step(model, data)
+            after_step(data)
         if grasp is not None:
             grasp.update(data)
             if arm.phase == "descend":

@@ -143,11 +143,13 @@ class RunMonitor:
             self._touching = now
 
     def check_divergence(self, data: mujoco.MjData) -> bool:
-        v = self._data_views(data)
+        v = self._views
+        if v is None or v.data is not data:
+            v = self._data_views(data)
         # fast path, once per tick: sums of squares are finite and small only if every
         # entry is, and no warning at all means none of the bad ones
-        state = float(v.qpos @ v.qpos) + float(v.qvel @ v.qvel)
-        if (math.isfinite(state) and float(v.qacc @ v.qacc) <= MAX_QACC * MAX_QACC
+        state = v.qpos.dot(v.qpos) + v.qvel.dot(v.qvel)
+        if (math.isfinite(state) and v.qacc.dot(v.qacc) <= MAX_QACC * MAX_QACC
                 and not any(v.any_warning)):
             return self.diverged
         if not (np.isfinite(v.qpos).all() and np.isfinite(v.qvel).all()):
