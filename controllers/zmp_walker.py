@@ -550,11 +550,12 @@ class ZmpWalker:
         for hook in self.task_hooks:
             hook(self, t)
         self.solver.solve(True)  # the kinematics are current since the last tick's update
-        if side is not None:
-            if side != self._support_side:
-                self.robot.update_support_side(side)
-                self._support_side = side
+        if side is not None and side != self._support_side:
+            # once per single support: the stance foot task already holds it on the floor
+            # tick by tick (re-flooring every tick moved the walk by 1e-7 m in 24 s)
+            self.robot.update_support_side(side)
             self.robot.ensure_on_floor()
+            self._support_side = side
         self.robot.update_kinematics()
         ctrl, qfrc = self._ctrl, self._qfrc
         ctrl[self._act] = _quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
