@@ -11,9 +11,12 @@ MuJoCo state every control tick:
 2. feed-forward torques: the planned ZMP splits m*g over the sole corners and placo's
    `get_torques` turns those contact forces into joint torques, so the position servos
    only correct errors instead of holding the robot's weight;
-3. footstep replanning: at every single support the remaining footsteps are recomputed
-   from the plan in the world frame and re-anchored on the *measured* stance foot, so
-   slips and yaw drift never accumulate and long walks and turns stay on the plan.
+3. footstep replanning: at every single support the measured stance foot is compared
+   with the planned one; beyond `replan_threshold` the remaining footsteps are
+   re-anchored on it and re-planned at once, so slips and yaw drift never accumulate and
+   long walks and turns stay on the plan. Without drift the preview window of
+   `preview_steps` footsteps slides every `replan_every` steps (a re-plan is the costly
+   part of a tick: 2-3 ms of placo's CoM QP).
 
 The walker knows nothing of the planner but `planner.plan.Plan`: footsteps come from the
 plan's timed (x, y, theta) waypoints, one footstep per step period, so the plan's speed v
@@ -204,8 +207,10 @@ class ZmpWalker:
     compares with. `feedback` switches the three paths one by one (see `FEEDBACK_PATHS`),
     for ablations; closed_loop=False means none of them.
 
-    Arms are pluggable: `set_hand_target` / `clear_hand_target` swap an arm's posture task
-    for a hand position task, and every callable in `task_hooks` is called as
+    While walking, the waist and both arms hold their posture rigidly (masked out of the
+    QP). Arms are pluggable: `set_hand_target` brings an arm into the QP with a hand
+    position task (`clear_hand_target` gives it a soft posture task to return with), and
+    every callable in `task_hooks` is called as
     `hook(walker, t)` each tick before the solve, to update or add solver tasks (the
     reaching-while-walking controller of a later issue plugs in there).
     """
