@@ -3,12 +3,14 @@
 Per case, one run of the full closed loop (controllers, IK, contact monitor, no recorder)
 logs the controls of every tick; the physics-alone run then replays exactly those controls
 with bare mj_step on a fresh copy of the same model for the same simulated time. Both
-wall times are measured in this one process, so their ratio is the controllers' overhead.
+wall times are measured in this one process, so their ratio is the controllers' overhead
+(the loop's own wall time: building the controllers before it is not counted). Target:
+loop/physics <= TARGET, i.e. controllers and monitoring cost no more than the physics.
 
 Each robot contributes a function returning SpeedRows; BENCHMARKS lists them, so a humanoid
 section is one more function appended there.
 
-    .venv/bin/python benchmarks/sim_speed.py [--repeat N]
+    .venv/bin/python benchmarks/sim_speed.py [--repeat N]   (default: best of 3)
 """
 
 from __future__ import annotations
@@ -26,6 +28,8 @@ from models.mobile_manipulator import stow_qpos
 from models.world import build_world
 from sim.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import CONTROL_RATE, execute
+
+TARGET = 2.0  # loop/physics
 
 
 @dataclass(frozen=True)
@@ -73,9 +77,8 @@ def _mm_case(case: str, scenario, plan, repeat: int) -> SpeedRow:
     best_loop, best_phys, result, sim_time = np.inf, np.inf, None, 0.0
     for _ in range(repeat):
         controls: list[np.ndarray] = []
-        start = time.perf_counter()
         result = execute(model, scenario, plan, on_control=partial(_log_controls, controls))
-        best_loop = min(best_loop, time.perf_counter() - start)
+        best_loop = min(best_loop, result.wall_time_s)  # the loop, not building controllers
         substeps = round(1.0 / (CONTROL_RATE * model.opt.timestep))
         sim_time = len(controls) * substeps * model.opt.timestep
         best_phys = min(best_phys, _replay(model, controls, substeps))
@@ -151,17 +154,19 @@ BENCHMARKS: list[Callable[[int], list[SpeedRow]]] = [mobile_manipulator_benchmar
 
 def format_table(rows: list[SpeedRow]) -> str:
     head = (f"{'robot':<20} {'case':<26} {'sim s':>7} {'physics RTF':>12} {'loop RTF':>9} "
-            f"{'loop/physics':>13} {'success':>8}")
+            f"{'loop/physics':>13} {'target':>7} {'success':>8}")
     lines = [head, "-" * len(head)]
     for r in rows:
+        met = "met" if r.overhead <= TARGET else "missed"
         lines.append(f"{r.robot:<20} {r.case:<26} {r.sim_time_s:7.1f} {r.physics_rtf:11.1f}x "
-                     f"{r.loop_rtf:8.1f}x {r.overhead:12.2f}x {str(r.success):>8}")
+                     f"{r.loop_rtf:8.1f}x {r.overhead:12.2f}x {met:>7} {str(r.success):>8}")
     return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=1, help="best of N runs per case")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="best of N runs per case (this machine is noisy)")
     args = parser.parse_args(argv)
     rows = [row for bench in BENCHMARKS for row in bench(args.repeat)]
     print(format_table(rows))

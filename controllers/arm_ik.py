@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import mink
 import mujoco
@@ -67,8 +68,7 @@ class ArmIKSettings:
     base_clearance: float = 0.05  # m above the base shell while turning
 
 
-@dataclass(frozen=True)
-class ArmCommand:
+class ArmCommand(NamedTuple):
     q_target: np.ndarray       # arm joint servo targets (yaw, shoulder, elbow, wrist)
     tau: float                 # executed tau (what the gripper follows)
     phase: str

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, BaseParams, wheel_speeds
 from planner.plan import Plan, Reference
@@ -34,9 +35,9 @@ class UnicycleGains:
     authority: float = 1.3
 
 
-@dataclass(frozen=True)
-class TrackingCommand:
-    """What one tick decided, with the errors that explain it (recorded as scalars)."""
+class TrackingCommand(NamedTuple):
+    """What one tick decided, with the errors that explain it (recorded as scalars); a
+    named tuple, made every tick."""
 
     v: float
     omega: float
