@@ -111,26 +111,39 @@ def test_hard_acceleration_is_refused():
         check_walkable(plan, params)
 
 
-def test_hand_target_hook_moves_the_hand_while_stepping():
-    """The arm hook: a soft hand task the reach controller of a later issue will drive."""
+def _standing_walker(plan: Plan) -> tuple[mujoco.MjModel, mujoco.MjData, ZmpWalker]:
+    """The G1 standing at the origin with `plan` started."""
     g = load_g1()
     model = g.spec.compile()
     data = mujoco.MjData(model)
     walker = ZmpWalker(model, data, g.robot)
     data.qpos[:] = walker.initial_qpos(0.0, 0.0, 0.0)
     mujoco.mj_forward(model, data)
-    plan = _constant_speed_plan(0.0, 3.0)
     walker.start(plan)
+    return model, data, walker
+
+
+def _walk(model: mujoco.MjModel, data: mujoco.MjData, walker: ZmpWalker, until: float,
+          each_tick=None) -> None:
+    """Ticks at 100 Hz over 2 ms physics until `until` s or the walk's end."""
+    t = 0.0
+    while t < until and not walker.finished(t):
+        walker.control(t)
+        if each_tick is not None:
+            each_tick(t)
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        t += 0.01
+
+
+def test_hand_target_hook_moves_the_hand_while_stepping():
+    """The arm hook: a soft hand task the reach controller of a later issue will drive."""
+    model, data, walker = _standing_walker(_constant_speed_plan(0.0, 3.0))
     site = model.site(HAND_SITES["left"]).id
     start = data.site_xpos[site].copy()
     target = start + np.array([0.15, 0.0, 0.10])
     walker.set_hand_target("left", target)
-    t = 0.0
-    while t < 2.0:
-        walker.control(t)
-        for _ in range(5):
-            mujoco.mj_step(model, data)
-        t += 0.01
+    _walk(model, data, walker, 2.0)
     assert not walker.fallen()
     moved = np.linalg.norm(data.site_xpos[site] - target)
     assert moved < 0.5 * np.linalg.norm(target - start)
@@ -141,23 +154,12 @@ def test_hand_target_hook_moves_the_hand_while_stepping():
 def test_idle_upper_body_is_held_rigidly_and_a_reaching_arm_is_freed():
     """While walking, waist and arms are masked at their posture (out of the QP); the
     arm a hand target addresses is unmasked, the others stay exactly where they were."""
-    g = load_g1()
-    model = g.spec.compile()
-    data = mujoco.MjData(model)
-    walker = ZmpWalker(model, data, g.robot)
-    data.qpos[:] = walker.initial_qpos(0.0, 0.0, 0.0)
-    mujoco.mj_forward(model, data)
-    walker.start(_constant_speed_plan(0.1, 3.0))
+    model, data, walker = _standing_walker(_constant_speed_plan(0.1, 3.0))
     posture = {n: q for group in walker._posture_targets.values() for n, q in group.items()}
     walker.set_hand_target("left", data.site_xpos[model.site(HAND_SITES["left"]).id]
                            + np.array([0.15, 0.0, 0.10]))
-    t = 0.0
-    while t < 1.5:
-        walker.control(t)
-        for _ in range(5):
-            mujoco.mj_step(model, data)
-        t += 0.01
-    moved = {n: abs(g.robot.get_joint(n) - q) for n, q in posture.items()}
+    _walk(model, data, walker, 1.5)
+    moved = {n: abs(walker.robot.get_joint(n) - q) for n, q in posture.items()}
     assert all(moved[n] == 0.0 for n in posture if not n.startswith("left"))
     assert max(moved[n] for n in posture if n.startswith("left")) > 0.05
 
@@ -165,26 +167,11 @@ def test_idle_upper_body_is_held_rigidly_and_a_reaching_arm_is_freed():
 def test_footsteps_re_plan_every_second_step_and_at_once_on_drift():
     """The preview window slides every `replan_every` single supports; a measured drift
     beyond the threshold re-plans at the step it is seen."""
-    g = load_g1()
-    model = g.spec.compile()
-    data = mujoco.MjData(model)
-    walker = ZmpWalker(model, data, g.robot)
-    data.qpos[:] = walker.initial_qpos(0.0, 0.0, 0.0)
-    mujoco.mj_forward(model, data)
-    plan = _constant_speed_plan(0.15, 6.0)
-    walker.start(plan)
-    supports = 0
-    last = None
-    t = 0.0
-    while not walker.finished(t):
-        walker.control(t)
-        code = walker.support_code(t)
-        supports += code != 0 and code != last
-        last = code
-        for _ in range(5):
-            mujoco.mj_step(model, data)
-        t += 0.01
-    assert not walker.fallen()
+    model, data, walker = _standing_walker(_constant_speed_plan(0.15, 6.0))
+    codes: list[int] = []
+    _walk(model, data, walker, 60.0, each_tick=lambda t: codes.append(walker.support_code(t)))
+    assert not walker.fallen() and walker.finished(len(codes) * 0.01)
+    supports = sum(1 for a, b in zip([0, *codes], codes, strict=False) if b != 0 and b != a)
     every = G1_WALK.replan_every
     assert every == 2 and supports >= 10
     assert supports // every - 2 <= walker.replans <= supports // every + walker.drift_corrections
