@@ -392,12 +392,18 @@ class ZmpWalker:
         return step
 
     def _supports(self, feet: list, next_index: int, t_start: float, start: bool,
-                  stance: Footstep | None = None):
+                  stance: Footstep | None = None, coarse: bool = True):
         """Supports for `feet` (placo footsteps) plus the preview window after them.
 
         When replanning, `stance` is the current stance foot in placo's frame: every new
         footstep is clipped to one catch-up step from the one before, so a re-anchoring
         after a slip or a push never asks for a leap.
+
+        `coarse`: the supports from the single support where the next re-plan will happen
+        on are never executed as planned here (they are re-planned when the first of them
+        starts), so their LIPM gets `far_preview_coarsening` times fewer timesteps over
+        the same duration (placo: elapsed_ratio 1 - 1/k, time_ratio k). The CoM QP is
+        cubic in its timesteps: a re-plan costs about half.
         """
         last = len(self.footsteps)
         stop = min(last, next_index + self.p.preview_steps)
@@ -415,7 +421,14 @@ class ZmpWalker:
         self._final_window = stop == last
         # the window always closes with an end double support: placo needs a support after
         # every single support, and a stop 3 s ahead barely moves today's CoM (exp(-omega t))
-        return placo.FootstepsPlanner.make_supports(footsteps, t_start, start, True, True)
+        supports = placo.FootstepsPlanner.make_supports(footsteps, t_start, start, True, True)
+        k = self.p.far_preview_coarsening
+        if coarse and k > 1 and stance is not None and not self._final_window:
+            # supports alternate single, double: [stance, ds, ss, ds, ss, ...]
+            for i in range(2 * self.p.replan_every, len(supports)):
+                supports[i].elapsed_ratio = 1.0 - 1.0 / k
+                supports[i].time_ratio = float(k)
+        return supports
 
     def _to_placo(self, fs: Footstep) -> placo.Footstep:
         step = placo.Footstep(self.p.foot_width, self.p.foot_length)
@@ -475,14 +488,20 @@ class ZmpWalker:
             return False
         traj = self.trajectory
         stance = Footstep(stance_side, float(P[0, 3]), float(P[1, 3]), _yaw(P))
-        supports = self._supports([self._to_placo(stance)], nxt, t_start=support.t_start,
-                                  start=False, stance=stance)
         dur = self.walk.support_default_duration(support) * support.time_ratio
         elapsed = tau - max(traj.t_start, support.t_start)
-        supports[0].elapsed_ratio = support.elapsed_ratio + elapsed / dur
-        supports[0].time_ratio = support.time_ratio
-        new = self.walk.replan(supports, traj, tau)
-        if not getattr(new, "replan_success", True):
+        # the rest of the current support, at full resolution (time_ratio 1) whatever
+        # the resolution it was planned at
+        remaining = 1.0 - support.elapsed_ratio - elapsed / dur
+        for coarse in (True, False):  # a failed coarse plan is retried at full resolution
+            supports = self._supports([self._to_placo(stance)], nxt, t_start=support.t_start,
+                                      start=False, stance=stance, coarse=coarse)
+            supports[0].elapsed_ratio = 1.0 - remaining * support.time_ratio
+            supports[0].time_ratio = 1.0
+            new = self.walk.replan(supports, traj, tau)
+            if getattr(new, "replan_success", True):
+                break
+        else:
             return False
         self.trajectory = new
         self.replans += 1

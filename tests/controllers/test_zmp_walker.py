@@ -175,3 +175,23 @@ def test_footsteps_re_plan_every_second_step_and_at_once_on_drift():
     every = G1_WALK.replan_every
     assert every == 2 and supports >= 10
     assert supports // every - 2 <= walker.replans <= supports // every + walker.drift_corrections
+
+
+def test_coarse_far_preview_is_never_walked():
+    """Supports beyond the next re-plan are planned with fewer LIPM timesteps; the cadence
+    must re-plan each of them at full resolution before it is walked."""
+    model, data, walker = _standing_walker(_constant_speed_plan(0.15, 6.0))
+    ratios: list[float] = []
+    coarse_planned: list[bool] = []
+
+    def look(t: float) -> None:
+        traj = walker.trajectory
+        tau = min(max(t - walker.t_walk, 0.0), traj.t_end - 1e-6)
+        ratios.append(traj.get_support(tau).time_ratio)
+        supports = traj.get_supports()
+        coarse_planned.append(any(s.time_ratio > 1.0 for s in supports))
+
+    _walk(model, data, walker, 60.0, each_tick=look)
+    assert not walker.fallen() and walker.replans >= 4
+    assert any(coarse_planned)           # the far preview was coarse ...
+    assert set(ratios) == {1.0}          # ... and never walked
