@@ -36,7 +36,7 @@ class G1WalkParams:
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
     replan_every: int = 2                   # steps between re-plans (drift re-plans at once)
-    far_preview_coarsening: int = 2         # LIPM timesteps / k beyond the next re-plan
+    far_preview_coarsening: int = 3         # LIPM timesteps / k beyond the next re-plan
     step_catchup: float = 1.3               # a footstep may stretch to 1.3 nominal steps
     # --- control ---
     control_dt: float = 0.01                # s, 100 Hz kinematics solver and feedback
