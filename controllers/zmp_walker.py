@@ -248,7 +248,10 @@ class ZmpWalker:
         self.D = np.eye(4)          # MuJoCo world -> placo world
         self.replans = 0
         self.drift_corrections = 0
-        self._q_index = np.array([robot.get_joint_offset(n) for n in self.joint_names])
+        q_index = [robot.get_joint_offset(n) for n in self.joint_names]
+        contiguous = q_index == list(range(q_index[0], q_index[0] + len(q_index)))
+        self._q_index = (slice(q_index[0], q_index[0] + len(q_index)) if contiguous
+                         else np.array(q_index))  # placo's state.q entries of the joints
         self._ctrl, self._qfrc = data.ctrl, data.qfrc_applied  # views: data never moves
         self._zero_acc = np.zeros(len(self.joint_names))
         self._last_tick: tuple | None = None
@@ -370,6 +373,7 @@ class ZmpWalker:
         self._replanned_support = None
         self._quiet_until = -math.inf   # trajectory time before which no replan can be due
         self._support_side: str | None = None  # what placo's robot was last told
+        self._support_cache: tuple | None = None
         self._steps_since_replan = 0
         feet = [self._current_foot(self.footsteps[0].side),
                 self._current_foot(self.footsteps[1].side)]
@@ -557,14 +561,7 @@ class ZmpWalker:
         self._maybe_replan(tau)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, tau)
-        side = (None if traj.support_is_both(tau) else
-                "left" if traj.support_side(tau) == _PLACO_SIDE["left"] else "right")
-        if side is None:
-            feet = {"left": _planar(traj.get_T_world_left(tau)),
-                    "right": _planar(traj.get_T_world_right(tau))}
-        else:
-            feet = {side: _planar(traj.get_T_world_left(tau) if side == "left"
-                                  else traj.get_T_world_right(tau))}
+        side, feet = self._support(traj, tau)
         com_ref = np.array(self.tasks.com_task.target_world)  # just set from the trajectory
         com_m, vel_m = self.measured_com()
         shift = (0.0, 0.0)
@@ -593,6 +590,26 @@ class ZmpWalker:
             qfrc[:] = 0.0
         self._last_tick = (tau, 0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
                            shift, com_m, vel_m)
+
+    def _support(self, traj, tau: float
+                 ) -> tuple[str | None, dict[str, tuple[float, float, float]]]:
+        """The support side (None: both feet) and the planned (x, y, yaw) of the feet
+        carrying the robot. Both hold for a whole trajectory part (a support foot does
+        not move in the plan), so they are read once per part."""
+        cache = self._support_cache
+        if cache is not None and cache[0] is traj and cache[1] <= tau < cache[2]:
+            return cache[3], cache[4]
+        if traj.support_is_both(tau):
+            side = None
+            feet = {"left": _planar(traj.get_T_world_left(tau)),
+                    "right": _planar(traj.get_T_world_right(tau))}
+        else:
+            side = "left" if traj.support_side(tau) == _PLACO_SIDE["left"] else "right"
+            feet = {side: _planar(traj.get_T_world_left(tau) if side == "left"
+                                  else traj.get_T_world_right(tau))}
+        self._support_cache = (traj, traj.get_part_t_start(tau), traj.get_part_t_end(tau),
+                               side, feet)
+        return side, feet
 
     @staticmethod
     def _side(side) -> str:
