@@ -231,8 +231,6 @@ class ZmpWalker:
         self.omega = params.omega
         self.joint_names = list(robot.joint_names())
         self._qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in self.joint_names])
-        self._dadr = np.array([model.jnt_dofadr[model.joint(n).id] for n in self.joint_names])
-        self._act = np.array([model.actuator(n).id for n in self.joint_names])
         self._sole_site = {s: model.site(SOLE_SITES[s]).id for s in SIDES}
         self._sole_pos = {s: data.site_xpos[i] for s, i in self._sole_site.items()}  # views
         self._sole_rot = {s: data.site_xmat[i] for s, i in self._sole_site.items()}
@@ -248,10 +246,10 @@ class ZmpWalker:
         self.D = np.eye(4)          # MuJoCo world -> placo world
         self.replans = 0
         self.drift_corrections = 0
-        q_index = [robot.get_joint_offset(n) for n in self.joint_names]
-        contiguous = q_index == list(range(q_index[0], q_index[0] + len(q_index)))
-        self._q_index = (slice(q_index[0], q_index[0] + len(q_index)) if contiguous
-                         else np.array(q_index))  # placo's state.q entries of the joints
+        # placo's state.q entries of the joints, and the MuJoCo actuators and dofs they drive
+        self._q_index = _index([robot.get_joint_offset(n) for n in self.joint_names])
+        self._act_index = _index([model.actuator(n).id for n in self.joint_names])
+        self._dof_index = _index([model.jnt_dofadr[model.joint(n).id] for n in self.joint_names])
         self._ctrl, self._qfrc = data.ctrl, data.qfrc_applied  # views: data never moves
         self._zero_acc = np.zeros(len(self.joint_names))
         self._last_tick: tuple | None = None
@@ -562,12 +560,13 @@ class ZmpWalker:
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, tau)
         side, feet = self._support(traj, tau)
-        com_ref = np.array(self.tasks.com_task.target_world)  # just set from the trajectory
+        com_task = self.tasks.com_task
+        com_ref = np.array(com_task.target_world)  # just set from the trajectory
         com_m, vel_m = self.measured_com()
         shift = (0.0, 0.0)
         if "dcm" in self.feedback:
             shift = self._dcm_feedback(traj, tau, feet, side, com_ref, com_m, vel_m)
-            self.tasks.com_task.target_world = com_ref + (shift[0], shift[1], 0.0)
+            com_task.target_world = com_ref + (shift[0], shift[1], 0.0)
         for hook in self.task_hooks:
             hook(self, t)
         self.solver.solve(True)  # the kinematics are current since the last tick's update
@@ -579,13 +578,13 @@ class ZmpWalker:
             self._support_side = side
         self.robot.update_kinematics()
         ctrl, qfrc = self._ctrl, self._qfrc
-        ctrl[self._act] = _quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
+        ctrl[self._act_index] = _quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
         # the LIPM's ZMP, c - c''/omega^2 (what get_p_world_ZMP returns, at a third of its cost)
         ax, ay, _ = traj.get_a_world_CoM(tau).tolist()
         w2 = self.omega * self.omega
         zmp = (float(com_ref[0]) - ax / w2, float(com_ref[1]) - ay / w2)
         if "torques" in self.feedback:
-            qfrc[self._dadr] = _quantize(self._feedforward(zmp, feet), TORQUE_QUANTUM)
+            qfrc[self._dof_index] = _quantize(self._feedforward(zmp, feet), TORQUE_QUANTUM)
         else:
             qfrc[:] = 0.0
         self._last_tick = (tau, 0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
@@ -727,6 +726,14 @@ class ZmpWalker:
             "com_tracking_error": float(np.linalg.norm(com_m[:2] - ref_w)),
             "dcm_shift": float(math.hypot(*shift)),
         }
+
+
+def _index(indices) -> slice | np.ndarray:
+    """A slice where the indices are consecutive (numpy copies less), else the array."""
+    idx = [int(i) for i in indices]
+    if idx == list(range(idx[0], idx[0] + len(idx))):
+        return slice(idx[0], idx[0] + len(idx))
+    return np.array(idx)
 
 
 def _quantize(x: np.ndarray, quantum: float) -> np.ndarray:
