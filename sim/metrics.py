@@ -110,13 +110,13 @@ class RunMonitor:
         """The robot-obstacle geom pairs in contact after the last step."""
         return frozenset(self._touching)
 
-    def _data_views(self, data: mujoco.MjData) -> _Views:
-        """Views into `data` (its arrays never move), made once per data."""
-        if self._views is None or self._views.data is not data:
-            gate = None if self._gate is None else memoryview(data.sensordata[self._gate])
-            warnings = data.warning.number
-            self._views = _Views(data, gate, data.qpos, data.qvel, data.qacc, warnings,
-                                 memoryview(warnings))
+    def _bind_views(self, data: mujoco.MjData) -> _Views:
+        """Views into `data` (its arrays never move); the per-step callers rebuild them
+        only when handed another data."""
+        gate = None if self._gate is None else memoryview(data.sensordata[self._gate])
+        warnings = data.warning.number
+        self._views = _Views(data, gate, data.qpos, data.qvel, data.qacc, warnings,
+                             memoryview(warnings))
         return self._views
 
     def after_step(self, data: mujoco.MjData) -> None:
@@ -126,7 +126,7 @@ class RunMonitor:
         if not self._touching:
             views = self._views
             if views is None or views.data is not data:
-                views = self._data_views(data)
+                views = self._bind_views(data)
             if views.gate is not None and not any(views.gate):
                 return
         now: set[tuple[int, int]] = set()
@@ -145,7 +145,7 @@ class RunMonitor:
     def check_divergence(self, data: mujoco.MjData) -> bool:
         v = self._views
         if v is None or v.data is not data:
-            v = self._data_views(data)
+            v = self._bind_views(data)
         # fast path, once per tick: sums of squares are finite and small only if every
         # entry is, and no warning at all means none of the bad ones
         state = v.qpos.dot(v.qpos) + v.qvel.dot(v.qvel)
