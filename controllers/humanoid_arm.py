@@ -5,8 +5,8 @@ kinematics QP per tick (feet, CoM, trunk). A hand task added to that same QP let
 task see the arm: when the arm reaches out sideways the solver shifts the pelvis against
 it and the planned ZMP stays valid. mink with the legs frozen would solve the arm alone on
 top of a walk that does not know an arm is out, and its joint targets would fight the
-walker's CoM every tick. So this controller is a `task_hooks` entry of
-controllers/zmp_walker.py: each tick it computes a hand target and calls
+walker's CoM every tick. So this controller is a `task_hooks` entry of the walker
+(controllers/walking/walker.py): each tick it computes a hand target and calls
 `walker.set_hand_target`.
 
 Each tick it reads the MEASURED object position from MuJoCo (never the planned one) and the
@@ -129,7 +129,7 @@ class HumanoidArm:
         """The task hook: one tick at simulated time t."""
         data = self.data
         ref = self.plan.at(self.t0 + t)
-        self._advance(t, ref.tau, walker.p.control_dt)
+        self._advance(t, ref.tau, walker.params.control_dt)
         hand = data.site_xpos[self._site[self.side]].copy()
         target = self._target(t, hand)
         if target is None:

@@ -104,6 +104,7 @@ def test_the_arm_on_the_objects_side_reaches(world, y, side):
 def test_walker_posture_is_the_one_defined_for_the_planner(world):
     _, model = world
     _, walker = _standing(model)
-    held = {**walker._posture_targets["left"], **walker._posture_targets["right"]}
+    targets = walker.upper_body.posture_targets
+    held = {**targets["left"], **targets["right"]}
     for name, q in ARM_POSTURE.items():
         assert held[name] == pytest.approx(q)

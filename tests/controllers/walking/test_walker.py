@@ -1,0 +1,102 @@
+"""The ZMP walker on placo and MuJoCo: the arm hook, the held upper body, the re-plan cadence.
+
+These stand the G1 up and walk it; the walker's pure pieces are tested beside this file.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from walking_plans import constant_speed_plan
+
+from controllers.zmp_walker import ZmpWalker
+from models.g1 import HAND_SITES, load_g1
+from models.g1_params import G1_WALK
+from planner.plan import Plan
+
+
+def _standing_walker(plan: Plan) -> tuple[mujoco.MjModel, mujoco.MjData, ZmpWalker]:
+    """The G1 standing at the origin with `plan` started."""
+    g = load_g1()
+    model = g.spec.compile()
+    data = mujoco.MjData(model)
+    walker = ZmpWalker(model, data, g.robot)
+    data.qpos[:] = walker.initial_qpos(0.0, 0.0, 0.0)
+    mujoco.mj_forward(model, data)
+    walker.start(plan)
+    return model, data, walker
+
+
+def _walk(model: mujoco.MjModel, data: mujoco.MjData, walker: ZmpWalker, until: float,
+          each_tick=None) -> None:
+    """Ticks at 100 Hz over 2 ms physics until `until` s or the walk's end."""
+    t = 0.0
+    while t < until and not walker.finished(t):
+        walker.control(t)
+        if each_tick is not None:
+            each_tick(t)
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        t += 0.01
+
+
+def test_hand_target_hook_moves_the_hand_while_stepping():
+    """The arm hook: a soft hand task, as controllers/humanoid_arm.py drives it."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.0, 3.0))
+    site = model.site(HAND_SITES["left"]).id
+    start = data.site_xpos[site].copy()
+    target = start + np.array([0.15, 0.0, 0.10])
+    walker.set_hand_target("left", target)
+    _walk(model, data, walker, 2.0)
+    assert not walker.fallen()
+    moved = np.linalg.norm(data.site_xpos[site] - target)
+    assert moved < 0.5 * np.linalg.norm(target - start)
+    walker.clear_hand_target("left")
+    assert ("left" not in walker.upper_body.hand_tasks
+            and "left" in walker.upper_body.posture_tasks)
+
+
+def test_idle_upper_body_is_held_rigidly_and_a_reaching_arm_is_freed():
+    """While walking, waist and arms are masked at their posture (out of the QP); the
+    arm a hand target addresses is unmasked, the others stay exactly where they were."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.1, 3.0))
+    posture = {n: q for group in walker.upper_body.posture_targets.values()
+               for n, q in group.items()}
+    walker.set_hand_target("left", data.site_xpos[model.site(HAND_SITES["left"]).id]
+                           + np.array([0.15, 0.0, 0.10]))
+    _walk(model, data, walker, 1.5)
+    moved = {n: abs(walker.robot.get_joint(n) - q) for n, q in posture.items()}
+    assert all(moved[n] == 0.0 for n in posture if not n.startswith("left"))
+    assert max(moved[n] for n in posture if n.startswith("left")) > 0.05
+
+
+def test_footsteps_re_plan_every_second_step_and_at_once_on_drift():
+    """The preview window slides every `replan_every` single supports; a measured drift
+    beyond the threshold re-plans at the step it is seen."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.15, 6.0))
+    codes: list[int] = []
+    _walk(model, data, walker, 60.0, each_tick=lambda t: codes.append(walker.support_code(t)))
+    assert not walker.fallen() and walker.finished(len(codes) * 0.01)
+    supports = sum(1 for a, b in zip([0, *codes], codes, strict=False) if b != 0 and b != a)
+    every = G1_WALK.replan_every
+    assert every == 2 and supports >= 10
+    assert supports // every - 2 <= walker.replans <= supports // every + walker.drift_corrections
+
+
+def test_coarse_far_preview_is_never_walked():
+    """Supports beyond the next re-plan are planned with fewer LIPM timesteps; the cadence
+    must re-plan each of them at full resolution before it is walked."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.15, 6.0))
+    ratios: list[float] = []
+    coarse_planned: list[bool] = []
+
+    def look(t: float) -> None:
+        traj = walker.trajectory
+        ratios.append(traj.get_support(walker.walk_time(t)).time_ratio)
+        supports = traj.get_supports()
+        coarse_planned.append(any(s.time_ratio > 1.0 for s in supports))
+
+    _walk(model, data, walker, 60.0, each_tick=look)
+    assert not walker.fallen() and walker.replans >= 4
+    assert any(coarse_planned)           # the far preview was coarse ...
+    assert set(ratios) == {1.0}          # ... and never walked
