@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 
-@dataclass(frozen=True)
-class Tick:
+class Tick(NamedTuple):
     """One control tick's plan (placo's world) and measurements (MuJoCo's world)."""
 
     support: int                    # 0 double support, 1 left stance, 2 right stance

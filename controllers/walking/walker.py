@@ -357,7 +357,7 @@ class ZmpWalker:
 
     def support_code(self, t: float) -> int:
         """0: double support, 1: left foot stance, 2: right foot stance."""
-        walk_time = float(np.clip(t - self.t_walk, 0.0, self.trajectory.t_end - 1e-6))
+        walk_time = self.walk_time(t)
         if self.trajectory.support_is_both(walk_time):
             return 0
         return 1 if side_name(self.trajectory.support_side(walk_time)) == "left" else 2

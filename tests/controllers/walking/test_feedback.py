@@ -118,10 +118,12 @@ def test_a_zmp_outside_the_soles_loads_the_nearest_edge():
 
 
 def test_the_pure_pieces_import_without_placo_or_mujoco():
-    """Footsteps, walkability, feedback and the re-plan schedule need neither engine."""
+    """Footsteps, walkability, feedback, the re-plan schedule, planar poses and the
+    telemetry need neither engine."""
     code = ("import sys\n"
             "import controllers.walking.feedback, controllers.walking.footsteps\n"
             "import controllers.walking.replan, controllers.walking.walkable\n"
+            "import controllers.walking.planar, controllers.walking.telemetry\n"
             "print(sorted(m for m in ('placo', 'mujoco', 'pinocchio') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)
