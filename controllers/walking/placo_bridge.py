@@ -107,14 +107,37 @@ def index_of(indices) -> slice | np.ndarray:
     return np.array(idx)
 
 
-def mujoco_qpos(model: mujoco.MjModel, robot: placo.HumanoidRobot, joint_names: list[str],
-                qpos_adr: np.ndarray) -> np.ndarray:
-    """MuJoCo's qpos for placo's current state (quaternions: placo xyzw, MuJoCo wxyz)."""
-    q = model.qpos0.copy()
-    pq = robot.state.q
-    q[:3] = pq[:3]
-    qx, qy, qz, qw = pq[3:7]
-    q[3:7] = [qw, qx, qy, qz]
-    for i, n in enumerate(joint_names):
-        q[qpos_adr[i]] = robot.get_joint(n)
-    return q
+class JointMap:
+    """placo's actuated joints onto MuJoCo's qpos, actuators and dofs: what the walker
+    writes into the simulation, rounded (see the module's docstring)."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, robot: placo.HumanoidRobot,
+                 joint_names: list[str]):
+        self.model, self.robot, self.joint_names = model, robot, joint_names
+        self._qpos_adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in joint_names])
+        self._q_index = index_of([robot.get_joint_offset(n) for n in joint_names])
+        self._act_index = index_of([model.actuator(n).id for n in joint_names])
+        self._dof_index = index_of([model.jnt_dofadr[model.joint(n).id] for n in joint_names])
+        self._ctrl, self._qfrc = data.ctrl, data.qfrc_applied  # views: data never moves
+
+    def qpos(self) -> np.ndarray:
+        """MuJoCo's qpos for placo's current state (quaternions: placo xyzw, MuJoCo wxyz)."""
+        q = self.model.qpos0.copy()
+        pq = self.robot.state.q
+        q[:3] = pq[:3]
+        qx, qy, qz, qw = pq[3:7]
+        q[3:7] = [qw, qx, qy, qz]
+        for i, n in enumerate(self.joint_names):
+            q[self._qpos_adr[i]] = self.robot.get_joint(n)
+        return quantize(q, QPOS_QUANTUM)
+
+    def write_targets(self) -> None:
+        """The position actuators' targets: placo's joint positions."""
+        self._ctrl[self._act_index] = quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
+
+    def write_torques(self, torques: np.ndarray | None) -> None:
+        """Feed-forward joint torques, applied as generalized forces (None: none at all)."""
+        if torques is None:
+            self._qfrc[:] = 0.0
+        else:
+            self._qfrc[self._dof_index] = quantize(torques, TORQUE_QUANTUM)

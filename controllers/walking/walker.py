@@ -39,16 +39,11 @@ from controllers.walking.body import SIDES, MeasuredBody
 from controllers.walking.feedback import corner_forces, dcm_shift, lipm_zmp
 from controllers.walking.footsteps import Footstep, first_swing_side, plan_footsteps, preview_window
 from controllers.walking.placo_bridge import (
-    CTRL_QUANTUM,
     PLACO_SIDE,
-    QPOS_QUANTUM,
-    TORQUE_QUANTUM,
+    JointMap,
     foot_as_placed,
     humanoid_parameters,
-    index_of,
     make_supports,
-    mujoco_qpos,
-    quantize,
     side_name,
     to_placo,
 )
@@ -116,6 +111,8 @@ class ZmpWalker:
         # placo's side: its parameters, kinematics solver and walk tasks (from initial_qpos)
         self._placo_params = humanoid_parameters(params)
         self.joint_names = list(robot.joint_names())
+        self.joints = JointMap(model, data, robot, self.joint_names)
+        self._zero_acc = np.zeros(len(self.joint_names))   # inverse dynamics at rest
         self.solver: placo.KinematicsSolver | None = None
         self.tasks: placo.WalkTasks | None = None
         self.upper_body: UpperBody | None = None
@@ -135,13 +132,6 @@ class ZmpWalker:
         self._support_part: _SupportPart | None = None
         self._support_side: str | None = None   # what placo's robot was last told
         self._last_tick: Tick | None = None
-        # placo's state.q entries of the joints, and the MuJoCo qpos, actuators and dofs
-        self._qpos_adr = np.array([model.jnt_qposadr[model.joint(n).id] for n in self.joint_names])
-        self._q_index = index_of([robot.get_joint_offset(n) for n in self.joint_names])
-        self._act_index = index_of([model.actuator(n).id for n in self.joint_names])
-        self._dof_index = index_of([model.jnt_dofadr[model.joint(n).id] for n in self.joint_names])
-        self._ctrl, self._qfrc = data.ctrl, data.qfrc_applied  # views: data never moves
-        self._zero_acc = np.zeros(len(self.joint_names))
 
     # ------------------------------------------------------------------ setup
     def initial_qpos(self, x: float, y: float, theta: float) -> np.ndarray:
@@ -149,8 +139,7 @@ class ZmpWalker:
         standing = stand(self.robot, self.params, self.joint_names, x, y, theta)
         self.solver, self.tasks = standing.solver, standing.tasks
         self.upper_body, self.body_to_foot = standing.upper_body, standing.body_to_foot
-        return quantize(mujoco_qpos(self.model, self.robot, self.joint_names, self._qpos_adr),
-                        QPOS_QUANTUM)
+        return self.joints.qpos()
 
     # ------------------------------------------------------------------ planning
     def start(self, plan: Plan, t_start: float = 0.0) -> None:
@@ -295,13 +284,10 @@ class ZmpWalker:
             self.robot.ensure_on_floor()
             self._support_side = side
         self.robot.update_kinematics()
-        self._ctrl[self._act_index] = quantize(self.robot.state.q[self._q_index], CTRL_QUANTUM)
+        self.joints.write_targets()
         zmp = lipm_zmp(com_ref, traj.get_a_world_CoM(walk_time).tolist(), self.omega)
-        if "torques" in self.feedback:
-            self._qfrc[self._dof_index] = quantize(self._feedforward(zmp, part.feet),
-                                                   TORQUE_QUANTUM)
-        else:
-            self._qfrc[:] = 0.0
+        self.joints.write_torques(self._feedforward(zmp, part.feet)
+                                  if "torques" in self.feedback else None)
         self._last_tick = Tick(0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
                                 shift, com_m, vel_m)
 
