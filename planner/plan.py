@@ -147,12 +147,10 @@ class Plan:
             cost_history=[tuple(r) for r in data.get("cost_history", [])],
         )
 
-    def save(self, path: Path) -> None:
-        """Write atomically, so an interrupted run never leaves half a plan."""
-        path = Path(path)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=1))
-        tmp.replace(path)
+    def to_json(self) -> str:
+        """The plan file's text. Writing it is the caller's (the CLI's outputs decide how a
+        path is written: in place for a device, atomically for a file)."""
+        return json.dumps(self.to_dict(), indent=1)
 
     @classmethod
     def load(cls, path: Path) -> Plan:

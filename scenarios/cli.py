@@ -1,7 +1,9 @@
 """The `locoman` command line: plan, run, batch, inspect.
 
 Exit codes: 0 success, 1 task not achieved (no plan, or the execution failed),
-2 bad input (the message names the file, the key and what is wrong).
+2 bad input (the message names the file, the key or flag and what is wrong; nothing is
+written), 3 internal error (a bug: `locoman: internal error: ...` and the traceback),
+130 interrupted. Every output goes through `scenarios.outputs`, checked before any work.
 """
 
 from __future__ import annotations
@@ -9,15 +11,18 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
 from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
 from scenarios.execute import PlanRefused
-from scenarios.schema import MODES, ScenarioError, load_scenario
+from scenarios.outputs import Output, OutputError, check_output, write_text
+from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+INSPECT_TIMEOUT_S = 120.0  # a recording the reader cannot finish in this is reported as bad
 
 
 class BadInput(Exception):
@@ -29,7 +34,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
-    except (ScenarioError, BadInput, DisconnectedPrimitiveGraph, PlanningError) as err:
+    except (ScenarioError, BadInput, OutputError, DisconnectedPrimitiveGraph,
+            PlanningError) as err:
         print(f"locoman: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except PlanRefused as err:
@@ -38,7 +44,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("locoman: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except Exception as err:  # noqa: BLE001 - a bug: say so, show it, and exit 3 (not 1)
+        print(f"locoman: internal error: {type(err).__name__}: {err}\n"
+              "This is a bug in locoman, not a mistake in the input; please report it "
+              "with the traceback below.", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -48,18 +60,19 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan only (no simulator)")
     plan.add_argument("scenario", help="a .toml file or the name of a bundled scenario")
-    plan.add_argument("--seed", type=int, default=None)
+    plan.add_argument("--seed", type=_seed, default=None)
     plan.add_argument("--mode", choices=MODES, default=None)
     plan.add_argument("--out", type=Path, default=None, help="write the plan as JSON")
     plan.set_defaults(handler=_cmd_plan)
 
     run = sub.add_parser("run", help="plan, execute headless in MuJoCo, record, judge")
     run.add_argument("scenario")
-    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--seed", type=_seed, default=None)
     run.add_argument("--mode", choices=MODES, default=None)
-    run.add_argument("--rrd", type=Path, default=None,
-                     help="recording path (default logs/<scenario>-<seed>.rrd)")
-    run.add_argument("--no-rrd", action="store_true", help="do not record")
+    recording = run.add_mutually_exclusive_group()
+    recording.add_argument("--rrd", type=Path, default=None,
+                           help="recording path (default logs/<scenario>-<seed>.rrd)")
+    recording.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
     run.set_defaults(handler=_cmd_run)
 
@@ -83,10 +96,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from scenarios.problem import plan_scenario
 
     scenario = load_scenario(args.scenario)
-    _check_writable(args.out)
+    out = _output(args.out, "--out")
     plan, result = plan_scenario(scenario, seed=args.seed, mode=args.mode)
-    if args.out is not None:
-        plan.save(args.out)
+    if out is not None:
+        write_text(out, plan.to_json())
     s = plan.summary()
     status = f"cost {plan.cost:.2f} s" if plan.found else "no plan found"
     print(f"{scenario.name} [{plan.mode}, seed {result_seed(scenario, args.seed)}]: {status}; "
@@ -101,12 +114,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     seed = result_seed(scenario, args.seed)
-    _check_writable(args.out)
-    rrd = None if args.no_rrd else (args.rrd or default_rrd_path(scenario.name, seed))
-    _check_writable(rrd)
+    out = _output(args.out, "--out")
+    rrd = None if args.no_rrd else _output(args.rrd or default_rrd_path(scenario.name, seed),
+                                          "--rrd")
     result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd)
-    if args.out is not None:
-        _write_json(args.out, result)
+    if out is not None:
+        write_text(out, json.dumps(result, indent=1))
     ex = result["execution"]
     verdict = "SUCCESS" if ex["success"] else f"FAILED ({ex['failure']})"
     plan = result["plan"]
@@ -127,19 +140,24 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if args.workers <= 0:
         raise BadInput("--workers must be positive")
     scenarios = [load_scenario(name) for name in args.scenarios]
-    _check_writable(args.out)
+    out = _output(args.out, "--out")
     table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode)
     print(format_table(table))
-    if args.out is not None:
-        _write_json(args.out, table)
+    if out is not None:
+        write_text(out, json.dumps(table, indent=1))
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table["rows"]) else EXIT_FAILED
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:
     from sim.rrd_inspect import RecordingError, format_inspection, inspect_recording
 
+    path = args.file
+    if path.exists() and not path.is_dir() and not path.is_file():
+        raise BadInput(f"{path}: not a regular file (a device or fifo); inspect reads a "
+                       "saved recording")
     try:
-        info = inspect_recording(args.file)
+        # in a child process: the Rust reader can abort the process on a corrupt file
+        info = inspect_recording(path, isolate=True, timeout=INSPECT_TIMEOUT_S)
     except RecordingError as err:
         raise BadInput(str(err)) from None
     print(json.dumps(info, indent=1) if args.json else format_inspection(info))
@@ -150,23 +168,17 @@ def result_seed(scenario, seed: int | None) -> int:
     return scenario.planner.seed if seed is None else seed
 
 
-def _check_writable(path: Path | None) -> None:
-    """Refuse an output path before any work is done, so nothing is lost to a typo."""
-    if path is None:
-        return
-    parent = Path(path).parent
-    if parent.exists() and not parent.is_dir():
-        raise BadInput(f"{path}: the parent {parent} is not a folder")
-    if not parent.exists():
-        try:
-            parent.mkdir(parents=True)
-        except OSError as err:
-            raise BadInput(f"{path}: cannot create folder {parent}: {err.strerror}") from None
-    if Path(path).is_dir():
-        raise BadInput(f"{path}: is a folder, not a file")
+def _seed(text: str) -> int:
+    """argparse type of --seed: an integer the planner's generator accepts."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED}, got {value}")
+    return value
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = Path(str(path) + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    tmp.replace(path)
+def _output(path: Path | None, flag: str) -> Output | None:
+    """An output path checked before any work (see scenarios.outputs); None: not asked."""
+    return None if path is None else check_output(path, flag)

@@ -13,8 +13,9 @@ import numpy as np
 
 from planner.plan import Plan
 from planner.psearch import SearchResult
+from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
-from scenarios.schema import Scenario
+from scenarios.schema import NAME_PATTERN, Scenario
 from sim.result import ExecutionResult
 
 LOGS = Path("logs")
@@ -27,15 +28,33 @@ class PlanRefused(ValueError):
 
 
 def default_rrd_path(name: str, seed: int) -> Path:
-    return LOGS / f"{name}-{seed}.rrd"
+    """logs/<name>-<seed>.rrd; always inside logs/ (names are validated by the schema)."""
+    path = LOGS / f"{name}-{seed}.rrd"
+    if path.parent != LOGS or not NAME_PATTERN.fullmatch(name) or seed < 0:
+        raise ValueError(f"scenario name {name!r} / seed {seed} would leave {LOGS}/")
+    return path
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | None = None) -> dict:
-    """Plan and execute; returns the result file's dict (see shared design)."""
+                 rrd: Path | Output | None = None) -> dict:
+    """Plan and execute; returns the result file's dict (see shared design).
+
+    `rrd` (a path, or an `Output` the caller checked before its own work) is written by
+    the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
+    """
     seed = scenario.planner.seed if seed is None else seed
+    if rrd is not None and not isinstance(rrd, Output):
+        rrd = check_output(rrd, "rrd")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
-    recorder = _open_recorder(rrd, scenario, seed)
+    if rrd is None:
+        return _execute(scenario, seed, plan, search, None, None)
+    with streamed(rrd, discard_on=(PlanRefused,)) as sink:
+        return _execute(scenario, seed, plan, search, rrd.path, sink)
+
+
+def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
+             rrd: Path | None, sink: Path | None) -> dict:
+    recorder = _open_recorder(sink, scenario, seed)
     execution: ExecutionResult | None = None
     result: dict | None = None
     failure_note = None
@@ -90,7 +109,6 @@ def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
         return None
     from sim.recorder import RunRecorder
 
-    Path(rrd).parent.mkdir(parents=True, exist_ok=True)
     base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
     return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
 

@@ -7,6 +7,7 @@ what is wrong (ScenarioError), never as a traceback deep inside the planner.
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -105,6 +106,9 @@ _TABLES = {
 }
 _REQUIRED = object()
 SUPPORT_TOLERANCE = 0.01  # metres between an object's bottom and its table's top
+# A scenario's name becomes part of file names in logs/ (recordings): a plain name only.
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}")
+MAX_SEED = 2**63 - 1  # numpy's seed sequence takes any int >= 0; keep it to one word
 
 
 def resolve_path(name_or_path: str) -> Path:
@@ -124,9 +128,13 @@ def resolve_path(name_or_path: str) -> Path:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     path = resolve_path(str(name_or_path))
     try:
-        data = tomllib.loads(path.read_text())
+        # utf-8-sig: a byte-order mark some editors put first is not a syntax error
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(path, "", f"not valid TOML: {err}") from None
+    except RecursionError:
+        raise ScenarioError(path, "", "not a scenario: arrays or tables nested too deeply "
+                            "to read") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(path, "", f"cannot be read: {err}") from None
     return parse_scenario(data, path)
@@ -136,9 +144,14 @@ def parse_scenario(data: dict, file: str | Path = "<scenario>") -> Scenario:
     r = _Reader(file)
     r.no_unknown(data, _TOP_KEYS, "")
     name = r.string(data, "name")
+    if not NAME_PATTERN.fullmatch(name):
+        raise ScenarioError(file, "name", "must be a plain name of at most 100 letters, digits, "
+                            f"'_', '-' or '.', not starting with '.' (it names files in logs/), "
+                            f"got {_show(name)}")
     robot = r.string(data, "robot")
     if robot not in ROBOTS:
-        raise ScenarioError(file, "robot", f"must be one of {', '.join(ROBOTS)}, got '{robot}'")
+        raise ScenarioError(file, "robot",
+                            f"must be one of {', '.join(ROBOTS)}, got {_show(robot)}")
     description = r.string(data, "description", required=False) or ""
 
     ws = r.table(data, "workspace")
@@ -197,10 +210,14 @@ def parse_scenario(data: dict, file: str | Path = "<scenario>") -> Scenario:
             seed=r.integer(pl, "planner.seed", default=0),
             time_limit=r.number(pl, "planner.time_limit", default=10.0),
             max_iterations=r.integer(pl, "planner.max_iterations", default=5000),
-            mode=r.string(pl, "planner.mode", required=False) or "parallel",
+            mode=r.string(pl, "planner.mode", required=False, default="parallel"),
         )
         if settings.mode not in MODES:
-            raise ScenarioError(file, "planner.mode", f"must be one of {', '.join(MODES)}")
+            raise ScenarioError(file, "planner.mode", f"must be one of {', '.join(MODES)}, "
+                                f"got {_show(settings.mode)}")
+        if not 0 <= settings.seed <= MAX_SEED:
+            raise ScenarioError(file, "planner.seed", f"must be an integer in 0..{MAX_SEED}, "
+                                f"got {settings.seed}")
         if settings.time_limit <= 0:
             raise ScenarioError(file, "planner.time_limit", "must be > 0")
         if settings.max_iterations <= 0:
@@ -224,7 +241,7 @@ def _check_geometry(s: Scenario, file: str | Path) -> None:
     if s.object is not None:
         if s.object.size[2] / 2 > s.object.position[2] + SUPPORT_TOLERANCE:
             raise ScenarioError(file, "object.position", "the object sinks below the floor")
-        if _support_of(s.object, s.obstacles) is None:
+        if not _on_floor(s.object) and _support_of(s.object, s.obstacles) is None:
             raise ScenarioError(
                 file, "object.position",
                 "an object above the floor must stand on an obstacle (a table): its bottom "
@@ -232,16 +249,30 @@ def _check_geometry(s: Scenario, file: str | Path) -> None:
                 "under its centre")
 
 
+def _on_floor(obj: ObjectSpec) -> bool:
+    return abs(obj.position[2] - obj.size[2] / 2) <= SUPPORT_TOLERANCE
+
+
 def _support_of(obj: ObjectSpec, obstacles: tuple[Box, ...]) -> Box | None:
+    """The box the object stands on; None on the floor, or for no box (bad input)."""
     bottom = obj.position[2] - obj.size[2] / 2
-    if abs(bottom) <= SUPPORT_TOLERANCE:
-        return None  # on the floor: supported, no table
+    if _on_floor(obj):
+        return None
     for box in obstacles:
         inside = (box.min[0] <= obj.position[0] <= box.max[0]
                   and box.min[1] <= obj.position[1] <= box.max[1])
         if inside and abs(box.height - bottom) <= SUPPORT_TOLERANCE:
             return box
     return None
+
+
+def _show(value: object, limit: int = 60) -> str:
+    """A value for an error message: short, and safe for values nested thousands deep."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        text = f"<{type(value).__name__} nested too deeply>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 class _Reader:
@@ -277,7 +308,7 @@ class _Reader:
             return default  # type: ignore[return-value]
         value = table[leaf]
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(key, f"must be a number, got {type(value).__name__} {value!r}")
+            raise self.fail(key, f"must be a number, got {type(value).__name__} {_show(value)}")
         if not math.isfinite(value):
             raise self.fail(key, f"must be finite, got {value}")
         return float(value)
@@ -288,18 +319,19 @@ class _Reader:
             return default
         value = table[leaf]
         if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, f"must be an integer, got {value!r}")
+            raise self.fail(key, f"must be an integer, got {_show(value)}")
         return int(value)
 
-    def string(self, table: dict, key: str, required: bool = True) -> str | None:
+    def string(self, table: dict, key: str, required: bool = True,
+               default: str | None = None) -> str | None:
         leaf = key.rsplit(".", 1)[-1]
         if leaf not in table:
             if required:
                 raise self.fail(key, "missing required key")
-            return None
+            return default
         value = table[leaf]
         if not isinstance(value, str):
-            raise self.fail(key, f"must be a string, got {value!r}")
+            raise self.fail(key, f"must be a string, got {_show(value)}")
         if key in ("name", "robot") and not value.strip():
             raise self.fail(key, "must not be empty")
         return value
@@ -310,10 +342,10 @@ class _Reader:
             raise self.fail(key, "missing required key")
         value = table[leaf]
         if not isinstance(value, list) or len(value) != n:
-            raise self.fail(key, f"must be an array of {n} numbers, got {value!r}")
+            raise self.fail(key, f"must be an array of {n} numbers, got {_show(value)}")
         for v in value:
             if isinstance(v, bool) or not isinstance(v, int | float):
-                raise self.fail(key, f"must hold numbers only, got {v!r}")
+                raise self.fail(key, f"must hold numbers only, got {_show(v)}")
             if not math.isfinite(v):
                 raise self.fail(key, f"must be finite, got {v}")
         return tuple(float(v) for v in value)

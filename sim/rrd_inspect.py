@@ -44,7 +44,8 @@ class RecordingError(Exception):
     """The file is not a readable Rerun recording; the message names the file and why."""
 
 
-def inspect_recording(path: str | Path, *, isolate: bool = False) -> dict[str, Any]:
+def inspect_recording(path: str | Path, *, isolate: bool = False,
+                      timeout: float | None = None) -> dict[str, Any]:
     """Summarise a recording: stores, entities with component types and row counts, and
     the time range of every timeline.
 
@@ -62,12 +63,13 @@ def inspect_recording(path: str | Path, *, isolate: bool = False) -> dict[str, A
 
     ``rows`` of an entity counts its temporal rows (static rows are not on any timeline);
     a component's ``rows`` counts its non-null rows. Durations are in seconds, timestamps
-    are ISO 8601 strings. Raises `RecordingError` for anything that is not a recording.
+    are ISO 8601 strings. Raises `RecordingError` for anything that is not a recording,
+    and (`isolate` only) for a reader that has not finished after `timeout` seconds.
     """
     path = Path(path)
     _check_file(path)
     if isolate:
-        return _inspect_in_child(path)
+        return _inspect_in_child(path, timeout)
     return _inspect(path)
 
 
@@ -271,19 +273,23 @@ def _explain(reader_message: str) -> str:
 # --- isolation ---------------------------------------------------------------------------
 
 
-def _inspect_in_child(path: Path) -> dict[str, Any]:
+def _inspect_in_child(path: Path, timeout: float | None = None) -> dict[str, Any]:
     """Run `_inspect` in a child process, so a reader that aborts cannot take us down."""
     repo_root = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (repo_root, env.get("PYTHONPATH")) if p)
     env.setdefault("RUST_BACKTRACE", "0")
-    proc = subprocess.run(
-        [sys.executable, "-m", "sim.rrd_inspect", "--json", str(path)],
-        capture_output=True,
-        text=True,
-        env=env,
-        check=False,
-    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-m", "sim.rrd_inspect", "--json", str(path)],
+            capture_output=True,
+            text=True,
+            env=env,
+            check=False,
+            timeout=timeout,
+        )
+    except subprocess.TimeoutExpired:
+        raise RecordingError(f"{path}: the Rerun reader did not finish in {timeout:g} s") from None
     if proc.returncode == 0:
         return json.loads(proc.stdout)
     if proc.returncode == 2:  # a RecordingError in the child: its message, verbatim

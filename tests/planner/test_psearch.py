@@ -74,7 +74,7 @@ def test_same_seed_same_plan(scenario, solved):
 def test_plan_json_round_trip(solved, tmp_path):
     plan, _ = solved
     path = tmp_path / "plan.json"
-    plan.save(path)
+    path.write_text(plan.to_json())
     back = Plan.load(path)
     assert back.primitive == plan.primitive and back.cost == plan.cost
     assert np.allclose(back.x, plan.x) and np.allclose(back.tau, plan.tau)
