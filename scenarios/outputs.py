@@ -61,7 +61,7 @@ def check_output(path: str | Path, flag: str) -> Output:
     path = Path(path)
     where = f"{flag} {path}"
     if str(path) == "" or path.name in ("", ".", ".."):
-        raise OutputError(f"{where}: names a folder, not a file")
+        raise OutputError(f"{where}: is a folder, not a file")
     with contextlib.suppress(OSError):
         # `/dev/stdout` is a link into /proc whose end is a pipe or a terminal: open the
         # path as given, in place, before the kernel-filesystem rule sees /proc
@@ -75,7 +75,7 @@ def check_output(path: str | Path, flag: str) -> Output:
         raise OutputError(f"{where}: lies in {fs}, a kernel filesystem; write it elsewhere")
     try:
         st = os.stat(target)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         _check_new_file_parent(target, where)
         return Output(path, target, in_place=False, flag=flag)
     except OSError as err:
