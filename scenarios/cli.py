@@ -18,7 +18,7 @@ from pathlib import Path
 from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
 from scenarios.execute import PlanRefused
-from scenarios.outputs import Output, OutputError, check_output, write_text
+from scenarios.outputs import Output, OutputError, check_distinct, check_output, write_text
 from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -97,6 +97,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     out = _output(args.out, "--out")
+    check_distinct([out], [Path(scenario.path)])
     plan, result = plan_scenario(scenario, seed=args.seed, mode=args.mode)
     if out is not None:
         write_text(out, plan.to_json())
@@ -117,6 +118,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = _output(args.out, "--out")
     rrd = None if args.no_rrd else _output(args.rrd or default_rrd_path(scenario.name, seed),
                                           "--rrd")
+    check_distinct([out, rrd], [Path(scenario.path)])
     result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd)
     if out is not None:
         write_text(out, json.dumps(result, indent=1))
@@ -141,6 +143,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         raise BadInput("--workers must be positive")
     scenarios = [load_scenario(name) for name in args.scenarios]
     out = _output(args.out, "--out")
+    check_distinct([out], [Path(s.path) for s in scenarios])
     table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode)
     print(format_table(table))
     if out is not None:

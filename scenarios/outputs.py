@@ -26,7 +26,7 @@ import contextlib
 import os
 import secrets
 import stat
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -113,6 +113,43 @@ def write_text(output: Output, text: str) -> None:
     except OSError as err:
         raise OutputError(f"{output.flag} {output.path}: writing failed: "
                           f"{err.strerror or err}") from None
+
+
+def append_line(output: Output, line: str) -> None:
+    """Append one line to a log that a re-run reads back (JSON lines of finished runs).
+
+    A regular file is appended to in place (created with its folders if missing), never
+    truncated or replaced: a killed process can leave at most an unterminated last line,
+    which a reader skips. A device or fifo is written in place.
+    """
+    flags = os.O_WRONLY | os.O_APPEND
+    try:
+        if not output.in_place:
+            _make_folders(output.target.parent)
+            flags |= os.O_CREAT
+        fd = os.open(output.target, flags, 0o666)
+        with os.fdopen(fd, "ab") as f:
+            f.write((line.rstrip("\n") + "\n").encode("utf-8"))
+    except OSError as err:
+        raise OutputError(f"{output.flag} {output.path}: writing failed: "
+                          f"{err.strerror or err}") from None
+
+
+def check_distinct(outputs: Sequence[Output | None], inputs: Sequence[Path] = ()) -> None:
+    """Refuse two outputs that are one file, or an output that is one of the inputs."""
+    seen: dict[Path, Output] = {}
+    for out in outputs:
+        if out is None or out.in_place:
+            continue
+        if out.target in seen:
+            other = seen[out.target]
+            raise OutputError(f"{other.flag} {other.path} and {out.flag} {out.path} name the "
+                              "same file")
+        seen[out.target] = out
+        for path in inputs:
+            if Path(os.path.realpath(path)) == out.target:
+                raise OutputError(f"{out.flag} {out.path}: is the input {path}; it would be "
+                                  "overwritten")
 
 
 @contextlib.contextmanager

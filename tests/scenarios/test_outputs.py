@@ -13,7 +13,14 @@ import pytest
 
 from scenarios import outputs
 from scenarios.cli import main
-from scenarios.outputs import OutputError, check_output, streamed, write_text
+from scenarios.outputs import (
+    OutputError,
+    append_line,
+    check_distinct,
+    check_output,
+    streamed,
+    write_text,
+)
 from scenarios.schema import SCENARIO_DIR
 
 
@@ -280,3 +287,38 @@ def test_missing_parent_is_not_created_on_exit_2(tmp_path, monkeypatch, capsys):
                  "--rrd", "rec/x.rrd"]) == 2
     assert main(["plan", str(bad), "--out", "out/deep/plan.json"]) == 2
     assert files_in(tmp_path) == {"bad.toml"}
+
+
+def test_append_line_appends_in_place_and_creates_folders_when_writing(tmp_path):
+    log = tmp_path / "runs" / "done.jsonl"
+    output = check_output(log, "--jsonl")
+    assert files_in(tmp_path) == set()
+    append_line(output, '{"seed": 0}')
+    inode = log.stat().st_ino
+    append_line(output, '{"seed": 1}\n')
+    assert log.read_text() == '{"seed": 0}\n{"seed": 1}\n' and log.stat().st_ino == inode
+
+
+def test_append_line_into_a_fifo(tmp_path):
+    fifo = tmp_path / "lines"
+    os.mkfifo(fifo)
+    reader = FifoReader(fifo)
+    append_line(check_output(fifo, "--jsonl"), "one")
+    assert reader.join() == b"one\n"
+
+
+def test_two_outputs_naming_one_file_and_an_output_over_the_input_are_refused(tmp_path,
+                                                                              capsys):
+    link = tmp_path / "link.json"
+    link.symlink_to(tmp_path / "same.json")
+    with pytest.raises(OutputError, match="name the same file"):
+        check_distinct([check_output(tmp_path / "same.json", "--out"),
+                        check_output(link, "--rrd")])
+    scenario = quick_walk(tmp_path)
+    before = scenario.read_text()
+    assert main(["plan", str(scenario), "--out", str(scenario)]) == 2
+    assert "it would be overwritten" in capsys.readouterr().err
+    assert main(["run", str(scenario), "--out", str(link), "--rrd",
+                 str(tmp_path / "same.json")]) == 2
+    assert "name the same file" in capsys.readouterr().err
+    assert scenario.read_text() == before and not (tmp_path / "same.json").exists()
