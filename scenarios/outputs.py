@@ -106,7 +106,7 @@ def write_text(output: Output, text: str) -> None:
             with os.fdopen(fd, "wb") as f:
                 f.write(data)
             return
-        with _replacing(output) as tmp, open(tmp, "wb") as f:
+        with _replacing(output) as tmp, open(tmp, "xb") as f:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
@@ -173,17 +173,18 @@ def streamed(output: Output,
 @contextlib.contextmanager
 def _replacing(output: Output, keep_on_error: bool = False,
                discard_on: tuple[type[BaseException], ...] = ()) -> Iterator[Path]:
+    """A fresh temporary path next to the target (the writer creates it) that replaces
+    the target when the block ends."""
     target = output.target
     created = _make_folders(target.parent)
     tmp = target.parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
     try:
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))  # umask applies
-        with contextlib.suppress(OSError):
-            os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))  # replacing: keep its mode
         yield tmp
     except BaseException as err:
-        if keep_on_error and not isinstance(err, discard_on) and os.path.exists(tmp):
-            os.replace(tmp, target)
+        # an empty file means the writer never started: the previous file stays
+        keep = keep_on_error and not isinstance(err, discard_on) and _size(tmp) > 0
+        if keep:
+            _commit(tmp, target)
         else:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
@@ -191,7 +192,21 @@ def _replacing(output: Output, keep_on_error: bool = False,
                 with contextlib.suppress(OSError):
                     folder.rmdir()
         raise
+    if os.path.lexists(tmp):
+        _commit(tmp, target)
+
+
+def _commit(tmp: Path, target: Path) -> None:
+    with contextlib.suppress(OSError):
+        os.chmod(tmp, stat.S_IMODE(os.stat(target).st_mode))  # replacing: keep its mode
     os.replace(tmp, target)
+
+
+def _size(path: Path) -> int:
+    try:
+        return os.stat(path).st_size
+    except OSError:
+        return 0
 
 
 def _make_folders(folder: Path) -> list[Path]:

@@ -205,6 +205,16 @@ def test_streamed_keeps_a_closed_recording_of_an_interrupted_run(tmp_path):
     assert target.read_bytes() == b"partial but closed"
 
 
+def test_an_interrupt_before_the_writer_started_keeps_the_previous_file(tmp_path):
+    target = tmp_path / "run.rrd"
+    target.write_bytes(b"the last good recording")
+    with pytest.raises(KeyboardInterrupt), streamed(check_output(target, "--rrd")) as sink:
+        sink.write_bytes(b"")  # the sink opened the file, then Ctrl-C before any byte
+        raise KeyboardInterrupt
+    assert target.read_bytes() == b"the last good recording"
+    assert files_in(tmp_path) == {"run.rrd"}
+
+
 def test_streamed_discards_on_bad_input_and_removes_the_folders_it_made(tmp_path):
     target = tmp_path / "new" / "deeper" / "run.rrd"
     with pytest.raises(ValueError), streamed(check_output(target, "--rrd"),
