@@ -211,6 +211,18 @@ def test_interrupt_exits_130_with_a_closed_recording_and_no_result(tmp_path, mon
     assert files_in(tmp_path) == {"s.toml", "run.rrd"}
 
 
+def test_a_plan_refused_before_simulation_leaves_no_recording(tmp_path, monkeypatch, capsys):
+    def refused(recorder, plan, search):  # the recording has started: the world is in it
+        raise scenarios.execute.PlanRefused("the walker cannot follow this turn")
+
+    monkeypatch.setattr(scenarios.execute, "_record_plan", refused)
+    monkeypatch.chdir(tmp_path)
+    scenario = scenario_file(tmp_path, quick(WALK))
+    assert main(["run", str(scenario), "--out", "out/r.json"]) == 2
+    assert "refused before simulation" in capsys.readouterr().err
+    assert files_in(tmp_path) == {"s.toml"}  # no logs/, no recording, no result
+
+
 # --- inspect -------------------------------------------------------------------------------
 
 def test_inspect_reads_in_a_child_with_a_time_limit(tmp_path, monkeypatch, capsys):

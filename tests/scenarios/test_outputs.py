@@ -129,6 +129,21 @@ def test_symlink_to_dev_null_keeps_the_device(tmp_path):
     assert link.is_symlink()
 
 
+def test_a_full_device_is_written_in_place_and_its_error_named(tmp_path):
+    link = tmp_path / "full.json"
+    link.symlink_to("/dev/full")
+    with pytest.raises(OutputError, match="--out .*full.json: writing failed: No space left"):
+        write_text(check_output(link, "--out"), "{}")
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode) and link.is_symlink()
+
+
+def test_a_symlink_loop_is_refused(tmp_path):
+    (tmp_path / "a").symlink_to(tmp_path / "b")
+    (tmp_path / "b").symlink_to(tmp_path / "a")
+    with pytest.raises(OutputError, match="cannot be written"):
+        check_output(tmp_path / "a", "--out")
+
+
 def test_block_device_and_socket_are_refused(tmp_path):
     sock_path = tmp_path / "sock"
     sock = socket.socket(socket.AF_UNIX)
