@@ -177,7 +177,9 @@ def _replacing(output: Output, keep_on_error: bool = False,
     the target when the block ends."""
     target = output.target
     created = _make_folders(target.parent)
-    tmp = target.parent / f".{target.name}.{secrets.token_hex(4)}.tmp"
+    # hidden, and ending in the target's suffix: writers that pick a format by the name
+    # (matplotlib's savefig, a video writer) still pick the right one
+    tmp = target.parent / f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}"
     try:
         yield tmp
     except BaseException as err:

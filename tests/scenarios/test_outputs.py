@@ -206,6 +206,7 @@ def test_streamed_file_replaces_the_target_at_the_end(tmp_path):
     target = tmp_path / "logs" / "run.rrd"
     with streamed(check_output(target, "--rrd")) as sink:
         assert sink.parent == target.parent and sink != target
+        assert sink.name.startswith(".run.") and sink.suffix == ".rrd"  # format by suffix
         sink.write_bytes(b"recorded")
         assert not target.exists()
     assert target.read_bytes() == b"recorded"
