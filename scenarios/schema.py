@@ -247,10 +247,24 @@ def _check_geometry(s: Scenario, file: str | Path) -> None:
                 "an object above the floor must stand on an obstacle (a table): its bottom "
                 f"z={s.object.position[2] - s.object.size[2] / 2:.3f} m matches no box top "
                 "under its centre")
+        for i, box in enumerate(s.obstacles):
+            if _inside(s.object, box):
+                raise ScenarioError(file, "object.position",
+                                    f"the object is inside obstacles[{i}] (its box overlaps "
+                                    "the obstacle below the obstacle's top)")
 
 
 def _on_floor(obj: ObjectSpec) -> bool:
     return abs(obj.position[2] - obj.size[2] / 2) <= SUPPORT_TOLERANCE
+
+
+def _inside(obj: ObjectSpec, box: Box) -> bool:
+    """The object's box and the obstacle's share volume (touching on a face is fine)."""
+    (x, y, z), (sx, sy, sz) = obj.position, obj.size
+    tol = SUPPORT_TOLERANCE
+    return (x + sx / 2 > box.min[0] + tol and x - sx / 2 < box.max[0] - tol
+            and y + sy / 2 > box.min[1] + tol and y - sy / 2 < box.max[1] - tol
+            and z - sz / 2 < box.height - tol)
 
 
 def _support_of(obj: ObjectSpec, obstacles: tuple[Box, ...]) -> Box | None:

@@ -140,8 +140,10 @@ def test_default_rrd_path_refuses_what_would_leave_logs():
 
 # --- floor objects -------------------------------------------------------------------------
 
+TABLE_TOP = "[[obstacles]]            # the table the object stands on\nmin = [1.5, 0.30]\n" \
+    "max = [1.8, 0.60]\nheight = 0.30\n"
 FLOOR = TABLE.replace('name = "mm_table_grasp"', 'name = "mm_floor_grasp"').replace(
-    "position = [1.65, 0.33, 0.33]", "position = [1.65, 0.45, 0.03]")
+    "position = [1.65, 0.33, 0.33]", "position = [1.65, 0.45, 0.03]").replace(TABLE_TOP, "")
 
 
 def test_a_floor_object_loads_and_is_an_obstacle_for_the_base(tmp_path):
@@ -160,6 +162,13 @@ def test_a_floor_object_is_refused_for_the_humanoid_saying_why(tmp_path, capsys)
     assert main(["plan", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "object.position" in err and "0.6-0.9 m" in err and "humanoid" in err
+
+
+def test_an_object_under_a_table_is_refused(tmp_path):
+    assert TABLE_TOP in TABLE and TABLE_TOP not in FLOOR
+    under = FLOOR.replace("[planner]", TABLE_TOP + "\n[planner]")
+    with pytest.raises(ScenarioError, match=r"inside obstacles\[1\]"):
+        load_scenario(scenario_file(tmp_path, under))
 
 
 def test_an_object_in_the_air_is_still_refused(tmp_path):
