@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import traceback
 from collections.abc import Sequence
@@ -22,6 +23,8 @@ from scenarios.outputs import Output, OutputError, check_distinct, check_output,
 from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+MAX_BATCH_SEEDS = 100_000  # every run is simulated: more is a typo, not a batch
+WORKERS_PER_CPU = 4        # local worker processes beyond this only thrash
 INSPECT_TIMEOUT_S = 120.0  # a recording the reader cannot finish in this is reported as bad
 
 
@@ -137,10 +140,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def _cmd_batch(args: argparse.Namespace) -> int:
     from scenarios.batch import format_table, run_batch
 
-    if args.seeds <= 0:
-        raise BadInput("--seeds must be a positive number of seeds")
-    if args.workers <= 0:
-        raise BadInput("--workers must be positive")
+    if not 0 < args.seeds <= MAX_BATCH_SEEDS:
+        raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
+                       f"got {args.seeds}")
+    cpus = os.cpu_count() or 1
+    if not 0 < args.workers <= WORKERS_PER_CPU * cpus:
+        raise BadInput(f"--workers must be in 1..{WORKERS_PER_CPU * cpus} (local processes: "
+                       f"{WORKERS_PER_CPU} per CPU of this machine's {cpus}), got {args.workers}")
     scenarios = [load_scenario(name) for name in args.scenarios]
     out = _output(args.out, "--out")
     check_distinct([out], [Path(s.path) for s in scenarios])

@@ -275,3 +275,16 @@ def test_inspect_of_a_fifo_does_not_hang(tmp_path, capsys):
     os.mkfifo(fifo)
     assert main(["inspect", str(fifo)]) == 2
     assert "not a regular file" in capsys.readouterr().err
+
+
+# --- batch sizes ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("flags,named", [(["--seeds", "0"], "--seeds"),
+                                         (["--seeds", str(10**11)], "--seeds"),
+                                         (["--seeds", "1", "--workers", "0"], "--workers"),
+                                         (["--seeds", "1", "--workers", "100000"], "--workers")])
+def test_batch_sizes_that_are_typos_exit_2_before_any_run(flags, named, tmp_path, capsys):
+    out = tmp_path / "table.json"
+    assert main(["batch", "humanoid_walk", *flags, "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert named in err and "Traceback" not in err and not out.exists()
