@@ -18,6 +18,10 @@ The rules, for a path as the user gave it:
 - refused (`OutputError`): a folder, a block device (writing in place would overwrite a
   disk), a socket, any path inside a kernel filesystem (`/proc`, `/sys`, ...), a parent
   that is not a folder, a folder or file this process may not write.
+
+`write_text` writes a whole file, `streamed` hands a path to a writer that opens it itself
+(Rerun's file sink), `append_line` appends to a log in place; `check_distinct` refuses two
+outputs that are one file, or an output over an input.
 """
 
 from __future__ import annotations
@@ -48,7 +52,8 @@ class Output:
     """A checked output: where the user asked, where the bytes go, and how."""
 
     path: Path       # as given (what messages and result files report)
-    target: Path     # the file written: `path` with every symlink followed
+    target: Path     # the file written: `path` with every symlink followed (a device or
+                     # fifo: `path` as given, which the open follows: /dev/stdout)
     in_place: bool   # an existing device or fifo: opened and written, never replaced
     flag: str        # the option that named it, for messages ("--out")
 
