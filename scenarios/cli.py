@@ -69,7 +69,16 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--workers", type=int, default=1)
     batch.add_argument("--mode", choices=(*MODES, "both"), default=None,
                        help="default: each scenario's own mode")
-    batch.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
+    batch.add_argument("--out", type=Path, default=None, help="write the table (JSON); "
+                       "finished runs go to OUT's .runs.jsonl beside it, and a re-run resumes")
+    batch.add_argument("--backend", choices=("local", "ray"), default="local",
+                       help="local worker processes (default) or Ray tasks")
+    batch.add_argument("--address", default=None,
+                       help="Ray cluster to connect to (default: RAY_ADDRESS, else a local one)")
+    batch.add_argument("--ompl-log", type=Path, default=None,
+                       help="also write the runs in OMPL's benchmark log format")
+    batch.add_argument("--plot", type=Path, default=None,
+                       help="also plot success rates and completion times (PNG)")
     batch.set_defaults(handler=_cmd_batch)
 
     inspect = sub.add_parser("inspect", help="what a recording holds")
@@ -120,18 +129,38 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from scenarios.batch import format_table, run_batch
+    from scenarios.backends import BackendUnavailable, make_backend
+    from scenarios.batch import format_table, run_batch, run_log_path
 
     if args.seeds <= 0:
         raise BadInput("--seeds must be a positive number of seeds")
     if args.workers <= 0:
         raise BadInput("--workers must be positive")
+    if args.address is not None and args.backend != "ray":
+        raise BadInput("--address is for --backend ray")
     scenarios = [load_scenario(name) for name in args.scenarios]
-    _check_writable(args.out)
-    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode)
+    try:
+        backend = make_backend(args.backend, args.workers, args.address)
+    except BackendUnavailable as err:
+        raise BadInput(str(err)) from None
+    runs = run_log_path(args.out, scenarios, args.mode)
+    for path in (args.out, runs, args.ompl_log, args.plot):
+        _check_writable(path)
+    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers,
+                      mode=args.mode, backend=backend, run_log=runs)
     print(format_table(table))
+    print(f"runs: {runs}" + (f" ({table['resumed']} resumed)" if table["resumed"] else ""),
+          file=sys.stderr)
     if args.out is not None:
         _write_json(args.out, table)
+    if args.ompl_log is not None:
+        from scenarios.batch_ompl import write_batch_ompl_log
+
+        write_batch_ompl_log(args.ompl_log, table, scenarios)
+    if args.plot is not None:
+        from scenarios.batch_plot import write_batch_plot
+
+        write_batch_plot(args.plot, table)
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table["rows"]) else EXIT_FAILED
 
 

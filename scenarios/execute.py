@@ -81,7 +81,8 @@ def execute_plan(scenario: Scenario, plan: Plan, recorder=None) -> ExecutionResu
 def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResult,
             rrd: Path | None) -> dict:
     return {"scenario": scenario.name, "robot": scenario.robot, "seed": seed, "mode": plan.mode,
-            "plan": plan.summary(), "execution": execution.to_dict(),
+            "plan": {**plan.summary(), "cost_history": [list(r) for r in plan.cost_history]},
+            "execution": execution.to_dict(),
             "rrd": str(rrd) if rrd is not None else None}
 
 
