@@ -43,15 +43,17 @@ class Job:
 
 def batch_jobs(scenarios: Sequence[Scenario], seeds: Iterable[int],
                mode: str | None = None) -> list[Job]:
-    """Every (scenario, mode, seed) in table order; `mode="both"` runs each mode."""
+    """Every (scenario, mode, seed) once, in table order; `mode="both"` runs each mode."""
     seeds = list(seeds)
-    jobs = []
+    jobs: dict[tuple[str, int, str], Job] = {}
     for scenario in scenarios:
         digest = scenario_digest(scenario)
         modes = MODES if mode == "both" else (mode or scenario.planner.mode,)
         for m in modes:
-            jobs.extend(Job(scenario, m, seed, digest) for seed in seeds)
-    return jobs
+            for seed in seeds:
+                job = Job(scenario, m, seed, digest)
+                jobs.setdefault(job.key, job)
+    return list(jobs.values())
 
 
 def run_log_path(out: Path | None, scenarios: Sequence[Scenario],

@@ -21,11 +21,14 @@ RunKey = tuple[str, int, str]  # (scenario sha256, seed, mode)
 
 
 def scenario_digest(scenario: Scenario) -> str:
-    """sha256 of the scenario file's bytes: an edited file is a different experiment."""
+    """sha256 of the scenario file's bytes and of the scenario as parsed: an edited file,
+    or a scenario changed in Python after loading, is a different experiment."""
+    h = hashlib.sha256()
     if scenario.path and Path(scenario.path).is_file():
-        return hashlib.sha256(Path(scenario.path).read_bytes()).hexdigest()
-    text = json.dumps(asdict(scenario), sort_keys=True, default=str)
-    return hashlib.sha256(text.encode()).hexdigest()
+        h.update(Path(scenario.path).read_bytes())
+    parsed = {k: v for k, v in asdict(scenario).items() if k != "path"}
+    h.update(json.dumps(parsed, sort_keys=True, default=str).encode())
+    return h.hexdigest()
 
 
 def run_key(row: dict) -> RunKey:
