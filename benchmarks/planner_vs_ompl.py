@@ -231,6 +231,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--budgets", type=float, nargs="+", default=[1.0, 5.0],
                     help="time budgets in seconds (default 1 5)")
     ap.add_argument("--quick", action="store_true", help="smoke test: 2 seeds, 0.5 s")
+    ap.add_argument("--ompl-log", default=None, metavar="FILE",
+                    help="also write the runs in OMPL's benchmark log format")
     args = ap.parse_args(argv)
     seeds = list(range(1, (2 if args.quick else args.seeds) + 1))  # OMPL refuses seed 0
     budgets = [0.5] if args.quick else sorted(args.budgets)
@@ -246,6 +248,10 @@ def main(argv: list[str] | None = None) -> None:
                       f"{r['vertices']} vertices, {r['iterations']} iterations, "
                       f"cost {r['cost']:.4f}", flush=True)
     print(summarise(runs, budgets))
+    if args.ompl_log:
+        from scenarios.comparison_ompl import write_comparison_log
+
+        write_comparison_log(args.ompl_log, runs, __doc__, seeds)
 
 
 if __name__ == "__main__":

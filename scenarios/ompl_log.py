@@ -126,7 +126,7 @@ def _planner(planner: PlannerRuns, enums: Mapping[str, Sequence[str]]) -> list[s
         out.append(f"{len(pnames)} progress properties for each run")
         out += [f"{_clean(n)} {_sql_type([s.get(n) for s in samples], None)}" for n in pnames]
         out.append(f"{len(progress)} runs")
-        out += ["".join(",".join(_field(s.get(n), None) for n in pnames) + ",;"
+        out += ["".join(",".join(_field(s.get(n), None).replace(",", " ") for n in pnames) + ",;"
                         for s in _distinct_times(run)) for run in progress]
     out.append(".")
     return out
@@ -180,7 +180,7 @@ def _field(value: object, enum: Sequence[str] | None) -> str:
     if isinstance(value, numbers.Real):
         v = float(value)
         return repr(v) if math.isfinite(v) else ""
-    return _clean(str(value)).replace(",", " ")
+    return _clean(str(value))
 
 
 def _clean(text: str) -> str:
