@@ -177,5 +177,15 @@ def format_table(table: dict) -> str:
     return "\n".join(lines)
 
 
+def format_run_errors(table: dict, limit: int = 5) -> str:
+    """The runs that failed as runs (raised, or their worker died), with their reasons."""
+    bad = [r for r in table["runs"] if r["execution"]["failure"] in RUN_FAILURES]
+    lines = [f"{r['scenario']} [{r['mode']}, seed {r['seed']}]: {r['execution']['failure']}: "
+             f"{r['error']}" for r in bad[:limit]]
+    if len(bad) > limit:
+        lines.append(f"... and {len(bad) - limit} more (their rows in the run log say why)")
+    return "\n".join(lines)
+
+
 def _fmt(v: float | None) -> str:
     return f"{v:>7.2f}" if v is not None else "      -"

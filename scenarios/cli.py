@@ -130,7 +130,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     from scenarios.backends import BackendUnavailable, make_backend
-    from scenarios.batch import format_table, run_batch, run_log_path
+    from scenarios.batch import format_run_errors, format_table, run_batch, run_log_path
 
     if args.seeds <= 0:
         raise BadInput("--seeds must be a positive number of seeds")
@@ -149,6 +149,8 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers,
                       mode=args.mode, backend=backend, run_log=runs)
     print(format_table(table))
+    if errors := format_run_errors(table):
+        print(errors, file=sys.stderr)
     print(f"runs: {runs}" + (f" ({table['resumed']} resumed)" if table["resumed"] else ""),
           file=sys.stderr)
     if args.out is not None:

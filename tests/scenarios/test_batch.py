@@ -11,7 +11,13 @@ import sys
 import time
 from pathlib import Path
 
-from scenarios.batch import batch_jobs, format_table, run_batch, run_log_path
+from scenarios.batch import (
+    batch_jobs,
+    format_run_errors,
+    format_table,
+    run_batch,
+    run_log_path,
+)
 from scenarios.cli import main
 from scenarios.runlog import RunLog
 from scenarios.schema import load_scenario
@@ -123,6 +129,8 @@ def test_a_run_that_raises_is_a_failure_row(tmp_path):
         assert rows["broken"]["failures"] == {"error": 1}
         assert rows["broken"]["success_rate"] == 0.0 == rows["broken"]["plan_found_rate"]
         assert len((tmp_path / f"runs{workers}.jsonl").read_text().splitlines()) == 2
+        (message,) = format_run_errors(table).splitlines()
+        assert message.startswith("broken [parallel, seed 0]: error: ScenarioError")
 
 
 def test_killed_batch_resumes_without_redoing_finished_runs(tmp_path):
