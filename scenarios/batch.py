@@ -21,7 +21,7 @@ import numpy as np
 from tqdm import tqdm
 
 from scenarios.backends import Backend, LocalBackend, WorkerDied
-from scenarios.runlog import RunLog, run_key, scenario_digest
+from scenarios.runlog import RunLog, finite_json, scenario_digest
 from scenarios.schema import MODES, Scenario
 from scenarios.stats import wilson_interval
 
@@ -34,7 +34,7 @@ class Job:
     scenario: Scenario
     mode: str
     seed: int
-    digest: str  # sha256 of the scenario file
+    digest: str  # scenario_digest: the file's bytes and the parsed scenario
 
     @property
     def key(self) -> tuple[str, int, str]:
@@ -84,10 +84,10 @@ def run_batch(scenarios: Sequence[Scenario], seeds: Iterable[int], workers: int 
     outcomes = backend.map_unordered(run_job, todo)
     try:
         for i, outcome in outcomes:
-            row = _row(todo[i], outcome)
+            row = finite_json(_row(todo[i], outcome))
             if log is not None:
                 log.append(row)
-            done[run_key(row)] = row
+            done[todo[i].key] = row
             bar.update()
     finally:
         getattr(outcomes, "close", lambda: None)()
