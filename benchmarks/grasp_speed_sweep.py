@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.grasp_pass import PassCase, PassOutcome, run_pass
+from sim.grasp_pass import JITTER, PassCase, PassOutcome, run_pass
 
 SPEEDS = (0.05, 0.10, 0.15, 0.20, 0.25, 0.30)
 REQUIRED_RATE = 0.95
@@ -47,8 +47,9 @@ def _row(speed: float, outcomes: list[PassOutcome]) -> dict:
     }
 
 
-def sweep(speeds: tuple[float, ...], runs: int, jobs: int = 1) -> list[dict]:
-    cases = [PassCase.draw(s, seed) for s in speeds for seed in range(runs)]
+def sweep(speeds: tuple[float, ...], runs: int, jobs: int = 1, jitter: float = JITTER
+          ) -> list[dict]:
+    cases = [PassCase.draw(s, seed, jitter) for s in speeds for seed in range(runs)]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
             outcomes = list(pool.map(run_pass, cases))
@@ -107,11 +108,15 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=_positive, default=20, help="episodes per speed")
     ap.add_argument("--speeds", type=_speeds, default=SPEEDS, help="comma-separated m/s")
+    ap.add_argument("--jitter", type=float, default=JITTER,
+                    help="m, object off the planned position in x and y (uniform +-)")
     ap.add_argument("--jobs", type=_positive, default=1, help="worker processes")
     ap.add_argument("--out", default=str(LOGS / "grasp_speed_sweep"),
                     help="output path without extension (.csv and .json are written)")
     args = ap.parse_args(argv)
-    rows = sweep(args.speeds, args.runs, args.jobs)
+    if not 0.0 <= args.jitter <= 0.1:
+        ap.error(f"--jitter must lie in [0, 0.1] m, not {args.jitter}")
+    rows = sweep(args.speeds, args.runs, args.jobs, args.jitter)
     print_table(rows)
     best = chosen_speed(rows)
     print(f"highest speed with >= {REQUIRED_RATE:.0%} success: "
@@ -120,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%MZ")
     out.with_suffix(".json").write_text(json.dumps(
-        {"date": stamp, "runs": args.runs, "chosen_speed": best, "rows": rows}, indent=1))
+        {"date": stamp, "runs": args.runs, "jitter_m": args.jitter, "chosen_speed": best,
+         "rows": rows}, indent=1))
     with out.with_suffix(".csv").open("w", newline="") as f:
         fields = [k for k in rows[0] if k not in ("failures", "failed_seeds")] + ["failures"]
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")

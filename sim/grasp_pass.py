@@ -3,7 +3,8 @@
 The base drives a straight line past an object on a table (sim/mm_hand_cases.py) at a given
 cruise speed, grasping as it passes. The plan is timed for the object's nominal position;
 the object actually stands up to `jitter` metres off it (what perception or the plan's map
-gets wrong), and the path's lateral distance to the object varies per episode. The outcome
+gets wrong), the path's lateral distance to the object varies per episode, and so does
+the box's width (3-6 cm, what the gripper is specified for). The outcome
 is judged by sim/metrics.py from MuJoCo state (object held by both pads and lifted, no
 collision, goal reached); on top of it the pass measures the grasp time, from the start of
 the reach (the plan's tau leaving 0) to a secure hold (both pads on the object and the
@@ -28,6 +29,8 @@ from sim.mobile_manipulator_runner import execute
 NOMINAL_OBJECT = (1.2, 0.37)      # on the table of mm_hand_cases (edge at y = 0.30)
 LATERAL_RANGE = (0.25, 0.30)      # m from the path to the nominal object
 JITTER = 0.02                     # m, object off its nominal position in x and y
+WIDTH_RANGE = (0.03, 0.06)        # m, the box's square footprint (0.06 m tall, 50 g)
+HEIGHT = 0.06
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,7 @@ class PassCase:
     speed: float
     lateral: float                # m, path to nominal object
     offset: tuple[float, float]   # m, object's actual position minus nominal
+    width: float = 0.04           # m, box side across the fingers
 
     @staticmethod
     def draw(speed: float, seed: int, jitter: float = JITTER) -> PassCase:
@@ -42,7 +46,7 @@ class PassCase:
         rng = np.random.default_rng(seed)
         lateral = float(rng.uniform(*LATERAL_RANGE))
         dx, dy = (float(v) for v in rng.uniform(-jitter, jitter, size=2))
-        return PassCase(speed, lateral, (dx, dy))
+        return PassCase(speed, lateral, (dx, dy), float(rng.uniform(*WIDTH_RANGE)))
 
 
 @dataclass(frozen=True)
@@ -100,7 +104,8 @@ def run_pass(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPULATO
     path_y = oy - case.lateral
     plan = straight_grasp_plan(object_x=ox, path_y=path_y, speed=case.speed, params=params)
     actual = (ox + case.offset[0], oy + case.offset[1])
-    scenario = table_scenario(actual, path_y=path_y)
+    scenario = table_scenario(actual, path_y=path_y,
+                              object_size=(case.width, case.width, HEIGHT))
     model = build_world(scenario, params).compile()
     scratch = mujoco.MjData(model)
     mujoco.mj_forward(model, scratch)
