@@ -6,8 +6,11 @@ grip-point target built from the object pose *measured* in MuJoCo (never the pla
 - tau in (0, engage): from the stow pose toward a pre-grasp point `pregrasp_distance` short
   of the object along the horizontal approach (radial from the arm's yaw axis): first turn
   and rise to the object's height (so the hand clears the table edge), then reach out;
-- [engage, close): slide in horizontally to the object centre, gripper pitch 0;
-- [close, 1): stay on the object while the fingers close (controllers/gripper.py);
+- [engage, close): slide in horizontally to the object centre, gripper pitch 0, easing in
+  so the hand arrives at rest on the object;
+- [close, 1): stay on the object while the fingers close (controllers/gripper.py): on a
+  world point, the object's position predicted over the closing time from its measured
+  velocity (a still object stays where it is, whatever the base does);
 - tau = 1 and after: the grip point is frozen in the base frame and lifted by lift_height,
   then drawn in over the base (inside the footprint the planner checks), so the object is
   carried wherever the base drives.
@@ -20,7 +23,10 @@ that feed-forward lets the arm keep up while the base drives instead of chasing 
 that moved since the last tick.
 
 The executed tau follows the plan's tau but never passes close_tau before the grip point is
-within `close_gate` of the object: closing on air would be a guaranteed drop.
+within `close_gate` of the object and moves less than `close_speed_gate` relative to it:
+closing on air would be a guaranteed drop, closing on the move knocks the object away.
+The hand-object relative speed is measured every tick (`ArmCommand.rel_speed`, from
+MuJoCo's velocities) and latched when the fingers start closing (`grasp_rel_speed`).
 """
 
 from __future__ import annotations
@@ -52,10 +58,13 @@ IK_DAMPING = 1e-4
 
 @dataclass(frozen=True)
 class ArmIKSettings:
-    lookahead: float = 0.05       # s of base motion fed forward into the IK
+    lookahead: float = 0.01       # s of base motion fed forward into the IK (one tick)
+    servo_lead: float = 1.0       # share of each joint servo's ramp lag fed forward
     task_gain: float = 0.6        # share of the frame error corrected per tick
     orientation_cost: float = 0.2
     close_gate: float = 0.012     # m, grip error allowed when the fingers start closing
+    close_speed_gate: float = 0.03  # m/s, hand-object relative speed allowed then
+    max_prediction: float = 0.03  # m, cap on the object's motion predicted over the closing
     catch_up: float = 1.5         # executed tau may rise this much faster than planned
     lift_time: float = 0.8        # s to lift the held object by lift_height
     rise_time: float = 0.6        # s to raise the held object to carry_height
@@ -74,6 +83,7 @@ class ArmCommand(NamedTuple):
     phase: str
     target_base: np.ndarray    # grip point target in the base frame
     grip_error: float          # measured grip point to target, m
+    rel_speed: float = math.nan  # m/s, grip point relative to the object (nan: no object)
 
 
 class ArmIKController:
@@ -92,6 +102,8 @@ class ArmIKController:
         self._object = model.body(OBJECT_BODY).id if _has_body(model, OBJECT_BODY) else None
         self._q_lo = np.array([lim[0] for lim in params.arm.joint_limits])
         self._q_hi = np.array([lim[1] for lim in params.arm.joint_limits])
+        self._lag = settings.servo_lead * servo_ramp_lag(model, self._act, self._qadr)
+        self._q_applied: np.ndarray | None = None
 
         self.ik_model = arm_ik_model(params)
         self._ik_qadr = np.array([self.ik_model.joint(j).qposadr[0] for j in ARM_JOINTS])
@@ -116,21 +128,29 @@ class ArmIKController:
         self._close_world: np.ndarray | None = None
         self._last_hold: np.ndarray | None = None
         self._stowed = True
+        self.grasp_rel_speed: float | None = None  # m/s when the fingers started closing
+        self._vel = np.zeros(6)
 
     # -- public ------------------------------------------------------------------------
     def reset(self, data: mujoco.MjData) -> None:
         """Start from the measured arm joints."""
         self.q_cmd = data.qpos[self._qadr].copy()
+        self._q_applied = None
         self.tau, self._held_target, self._close_world = 0.0, None, None
         self._last_hold = None
         self._stowed = False
+        self.grasp_rel_speed = None
 
     def command(self, t: float, tau_plan: float, data: mujoco.MjData) -> ArmCommand:
         """Advance the executed tau, build the target from measured state, solve one QP."""
         grip_b = self._to_base(data, data.site_xpos[self._grip])
         obj_b = (self._to_base(data, data.xpos[self._object]) if self._object is not None
                  else None)
-        self._advance_tau(tau_plan, grip_b, obj_b)
+        rel_speed = self._rel_speed(data) if obj_b is not None else math.nan
+        was_open = self.tau <= self.manip.close_tau
+        self._advance_tau(tau_plan, grip_b, obj_b, rel_speed)
+        if was_open and self.tau > self.manip.close_tau and self.grasp_rel_speed is None:
+            self.grasp_rel_speed = rel_speed
         if self.tau <= 0.0 or obj_b is None:
             if not self._stowed:
                 step = np.clip(self._stow - self.q_cmd, -self.arm.max_joint_speed * self.dt,
@@ -148,25 +168,31 @@ class ArmIKController:
                 self.solve(data, target_b, pitch, world_fixed=phase != "hold")
             self._last_hold = target_b if phase == "hold" else None
         self.apply(data)
-        return ArmCommand(self.q_cmd.copy(), self.tau, phase, target_b, _norm(grip_b - target_b))
+        return ArmCommand(self.q_cmd.copy(), self.tau, phase, target_b, _norm(grip_b - target_b),
+                          rel_speed)
 
     def measured_q(self, data: mujoco.MjData) -> np.ndarray:
         return data.qpos[self._qadr].copy()
 
     def apply(self, data: mujoco.MjData) -> None:
         """Write the commanded joints to the arm servos."""
-        data.ctrl[self._act] = self.q_cmd
+        q = self.q_cmd
+        if self._q_applied is not None:  # lead the servo by its lag at the commanded rate
+            q = q + self._lag * (q - self._q_applied) / self.dt
+        self._q_applied = self.q_cmd.copy()
+        data.ctrl[self._act] = q
 
     # -- tau ---------------------------------------------------------------------------
-    def _advance_tau(self, tau_plan: float, grip_b: np.ndarray, obj_b: np.ndarray | None) -> None:
+    def _advance_tau(self, tau_plan: float, grip_b: np.ndarray, obj_b: np.ndarray | None,
+                     rel_speed: float = 0.0) -> None:
         m, s = self.manip, self.settings
         if self.tau >= 1.0:
             return
         rate = s.catch_up / m.duration
         nxt = min(float(tau_plan), self.tau + rate * self.dt)
         if (nxt > m.close_tau >= self.tau and obj_b is not None
-                and _norm(grip_b - obj_b) > s.close_gate):
-            nxt = min(nxt, m.close_tau)  # the hand is not at the object yet: wait
+                and (_norm(grip_b - obj_b) > s.close_gate or rel_speed > s.close_speed_gate)):
+            nxt = min(nxt, m.close_tau)  # the hand is not at rest on the object yet: wait
         self.tau = max(self.tau, nxt)
 
     # -- targets -----------------------------------------------------------------------
@@ -181,8 +207,8 @@ class ArmIKController:
                     self._held_target = self._to_base(data, self._close_world)
             return self._clip(self._carry_point(t - self._held_since)), 0.0, "hold"
         if tau > m.close_tau:  # at close_tau exactly the hand waits on the object
-            if self._close_world is None:  # the object stands still in the world until held
-                self._close_world = self._to_world(data, obj_b)
+            if self._close_world is None:  # where the object will be when the fingers shut
+                self._close_world = self._predicted_object(data)
             return self._clip(self._to_base(data, self._close_world)), 0.0, "close"
         yaw, r, z = self._cylindrical(obj_b)
         r_max = self._max_radius(z)
@@ -192,7 +218,7 @@ class ArmIKController:
         if tau >= m.engage_tau:
             if r > r_max:
                 return self._point(yaw, r_pre, z), 0.0, "engage"
-            s = (tau - m.engage_tau) / (m.close_tau - m.engage_tau)
+            s = _smooth((tau - m.engage_tau) / (m.close_tau - m.engage_tau))
             return self._clip(self._point(yaw, r_pre + s * (r - r_pre), z)), 0.0, "engage"
         # Approach in overlapping moves so the hand never sweeps low past a table edge or
         # through the base: pull in and rise above the object (and above the base shell),
@@ -292,6 +318,28 @@ class ArmIKController:
             return
         self.q_cmd = np.clip(self.q_cmd + vel[self._ik_dadr] * self.dt, self._q_lo, self._q_hi)
 
+    # -- the object's motion --------------------------------------------------------------
+    def _rel_speed(self, data: mujoco.MjData) -> float:
+        """Speed of the grip point relative to the object's origin, world frame, m/s."""
+        v = self._vel
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_SITE, self._grip, v, 0)
+        hand = v[3:].copy()
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, self._object, v, 0)
+        return _norm(hand - v[3:])
+
+    def _predicted_object(self, data: mujoco.MjData) -> np.ndarray:
+        """The object's world position after the fingers' closing time, from its measured
+        velocity (capped at max_prediction: a knocked object is not chased off the table)."""
+        mujoco.mj_objectVelocity(self.model, data, mujoco.mjtObj.mjOBJ_BODY, self._object,
+                                 self._vel, 0)
+        shift = self._vel[3:].copy()
+        shift[2] = 0.0  # it rests on its support: only horizontal motion carries on
+        shift *= (1.0 - self.manip.close_tau) * self.manip.duration
+        size = _norm(shift)
+        if size > self.settings.max_prediction:
+            shift *= self.settings.max_prediction / size
+        return data.xpos[self._object] + shift
+
     # -- frames ------------------------------------------------------------------------
     def _to_base(self, data: mujoco.MjData, p_world: np.ndarray) -> np.ndarray:
         rot = data.xmat[self._base_body].reshape(3, 3)
@@ -308,6 +356,18 @@ class ArmIKController:
         mujoco.mj_kinematics(self.model, scratch)
         rot = scratch.xmat[self._base_body].reshape(3, 3)
         return rot.T @ (scratch.site_xpos[self._grip] - scratch.xpos[self._base_body])
+
+
+def servo_ramp_lag(model: mujoco.MjModel, actuators: np.ndarray, qadr: np.ndarray
+                   ) -> np.ndarray:
+    """Seconds each position servo trails a constant-rate target: at steady rate w the
+    servo force kp e balances its damping and the joint's, (kv + damping) w."""
+    lag = np.empty(len(actuators))
+    for i, (a, q) in enumerate(zip(actuators, qadr, strict=True)):
+        joint = int(np.flatnonzero(model.jnt_qposadr == q)[0])
+        kp, kv = model.actuator_gainprm[a, 0], -model.actuator_biasprm[a, 2]
+        lag[i] = (kv + model.dof_damping[model.jnt_dofadr[joint]]) / kp
+    return lag
 
 
 def _has_body(model: mujoco.MjModel, name: str) -> bool:
