@@ -75,7 +75,17 @@ class ManipulationParams:
     """How the grasp unfolds in tau (the task's completion, 0..1) and its limits."""
 
     duration: float = 3.0            # s for tau to go 0 -> 1 at full rate
-    max_base_speed: float = 0.10     # m/s while manipulating (faster loses the object)
+    # m/s while manipulating: the planner may choose any speed up to it. Measured by
+    # benchmarks/grasp_speed_sweep.py (2026-12-15, 20 straight passes per speed, object
+    # +-2 cm off the plan, lateral 0.25-0.30 m, box 3-6 cm; success from MuJoCo state):
+    #   speed m/s    0.05  0.10  0.15  0.20  0.25  0.30
+    #   success     20/20 20/20 20/20 20/20 20/20 20/20
+    #   grasp s      3.40  3.39  3.41  3.41  3.41  3.40  (reach start to a lifted hold)
+    #   rel. m/s    0.010 0.005 0.011 0.008 0.010 0.007  (hand to object at closure)
+    # so the table allows cruise speed (0.30). The value stays 1 cm/s under it: with the
+    # cap equal to the locomotion's cruise speed, the current planner found no plan for
+    # mm_table_grasp in 3 of seeds 0-3 (0.29: 4 of 4).
+    max_base_speed: float = 0.29
     min_turn_radius: float = 0.8     # m while manipulating: gentle arcs only
     engage_tau: float = 0.55         # from here on the hand must be able to reach the object
     close_tau: float = 0.80          # fingers close between close_tau and 1

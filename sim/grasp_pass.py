@@ -15,6 +15,7 @@ relative speed when the fingers started closing, measured from MuJoCo's velociti
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -25,6 +26,10 @@ from models.world import OBJECT_BODY, OBJECT_GEOM, build_world
 from sim.metrics import LIFT_THRESHOLD
 from sim.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import execute
+
+if TYPE_CHECKING:  # scenarios depend on sim, not the other way
+    from planner.plan import Plan
+    from scenarios.schema import Scenario
 
 NOMINAL_OBJECT = (1.2, 0.37)      # on the table of mm_hand_cases (edge at y = 0.30)
 LATERAL_RANGE = (0.25, 0.30)      # m from the path to the nominal object
@@ -98,14 +103,21 @@ class _HoldWatch:
         return float(np.linalg.norm(grip - v[3:]))
 
 
-def run_pass(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPULATOR
-             ) -> PassOutcome:
+def pass_episode(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPULATOR
+                 ) -> tuple[Scenario, Plan]:
+    """The world with the object where it really is, and the plan timed for the nominal."""
     ox, oy = NOMINAL_OBJECT
     path_y = oy - case.lateral
     plan = straight_grasp_plan(object_x=ox, path_y=path_y, speed=case.speed, params=params)
     actual = (ox + case.offset[0], oy + case.offset[1])
     scenario = table_scenario(actual, path_y=path_y,
                               object_size=(case.width, case.width, HEIGHT))
+    return scenario, plan
+
+
+def run_pass(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPULATOR
+             ) -> PassOutcome:
+    scenario, plan = pass_episode(case, params)
     model = build_world(scenario, params).compile()
     scratch = mujoco.MjData(model)
     mujoco.mj_forward(model, scratch)

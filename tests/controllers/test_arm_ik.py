@@ -146,6 +146,11 @@ def test_phases_follow_tau_and_closing_waits_for_the_hand(object_y: float,
         assert phases == ["stow", "approach", "engage", "close", "hold"]
         assert arm.tau == 1.0
         assert cmd.grip_error < 0.01
+        # the fingers started closing on a hand at rest on the object
+        assert arm.grasp_rel_speed is not None
+        assert arm.grasp_rel_speed <= ArmIKSettings().close_speed_gate
     else:
         assert phases == ["stow", "approach", "engage"]
         assert arm.tau == pytest.approx(P.manipulation.close_tau)
+        assert arm.grasp_rel_speed is None  # never closed
+    assert np.isfinite(cmd.rel_speed)

@@ -27,7 +27,7 @@ def test_trigger_needs_reach_and_low_speed(problems):
     far[1] -= 0.5
     assert not manip.trigger(far[None])[0]
     fast = near.copy()
-    fast[3] = 0.25
+    fast[3] = manip.task.max_base_speed + 0.01
     assert not manip.trigger(fast[None])[0]
     seq = problems["sequential"].primitives[1]
     assert not seq.trigger(near[None])[0] and seq.trigger(beside_object(seq, v=0.0)[None])[0]
@@ -77,7 +77,7 @@ def test_unfeasible_when_the_object_leaves_the_reach(problems):
 
 def test_too_fast_to_manipulate_is_refused(problems):
     manip = problems["parallel"].primitives[1]
-    z0 = beside_object(manip, v=0.2)
+    z0 = beside_object(manip, v=manip.task.max_base_speed + 0.01)
     assert manip.steer(z0, np.array([z0[0] - 0.2, z0[1], 0, 0, 0.5])) is None
 
 
