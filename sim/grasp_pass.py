@@ -3,8 +3,10 @@
 The base drives a straight line past an object on a table (sim/mm_hand_cases.py) at a given
 cruise speed, grasping as it passes. The plan is timed for the object's nominal position;
 the object actually stands up to `jitter` metres off it (what perception or the plan's map
-gets wrong), the path's lateral distance to the object varies per episode, and so does
-the box's width (3-6 cm, what the gripper is specified for). The outcome
+gets wrong), the path's lateral distance to the object varies per episode, and so do the
+box's width (3-6 cm, what the gripper is specified for) and where along the pass the
+grasp happens: the window tau >= engage_tau shifted anywhere the planner's reach check
+(ManipulationTask.reach: reach_margin of the arm's reach) would still accept it. The outcome
 is judged by sim/metrics.py from MuJoCo state (object held by both pads and lifted, no
 collision, goal reached); on top of it the pass measures the grasp time, from the start of
 the reach (the plan's tau leaving 0) to a secure hold (both pads on the object and the
@@ -14,6 +16,7 @@ relative speed when the fingers started closing, measured from MuJoCo's velociti
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -23,8 +26,9 @@ import numpy as np
 from models.mobile_manipulator import FINGER_ACTUATORS, FINGER_PADS, GRIP_SITE
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.world import OBJECT_BODY, OBJECT_GEOM, build_world
+from planner.primitives.arm_kinematics import ArmModel
 from sim.metrics import LIFT_THRESHOLD
-from sim.mm_hand_cases import straight_grasp_plan, table_scenario
+from sim.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import execute
 
 if TYPE_CHECKING:  # scenarios depend on sim, not the other way
@@ -44,6 +48,7 @@ class PassCase:
     lateral: float                # m, path to nominal object
     offset: tuple[float, float]   # m, object's actual position minus nominal
     width: float = 0.04           # m, box side across the fingers
+    timing: float = 0.0           # -1..1: grasp window from earliest to latest the planner allows
 
     @staticmethod
     def draw(speed: float, seed: int, jitter: float = JITTER) -> PassCase:
@@ -51,7 +56,19 @@ class PassCase:
         rng = np.random.default_rng(seed)
         lateral = float(rng.uniform(*LATERAL_RANGE))
         dx, dy = (float(v) for v in rng.uniform(-jitter, jitter, size=2))
-        return PassCase(speed, lateral, (dx, dy), float(rng.uniform(*WIDTH_RANGE)))
+        width, timing = float(rng.uniform(*WIDTH_RANGE)), float(rng.uniform(-1.0, 1.0))
+        return PassCase(speed, lateral, (dx, dy), width, timing)
+
+    def window_shift(self, params: MobileManipulatorParams = MOBILE_MANIPULATOR) -> float:
+        """m along the path the grasp window is timed off the centred one: at most as far as
+        keeps every state with tau >= engage_tau within the planner's reach disc."""
+        m, a = params.manipulation, params.arm
+        arm = ArmModel(a.mount_xy, a.shoulder_height, a.upper_arm, a.forearm, a.hand,
+                       a.joint_limits)
+        reach = m.reach_margin * arm.horizontal_reach(TABLE.height + HEIGHT / 2)
+        chord_half = math.sqrt(max(reach * reach - self.lateral * self.lateral, 0.0))
+        window_half = (1.0 - m.engage_tau) * m.duration * self.speed / 2
+        return self.timing * max(0.0, chord_half - window_half)
 
 
 @dataclass(frozen=True)
@@ -108,7 +125,8 @@ def pass_episode(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPU
     """The world with the object where it really is, and the plan timed for the nominal."""
     ox, oy = NOMINAL_OBJECT
     path_y = oy - case.lateral
-    plan = straight_grasp_plan(object_x=ox, path_y=path_y, speed=case.speed, params=params)
+    plan = straight_grasp_plan(object_x=ox + case.window_shift(params), path_y=path_y,
+                               speed=case.speed, params=params)
     actual = (ox + case.offset[0], oy + case.offset[1])
     scenario = table_scenario(actual, path_y=path_y,
                               object_size=(case.width, case.width, HEIGHT))
