@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.grasp_pass import JITTER, PassCase, PassOutcome, run_pass
+from sim.grasp_pass import JITTER, MASS, PassCase, PassOutcome, run_pass
 
 SPEEDS = (0.05, 0.10, 0.15, 0.20, 0.25, 0.30)
 REQUIRED_RATE = 0.95
@@ -47,9 +47,9 @@ def _row(speed: float, outcomes: list[PassOutcome]) -> dict:
     }
 
 
-def sweep(speeds: tuple[float, ...], runs: int, jobs: int = 1, jitter: float = JITTER
-          ) -> list[dict]:
-    cases = [PassCase.draw(s, seed, jitter) for s in speeds for seed in range(runs)]
+def sweep(speeds: tuple[float, ...], runs: int, jobs: int = 1, jitter: float = JITTER,
+          mass: float = MASS) -> list[dict]:
+    cases = [PassCase.draw(s, seed, jitter, mass) for s in speeds for seed in range(runs)]
     if jobs > 1:
         with ProcessPoolExecutor(jobs) as pool:
             outcomes = list(pool.map(run_pass, cases))
@@ -110,13 +110,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speeds", type=_speeds, default=SPEEDS, help="comma-separated m/s")
     ap.add_argument("--jitter", type=float, default=JITTER,
                     help="m, object off the planned position in x and y (uniform +-)")
+    ap.add_argument("--mass", type=float, default=MASS, help="kg, the box's mass")
     ap.add_argument("--jobs", type=_positive, default=1, help="worker processes")
     ap.add_argument("--out", default=str(LOGS / "grasp_speed_sweep"),
                     help="output path without extension (.csv and .json are written)")
     args = ap.parse_args(argv)
     if not 0.0 <= args.jitter <= 0.1:
         ap.error(f"--jitter must lie in [0, 0.1] m, not {args.jitter}")
-    rows = sweep(args.speeds, args.runs, args.jobs, args.jitter)
+    if not 0.0 < args.mass <= 1.0:
+        ap.error(f"--mass must lie in (0, 1] kg, not {args.mass}")
+    rows = sweep(args.speeds, args.runs, args.jobs, args.jitter, args.mass)
     print_table(rows)
     best = chosen_speed(rows)
     print(f"highest speed with >= {REQUIRED_RATE:.0%} success: "
@@ -125,8 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     stamp = datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%MZ")
     out.with_suffix(".json").write_text(json.dumps(
-        {"date": stamp, "runs": args.runs, "jitter_m": args.jitter, "chosen_speed": best,
-         "rows": rows}, indent=1))
+        {"date": stamp, "runs": args.runs, "jitter_m": args.jitter, "mass_kg": args.mass,
+         "chosen_speed": best, "rows": rows}, indent=1))
     with out.with_suffix(".csv").open("w", newline="") as f:
         fields = [k for k in rows[0] if k not in ("failures", "failed_seeds")] + ["failures"]
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")

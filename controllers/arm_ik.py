@@ -18,9 +18,11 @@ grip-point target built from the object pose *measured* in MuJoCo (never the pla
 Each tick solves one mink QP (daqp) with ConfigurationLimit and VelocityLimit on the arm
 alone (models/mobile_manipulator.arm_ik_model: the same arm on a base fixed at the origin),
 in the frame of the measured base advanced by `lookahead` seconds along the measured base
-twist. The base's DoFs are frozen by construction (they are not variables of the QP), and
-that feed-forward lets the arm keep up while the base drives instead of chasing a target
-that moved since the last tick.
+twist (one control tick: where the base is while these joints are commanded). The base's
+DoFs are frozen by construction (they are not variables of the QP). The joint position
+servos trail a moving target by (kv + damping) / kp seconds of its rate (`servo_ramp_lag`);
+the command leads them by that much of the commanded joint rate, so the measured hand, not
+only the commanded one, stays on a world-fixed object while the base drives past it.
 
 The executed tau follows the plan's tau but never passes close_tau before the grip point is
 within `close_gate` of the object and moves less than `close_speed_gate` relative to it:
@@ -344,10 +346,6 @@ class ArmIKController:
     def _to_base(self, data: mujoco.MjData, p_world: np.ndarray) -> np.ndarray:
         rot = data.xmat[self._base_body].reshape(3, 3)
         return (p_world - data.xpos[self._base_body]) @ rot
-
-    def _to_world(self, data: mujoco.MjData, p_base: np.ndarray) -> np.ndarray:
-        rot = data.xmat[self._base_body].reshape(3, 3)
-        return data.xpos[self._base_body] + rot @ np.asarray(p_base)
 
     def _forward_base(self, q_arm: np.ndarray) -> np.ndarray:
         """Grip point in the base frame for arm joints q (MuJoCo kinematics, scratch data)."""

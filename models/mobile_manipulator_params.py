@@ -57,7 +57,10 @@ class ArmParams:
     link_mass: tuple[float, float, float, float] = (0.12, 0.10, 0.08, 0.06)
     joint_torque: float = 2.0       # N m, every joint
     finger_opening: float = 0.045   # each finger's travel from closed, m
-    finger_force: float = 2.0       # N, each finger
+    # N, each finger: a small servo gripper's squeeze. 2 N (mu 1.2) dropped a 0.3 kg box in
+    # 3 of 10 passes at 0.30 m/s and a 0.5 kg one always; 5 N holds 0.5 kg (the heaviest
+    # object a scenario may ask for) 20/20 at every speed to 0.30 m/s (grasp sweep).
+    finger_force: float = 5.0
     stow: tuple[float, float, float, float] = (0.0, 1.5, -2.4, 1.5)
     joint_kp: float = 30.0          # N m/rad, joint position servo (gear motor + encoder)
     joint_armature: float = 0.01    # kg m^2, reflected rotor inertia through the gearbox
@@ -76,15 +79,18 @@ class ManipulationParams:
 
     duration: float = 3.0            # s for tau to go 0 -> 1 at full rate
     # m/s while manipulating: the planner may choose any speed up to it. Measured by
-    # benchmarks/grasp_speed_sweep.py (2026-12-15, 20 straight passes per speed, object
-    # +-2 cm off the plan, lateral 0.25-0.30 m, box 3-6 cm; success from MuJoCo state):
-    #   speed m/s    0.05  0.10  0.15  0.20  0.25  0.30
-    #   success     20/20 20/20 20/20 20/20 20/20 20/20
-    #   grasp s      3.40  3.39  3.41  3.41  3.41  3.40  (reach start to a lifted hold)
-    #   rel. m/s    0.010 0.005 0.011 0.008 0.010 0.007  (hand to object at closure)
-    # so the table allows cruise speed (0.30). The value stays 1 cm/s under it: with the
-    # cap equal to the locomotion's cruise speed, the current planner found no plan for
-    # mm_table_grasp in 3 of seeds 0-3 (0.29: 4 of 4).
+    # benchmarks/grasp_speed_sweep.py (2026-12-15, 20 straight passes per speed: object
+    # +-2 cm off the plan, lateral 0.25-0.30 m, box 3-6 cm wide, grasp window anywhere the
+    # planner's reach check accepts; success from MuJoCo state):
+    #   speed m/s           0.05  0.10  0.15  0.20  0.25  0.30
+    #   50 g   success     20/20 20/20 20/20 20/20 20/20 20/20
+    #          grasp s      3.41  3.40  3.41  3.41  3.41  3.41  (reach start to lifted hold)
+    #          rel. m/s    0.009 0.007 0.008 0.008 0.008 0.007  (hand to object at closure)
+    #   0.5 kg success     20/20 20/20 20/20 20/20 20/20 20/20
+    #          grasp s      3.73  3.72  3.77  3.80  3.87  3.91
+    # (and 20/20 at 0.35-0.50 m/s with 50 g), so the table allows cruise speed (0.30). The
+    # value stays 1 cm/s under it: with the cap equal to the locomotion's cruise speed the
+    # current planner found no plan for mm_table_grasp in 3 of seeds 0-3 (0.29: 4 of 4).
     max_base_speed: float = 0.29
     min_turn_radius: float = 0.8     # m while manipulating: gentle arcs only
     engage_tau: float = 0.55         # from here on the hand must be able to reach the object

@@ -38,8 +38,9 @@ if TYPE_CHECKING:  # scenarios depend on sim, not the other way
 NOMINAL_OBJECT = (1.2, 0.37)      # on the table of mm_hand_cases (edge at y = 0.30)
 LATERAL_RANGE = (0.25, 0.30)      # m from the path to the nominal object
 JITTER = 0.02                     # m, object off its nominal position in x and y
-WIDTH_RANGE = (0.03, 0.06)        # m, the box's square footprint (0.06 m tall, 50 g)
+WIDTH_RANGE = (0.03, 0.06)        # m, the box's square footprint, 0.06 m tall
 HEIGHT = 0.06
+MASS = 0.05                       # kg, as in the bundled scenarios
 
 
 @dataclass(frozen=True)
@@ -49,15 +50,16 @@ class PassCase:
     offset: tuple[float, float]   # m, object's actual position minus nominal
     width: float = 0.04           # m, box side across the fingers
     timing: float = 0.0           # -1..1: grasp window from earliest to latest the planner allows
+    mass: float = MASS            # kg
 
     @staticmethod
-    def draw(speed: float, seed: int, jitter: float = JITTER) -> PassCase:
+    def draw(speed: float, seed: int, jitter: float = JITTER, mass: float = MASS) -> PassCase:
         """The seed alone fixes the geometry, so every speed sees the same episodes."""
         rng = np.random.default_rng(seed)
         lateral = float(rng.uniform(*LATERAL_RANGE))
         dx, dy = (float(v) for v in rng.uniform(-jitter, jitter, size=2))
         width, timing = float(rng.uniform(*WIDTH_RANGE)), float(rng.uniform(-1.0, 1.0))
-        return PassCase(speed, lateral, (dx, dy), width, timing)
+        return PassCase(speed, lateral, (dx, dy), width, timing, mass)
 
     def window_shift(self, params: MobileManipulatorParams = MOBILE_MANIPULATOR) -> float:
         """m along the path the grasp window is timed off the centred one: at most as far as
@@ -129,7 +131,7 @@ def pass_episode(case: PassCase, params: MobileManipulatorParams = MOBILE_MANIPU
                                speed=case.speed, params=params)
     actual = (ox + case.offset[0], oy + case.offset[1])
     scenario = table_scenario(actual, path_y=path_y,
-                              object_size=(case.width, case.width, HEIGHT))
+                              object_size=(case.width, case.width, HEIGHT), object_mass=case.mass)
     return scenario, plan
 
 

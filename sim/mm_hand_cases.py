@@ -21,10 +21,11 @@ OBJECT_SIZE = (0.04, 0.04, 0.06)
 def table_scenario(object_xy: tuple[float, float] = (1.2, 0.38), path_y: float = 0.08,
                    goal_x: float = 2.0, extra_obstacles: tuple[Box, ...] = (),
                    manipulate: bool = True,
-                   object_size: tuple[float, float, float] = OBJECT_SIZE) -> Scenario:
+                   object_size: tuple[float, float, float] = OBJECT_SIZE,
+                   object_mass: float = 0.05) -> Scenario:
     """Start at (0, path_y) facing +x, goal (goal_x, path_y); the object on TABLE."""
     obj = ObjectSpec((object_xy[0], object_xy[1], TABLE.height + object_size[2] / 2),
-                     object_size, 0.05)
+                     object_size, object_mass)
     return Scenario(
         name="mm_hand_table", robot="mobile_manipulator",
         workspace=Workspace((-0.5, 3.0), (-1.0, 1.5)), start=Start(0.0, path_y, 0.0),

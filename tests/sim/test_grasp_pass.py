@@ -72,7 +72,7 @@ def test_the_chosen_speed_is_the_highest_with_every_slower_one_at_95_percent() -
 def test_the_sweep_rejects_bad_flags_with_exit_2(tmp_path: Path) -> None:
     main = _sweep_module().main
     for argv in (["--runs", "0"], ["--speeds", "0.1,fast"], ["--speeds", "0.9"],
-                 ["--jitter", "0.5"]):
+                 ["--jitter", "0.5"], ["--mass", "0"]):
         with pytest.raises(SystemExit) as exc:
             main([*argv, "--out", str(tmp_path / "t")])
         assert exc.value.code == 2, argv
