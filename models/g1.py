@@ -10,7 +10,11 @@ targets to the MuJoCo actuators.
 
 from __future__ import annotations
 
+import os
 import re
+import sys
+import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -168,7 +172,38 @@ def placo_robot(sole: G1SoleParams = G1_SOLE) -> placo.HumanoidRobot:
 
     # placo needs neither visuals nor collision meshes: without them it loads 10x faster
     text = re.sub(r"<(visual|collision)>.*?</\1>", "", urdf_text(sole), flags=re.S)
-    return placo.HumanoidRobot(str(URDF_PATH.parent), int(placo.Flags.ignore_collisions), text)
+    with _placo_notices_filtered():
+        return placo.HumanoidRobot(str(URDF_PATH.parent), int(placo.Flags.ignore_collisions),
+                                   text)
+
+
+# placo's HumanoidRobot looks for frames of its own robots ("trunk" with "left_hip_yaw",
+# "head_base"/"head_pitch"/"camera") and warns on C++ stderr when they are missing. Neither
+# value (leg spacing for its footstep planners, a camera look-at) is used here, so the two
+# lines say nothing a user can act on; anything else placo prints still gets through.
+_PLACO_NOTICES = ("WARNING: Can't find trunk frames in the model",
+                  "WARNING: Can't find head frames in the model")
+
+
+@contextmanager
+def _placo_notices_filtered():
+    """Capture file descriptor 2 (C++ writes there, below Python's sys.stderr) around the
+    block and write back every line except `_PLACO_NOTICES`."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with tempfile.TemporaryFile() as capture:
+        os.dup2(capture.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            capture.seek(0)
+            kept = [line for line in capture.read().decode(errors="replace").splitlines(True)
+                    if not line.startswith(_PLACO_NOTICES)]
+            if kept:
+                sys.stderr.write("".join(kept))
+                sys.stderr.flush()
 
 
 @dataclass

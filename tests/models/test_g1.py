@@ -92,3 +92,20 @@ def test_stands_for_three_seconds(g1):
     assert walker.tilt() < 0.05
     assert np.linalg.norm(data.xpos[model.body("pelvis").id][:2]) < 0.03
     assert G1_WALK.fall_pelvis_height < z0
+
+
+def test_building_placo_prints_no_notice_about_frames_it_does_not_use():
+    """placo's trunk/head frame warnings are filtered at the constructor; other output of
+    a child process writing to fd 2 in the same block still gets through."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import os\nfrom models import g1\nrobot = g1.placo_robot()\n"
+            "with g1._placo_notices_filtered():\n    os.write(2, b'kept line\\n')\n")
+    repo = Path(__file__).resolve().parents[2]
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          cwd=repo, env={"PYTHONPATH": str(repo), "PATH": "/usr/bin:/bin"},
+                          check=True)
+    assert "Can't find" not in proc.stderr
+    assert "kept line" in proc.stderr
