@@ -1,9 +1,13 @@
 """What recording costs the simulation loop: RunRecorder.frame() + close() against the
 least any buffering can cost (the same loop copying into preallocated numpy arrays, then
-`np.savez`), and against logging each value with its own `rr.log` call.
+`np.savez`), and against logging each value with its own `rr.log` call; and what drawing
+the robot adds: `bodies()` (every body's pose, `--model-bodies`, 30 is the G1 and 10 the
+mobile manipulator), the G1's moving markers (CoM, ZMP, DCM) and its support polygon, as a
+ratio to frame() alone in the same run.
 
 Run: `.venv/bin/python benchmarks/recorder_speed.py [--frames 10000] [--bodies 10]
-[--scalars 20] [--repeats 5]`. A measurement, not a test: it prints numbers, asserts none.
+[--scalars 20] [--model-bodies 30] [--repeats 5]`. A measurement, not a test: it prints
+numbers, asserts none.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from sim.model_geometry import BodyGeometry, GeomShape, ModelGeometry
 from sim.recorder import RunRecorder
 
 
@@ -88,6 +93,51 @@ def recorder(inp: Inputs, out: Path, flush_every: int = 1000) -> tuple[float, fl
     return t1 - t0, time.perf_counter() - t1
 
 
+class FakeData:
+    """What `bodies()` reads from mujoco.MjData: time, xpos, xquat (the rows it logs)."""
+
+    def __init__(self, nbody: int, seed: int = 1) -> None:
+        rng = np.random.default_rng(seed)
+        self.time = 0.0
+        self.xpos = rng.normal(size=(nbody + 1, 3))
+        q = rng.normal(size=(nbody + 1, 4))
+        self.xquat = q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def box_geometry(nbody: int) -> ModelGeometry:
+    """`nbody` bodies of one box each (the geometry is static: its size does not matter
+    per frame)."""
+    box = GeomShape("box", "box", np.zeros(3), np.array([1.0, 0, 0, 0]),
+                    np.array([0.05, 0.05, 0.1]), np.array([200, 200, 200, 255], np.uint8))
+    return ModelGeometry(tuple(BodyGeometry(f"link{b}", b, (box,)) for b in range(1, nbody + 1)))
+
+
+def recorder_drawing_the_robot(inp: Inputs, out: Path, model_bodies: int = 30,
+                               walk: bool = True) -> tuple[float, float]:
+    """frame() plus bodies() for `model_bodies` bodies, and with `walk` the G1's overlays:
+    five markers and a support polygon per frame."""
+    rec = RunRecorder(out, "bench")
+    rec.log_geometry(box_geometry(model_bodies))
+    data = FakeData(model_bodies)
+    polygon = np.array([[0.1, 0.05, 0], [0.1, -0.15, 0], [-0.1, -0.15, 0], [-0.1, 0.05, 0]])
+    t0 = time.perf_counter()
+    for i in range(inp.frames):
+        scalars = inp.tick(i)
+        t = i * 0.02
+        rec.frame(t, inp.poses, scalars)
+        data.time = t
+        data.xpos[1:] = inp.pos_data[i, :1]
+        rec.bodies(data)
+        if walk:
+            rec.markers(t, {"com": data.xpos[1], "com_planned": data.xpos[2],
+                            "com_floor": data.xpos[3], "zmp_planned": data.xpos[4],
+                            "dcm": data.xpos[5]})
+            rec.outline(t, "support_polygon", polygon + data.xpos[1])
+    t1 = time.perf_counter()
+    rec.close({"success": True})
+    return t1 - t0, time.perf_counter() - t1
+
+
 def naive_rr_log(inp: Inputs, out: Path) -> tuple[float, float]:
     """One rr.log per pose and per scalar per frame (what frame() avoids)."""
     rec = rr.RecordingStream("locoman-bench", make_default=False)
@@ -130,6 +180,7 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--flush-every", type=int, nargs="+", default=[250, 1000, 5000])
     ap.add_argument("--naive-frames", type=int, default=500, help="frames for the rr.log run")
+    ap.add_argument("--model-bodies", type=int, default=30, help="bodies drawn by bodies()")
     args = ap.parse_args()
 
     inp = Inputs(args.frames, args.bodies, args.scalars)
@@ -137,21 +188,45 @@ def main() -> None:
         f"{args.frames} frames x {args.bodies} bodies x {args.scalars} scalars, "
         f"best of {args.repeats}"
     )
-    print(f"{'variant':<28}{'loop s':>9}{'us/frame':>10}{'close ms':>10}{'file MB':>9}")
+    print(f"{'variant':<34}{'loop s':>9}{'us/frame':>10}{'close ms':>10}{'file MB':>9}")
     rows = [("inputs only (caller's part)", loop_only, inp, args.repeats)]
     rows += [("numpy arrays + np.savez", numpy_baseline, inp, args.repeats)]
     for fe in args.flush_every:
         rows += [
             (f"RunRecorder flush_every={fe}", partial(recorder, flush_every=fe), inp, args.repeats)
         ]
+    mb = args.model_bodies
+    base_fe = 1000 if 1000 in args.flush_every else args.flush_every[0]
+    rows += [(f"+ bodies() x{mb}", partial(recorder_drawing_the_robot, model_bodies=mb,
+                                          walk=False), inp, args.repeats)]
+    rows += [(f"+ bodies() x{mb} + G1 overlays", partial(recorder_drawing_the_robot,
+                                                         model_bodies=mb), inp, args.repeats)]
     small = Inputs(args.naive_frames, args.bodies, args.scalars)
     rows += [(f"rr.log per value ({args.naive_frames} fr)", naive_rr_log, small, 1)]
-    for label, fn, data, repeats in rows:
-        loop_s, close_s, size = measure(fn, data, repeats)
+    # Interleaved repeats (each variant once per round, the best round kept): the machine is
+    # shared, and load that comes and goes would otherwise favour whichever ran in a lull.
+    best: dict[str, list[float]] = {}
+    for r in range(max(repeats for *_, repeats in rows)):
+        for label, fn, data, repeats in rows:
+            if r >= repeats:
+                continue
+            loop_s, close_s, size = measure(fn, data, 1)
+            old = best.get(label)
+            if old is None or loop_s + close_s < old[0] + old[1]:
+                best[label] = [loop_s, close_s, size]
+    results = {}
+    for label, _, data, _ in rows:
+        loop_s, close_s, size = best[label]
+        results[label] = (loop_s + close_s) / data.frames
         print(
-            f"{label:<28}{loop_s:>9.3f}{1e6 * loop_s / data.frames:>10.1f}"
+            f"{label:<34}{loop_s:>9.3f}{1e6 * loop_s / data.frames:>10.1f}"
             f"{1e3 * close_s:>10.1f}{size / 1e6:>9.2f}"
         )
+    today = results[f"RunRecorder flush_every={base_fe}"] - results["inputs only (caller's part)"]
+    for label in (f"+ bodies() x{mb}", f"+ bodies() x{mb} + G1 overlays"):
+        cost = results[label] - results["inputs only (caller's part)"]
+        print(f"{label}: {cost / today:.2f}x the recorder's own cost per frame (loop + close, "
+              f"the caller's part taken out) of frame() alone with flush_every={base_fe}")
 
 
 if __name__ == "__main__":

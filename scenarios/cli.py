@@ -61,6 +61,9 @@ def _parser() -> argparse.ArgumentParser:
                      help="recording path (default logs/<scenario>-<seed>.rrd)")
     run.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
+    run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4",
+                     help="render the run headless (tracking camera) into FILE.mp4 and the "
+                          "recording")
     run.set_defaults(handler=_cmd_run)
 
     batch = sub.add_parser("batch", help="run many seeds and report success rates")
@@ -104,7 +107,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_writable(args.out)
     rrd = None if args.no_rrd else (args.rrd or default_rrd_path(scenario.name, seed))
     _check_writable(rrd)
-    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd)
+    if args.video is not None:
+        if rrd is None:
+            raise BadInput("--video: the video goes into the recording too; drop --no-rrd")
+        if args.video.suffix.lower() != ".mp4":
+            raise BadInput(f"--video {args.video}: the file must end in .mp4")
+        _check_writable(args.video)
+    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd, video=args.video)
     if args.out is not None:
         _write_json(args.out, result)
     ex = result["execution"]

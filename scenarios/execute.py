@@ -31,11 +31,12 @@ def default_rrd_path(name: str, seed: int) -> Path:
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | None = None) -> dict:
-    """Plan and execute; returns the result file's dict (see shared design)."""
+                 rrd: Path | None = None, video: Path | None = None) -> dict:
+    """Plan and execute; returns the result file's dict (see shared design). `video` (an
+    .mp4 path, needs `rrd`) renders the run headless into that file and the recording."""
     seed = scenario.planner.seed if seed is None else seed
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
-    recorder = _open_recorder(rrd, scenario, seed)
+    recorder = _open_recorder(rrd, scenario, seed, video)
     execution: ExecutionResult | None = None
     result: dict | None = None
     failure_note = None
@@ -85,14 +86,16 @@ def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResul
             "rrd": str(rrd) if rrd is not None else None}
 
 
-def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
+def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path | None = None):
     if rrd is None:
+        if video is not None:
+            raise ValueError("a video is written with its recording: give an rrd path")
         return None
     from sim.recorder import RunRecorder
 
     Path(rrd).parent.mkdir(parents=True, exist_ok=True)
     base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
-    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
+    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base, video=video)
 
 
 def _record_world(recorder, scenario: Scenario) -> None:
@@ -123,5 +126,7 @@ def _record_plan(recorder, plan: Plan, search: SearchResult) -> None:
         path_prim = np.array([index.get(p, 0) for p in plan.primitive])
     else:
         path, path_prim = np.zeros((0, 5)), np.zeros(0, dtype=int)
-    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim)
+    times = plan.t - plan.t[0] if plan.found else None
+    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim,
+                          path_times=times)
     recorder.cost_history(plan.cost_history)

@@ -33,6 +33,7 @@ from planner.plan import Plan
 from sim.humanoid_metrics import judge_humanoid, pelvis_pose
 from sim.metrics import RunMonitor
 from sim.result import ExecutionResult
+from sim.walk_recording import WalkRecording
 
 if TYPE_CHECKING:  # scenarios depend on sim, not the other way
     from scenarios.schema import Scenario
@@ -46,6 +47,8 @@ WALL_TIMEOUT = 600.0   # s of wall clock before the run is abandoned as "timeout
 class Recorder(Protocol):
     def frame(self, t: float, poses: dict[str, tuple[np.ndarray, np.ndarray]],
               scalars: dict[str, float]) -> None: ...
+    def model(self, model: mujoco.MjModel, root: str | None = None) -> None: ...
+    def bodies(self, data: mujoco.MjData) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,10 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
                           t0_plan=float(plan.t[0]))
         walker.task_hooks.append(arm)
     walker.start(plan, t_start=0.0)
+    walk_rec = None
+    if recorder is not None:
+        recorder.model(model, PELVIS)
+        walk_rec = WalkRecording(recorder, walker, params)
 
     dt = model.opt.timestep
     substeps = max(1, round(params.control_dt / dt))
@@ -173,11 +180,15 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
             if arm is not None:
                 scalars.update(_arm_scalars(arm, grasp, data))
             recorder.frame(float(data.time), _poses(data, entities), scalars)
+            recorder.bodies(data)
+            walk_rec.frame(data)
         tick += 1
         if walker.fallen(tilt):
             fell = True
             break
     wall = time.perf_counter() - start
+    if walk_rec is not None:
+        walk_rec.finish()
     result = judge_humanoid(scenario, model, data, monitor, fell, timed_out, wall,
                             object_initial=object_initial, grasp=grasp)
     return HumanoidRun(result=result, walker=walker, max_tilt=max_tilt,

@@ -45,6 +45,8 @@ WALL_TIMEOUT = 300.0   # s of wall clock before the run is abandoned as "timeout
 class Recorder(Protocol):
     def frame(self, t: float, poses: dict[str, tuple[np.ndarray, np.ndarray]],
               scalars: dict[str, float]) -> None: ...
+    def model(self, model: mujoco.MjModel, root: str | None = None) -> None: ...
+    def bodies(self, data: mujoco.MjData) -> None: ...
 
 
 def run_mobile_manipulator(scenario: Scenario, plan: Plan, recorder: Recorder | None = None,
@@ -86,6 +88,8 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
     wheel_act = [model.actuator(a).id for a in WHEEL_ACTUATORS]
     wheel_dof = [model.joint(j).dofadr[0] for j in WHEEL_JOINTS]
     entities = _entity_bodies(model)
+    if recorder is not None:
+        recorder.model(model, BASE_BODY)
 
     t0_plan = float(plan.t[0])
     end_time = plan.duration + settle_time
@@ -129,6 +133,7 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
                 scalars[f"arm/{name}_target"] = float(arm_cmd.q_target[i])
                 scalars[f"arm/{name}_measured"] = float(q_meas[i])
             recorder.frame(float(data.time), _poses(data, entities), scalars)
+            recorder.bodies(data)
         tick += 1
     wall = time.perf_counter() - start
     return judge(scenario, model, data, monitor, object_initial, timed_out, wall)

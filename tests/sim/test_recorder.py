@@ -14,7 +14,17 @@ import numpy as np
 import pytest
 from rerun.chunk import RrdReader
 
-from sim.recorder import EXEC_Z, PLAN_Z, RunRecorder, primitive_color, result_text
+from sim.blueprint import signal_groups
+from sim.model_geometry import BodyGeometry, GeomShape, ModelGeometry
+from sim.recorder import (
+    EXEC_Z,
+    PLAN_Z,
+    RunRecorder,
+    primitive_color,
+    result_markdown,
+    result_text,
+)
+from sim.rrd_inspect import inspect_recording
 
 REPO = Path(__file__).resolve().parents[2]
 DT = 0.02
@@ -312,10 +322,8 @@ def test_close_twice_is_harmless_and_frame_after_close_is_an_error(tmp_path: Pat
         rec.world([])
 
 
-def test_blueprint_and_recording_name_are_in_the_file(tmp_path: Path) -> None:
-    path = tmp_path / "bp.rrd"
-    with RunRecorder(path, "named_run"):
-        pass
+def blueprint_views(path: Path) -> dict[str, str]:
+    """{view name: view class} of the recording's (only) blueprint."""
     reader = RrdReader(path)
     assert len(reader.blueprints()) == 1
     views = {}
@@ -324,16 +332,64 @@ def test_blueprint_and_recording_name_are_in_the_file(tmp_path: Path) -> None:
         if "ViewBlueprint:display_name" in rb.schema.names:
             name = rb.column("ViewBlueprint:display_name").to_pylist()[0][0]
             views[name] = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
-    assert views == {
+    return views
+
+
+def test_blueprint_and_recording_name_are_in_the_file(tmp_path: Path) -> None:
+    path = tmp_path / "bp.rrd"
+    with RunRecorder(path, "named_run"):
+        pass
+    assert blueprint_views(path) == {
         "world": "3D",
+        "result": "TextDocument",
         "image space (x, y, tau)": "3D",
         "signals": "TimeSeries",
-        "planner cost": "TimeSeries",
-        "result": "TextLog",
+        "planner best cost over planning time (s)": "BarChart",
     }
+    reader = RrdReader(path)
     assert [r.application_id for r in reader.recordings()] == ["locoman"]
     props = read_entity(path, "__properties")
     assert props["RecordingInfo:name"][1][0] == ["named_run"]
+
+
+def test_signals_get_one_plot_per_subsystem_and_unit(tmp_path: Path) -> None:
+    path = tmp_path / "groups.rrd"
+    names = ["base/along_error", "base/heading_error", "base/v_cmd", "tau/planned",
+             "tau/achieved", "arm/yaw_target", "arm/yaw_measured", "arm/grip_error",
+             "walk/com_x", "walk/zmp_planned_x", "walk/dcm_y", "arm/phase", "collisions",
+             "mystery"]
+    with RunRecorder(path, "groups") as rec:
+        rec.frame(0.0, {}, {n: 0.0 for n in names})
+    assert dict(signal_groups(names)) == {
+        "base tracking errors (m, rad)": ["base/along_error", "base/heading_error"],
+        "base speeds (m/s, rad/s)": ["base/v_cmd"],
+        "arm joints (rad)": ["arm/yaw_target", "arm/yaw_measured"],
+        "tau planned / achieved": ["tau/planned", "tau/achieved"],
+        "grasp (m)": ["arm/grip_error"],
+        "G1 CoM / ZMP / DCM x (m)": ["walk/com_x", "walk/zmp_planned_x"],
+        "G1 CoM / ZMP / DCM y (m)": ["walk/dcm_y"],
+        "phases (codes)": ["arm/phase"],
+        "collisions (count)": ["collisions"],
+        "other signals": ["mystery"],
+    }
+    views = blueprint_views(path)
+    plots = {name for name, kind in views.items() if kind == "TimeSeries"}
+    assert plots == set(dict(signal_groups(names)))
+
+
+def test_result_summary_is_one_readable_line_per_key(tmp_path: Path) -> None:
+    path = tmp_path / "summary.rrd"
+    result = {"scenario": "s", "execution": {"success": False, "failure": "fell",
+                                             "goal_error_m": 0.25}}
+    with RunRecorder(path, "summary") as rec:
+        rec.close(result)
+    times, docs = read_entity(path, "result_summary")["TextDocument:text"]
+    assert times is None  # static: shown whatever the time cursor
+    lines = docs[0][0].splitlines()
+    assert lines[0] == "## FAILED: fell"
+    assert lines[1:] == ['- **execution.success**: false', '- **execution.failure**: "fell"',
+                         '- **execution.goal_error_m**: 0.25', '- **scenario**: "s"']
+    assert result_markdown(None, None) == "## OK"
 
 
 def test_result_text_without_result() -> None:
@@ -383,3 +439,110 @@ def test_nested_pose_entities_are_refused(tmp_path: Path) -> None:
         with pytest.raises(ValueError, match="nested"):
             rec.frame(0.02, {"robot/base": (np.zeros(3), q), "robot/base/arm": (np.ones(3), q)}, {})
         rec.frame(0.04, {"robot/base": (np.zeros(3), q), "robot/base_arm": (np.ones(3), q)}, {})
+
+
+def test_executed_path_is_coloured_by_the_primitive_the_plan_runs(tmp_path: Path) -> None:
+    """Plan: locomotion for 0-1 s, manipulation 1-2 s, locomotion 2-3 s; the executed base
+    path becomes three strips in those colours that join without a gap."""
+    path = tmp_path / "colours.rrd"
+    states = np.zeros((4, 5))
+    states[:, 0] = [0.0, 1.0, 2.0, 3.0]
+    prim = np.array([0, 0, 1, 0])
+    q = np.array([1.0, 0, 0, 0])
+    with RunRecorder(path, "colours", flush_every=7) as rec:
+        rec.planner_tree(states, np.array([-1, 0, 1, 2]), prim, ["loco", "manip"], states,
+                         prim, path_times=np.array([0.0, 1.0, 2.0, 3.0]))
+        for i in range(31):
+            rec.frame(i * 0.1, {"robot/base": (np.array([i * 0.1, 0.0, 0.0]), q)}, {})
+        with pytest.raises(ValueError, match="path_times has 2"):
+            rec.planner_tree(states, np.array([-1, 0, 1, 2]), prim, ["a"], states, prim,
+                             path_times=np.zeros(2))
+    data = read_entity(path, "exec/base_path")
+    strips = [np.array(s) for s in data["LineStrips3D:strips"][1][0]]
+    colours = [c for c in data["LineStrips3D:colors"][1][0]]
+    assert len(strips) == 3
+    assert [round(s[-1, 0], 6) for s in strips] == [1.0, 2.0, 3.0]
+    assert [round(s[0, 0], 6) for s in strips] == [0.0, 1.0, 2.0]  # joined, no gap
+    packed = [int.from_bytes(bytes([*primitive_color(p), 255]), "big") for p in (0, 1, 0)]
+    assert colours == packed
+
+
+def test_model_geometry_is_static_and_bodies_move_it(tmp_path: Path,
+                                                     rng: np.random.Generator) -> None:
+    """log_geometry() + bodies(): the shapes once, in the body frame; every body's pose per
+    frame, read back as given (float32)."""
+    geometry = ModelGeometry((
+        BodyGeometry("base", 1, (GeomShape("shell", "cylinder", np.zeros(3),
+                                           np.array([1.0, 0, 0, 0]), np.array([0.17, 0.04, 0]),
+                                           np.array([70, 70, 90, 255], np.uint8)),)),
+        BodyGeometry("link", 3, (GeomShape("box", "box", np.array([0.1, 0, 0]),
+                                           np.array([1.0, 0, 0, 0]), np.array([0.1, 0.02, 0.02]),
+                                           np.array([230, 150, 25, 255], np.uint8)),
+                                 GeomShape("box", "capsule", np.zeros(3),
+                                           np.array([1.0, 0, 0, 0]), np.array([0.02, 0.1, 0]),
+                                           np.array([1, 2, 3, 255], np.uint8)))),
+    ))
+
+    class Data:
+        time = 0.0
+        xpos = np.zeros((4, 3))
+        xquat = np.tile([1.0, 0, 0, 0], (4, 1))
+
+    n = 45
+    pos = rng.uniform(-1, 1, size=(n, 4, 3))
+    quat = random_unit_quats(rng, n * 4).reshape(n, 4, 4)
+    path = tmp_path / "bodies.rrd"
+    with RunRecorder(path, "bodies", flush_every=20) as rec:
+        rec.log_geometry(geometry)
+        with pytest.raises(RuntimeError, match="logged once"):
+            rec.log_geometry(geometry)
+        for i in range(n):
+            Data.time, Data.xpos, Data.xquat = i * DT, pos[i], quat[i]
+            rec.bodies(Data)
+    for entity, row in (("model/base", 1), ("model/link", 3)):
+        data = read_entity(path, entity)
+        times, tr = data["Transform3D:translation"]
+        np.testing.assert_allclose(times, np.arange(n) * DT, atol=1e-9)
+        np.testing.assert_allclose(np.array(tr).reshape(n, 3), pos[:, row], atol=1e-6)
+        _, q = data["Transform3D:quaternion"]
+        np.testing.assert_allclose(np.array(q).reshape(n, 4), quat[:, row][:, [1, 2, 3, 0]],
+                                   atol=1e-6)
+    cyl = read_entity(path, "model/base/shell")
+    assert cyl["Cylinders3D:lengths"][0] is None  # static
+    assert cyl["Cylinders3D:lengths"][1][0] == [pytest.approx(0.08)]
+    box = read_entity(path, "model/link/box")
+    np.testing.assert_allclose(box["Boxes3D:half_sizes"][1][0][0], [0.1, 0.02, 0.02], atol=1e-7)
+    np.testing.assert_allclose(box["Boxes3D:centers"][1][0][0], [0.1, 0, 0], atol=1e-7)
+    # two geoms with one name get two entities; a capsule starts half its length below
+    capsule = read_entity(path, "model/link/box_")
+    np.testing.assert_allclose(capsule["Capsules3D:translations"][1][0][0], [0, 0, -0.1],
+                               atol=1e-7)
+    assert "/model/link/box_" in inspect_recording(path)["entities"]
+
+
+def test_markers_and_outlines_round_trip(tmp_path: Path) -> None:
+    path = tmp_path / "markers.rrd"
+    n = 33
+    with RunRecorder(path, "markers", flush_every=10) as rec:
+        rec.attach_point("com", (255, 0, 0), 0.03, "CoM")
+        for i in range(n):
+            rec.markers(i * DT, {"com": (i, 0.5, 0.7), "zmp": (i, -0.5, 0.0)})
+            k = 3 + i % 5  # the polygon's corner count changes from frame to frame
+            corners = np.column_stack([np.cos(np.arange(k)), np.sin(np.arange(k)), np.full(k, i)])
+            rec.outline(i * DT, "support", corners)
+        with pytest.raises(ValueError, match="corners"):
+            rec.outline(1.0, "support", np.zeros((16, 3)))
+    times, tr = read_entity(path, "markers/com")["Transform3D:translation"]
+    np.testing.assert_allclose(times, np.arange(n) * DT, atol=1e-9)
+    np.testing.assert_allclose(np.array(tr).reshape(n, 3)[:, 0], np.arange(n), atol=1e-6)
+    _, zmp = read_entity(path, "markers/zmp")["Transform3D:translation"]
+    np.testing.assert_allclose(np.array(zmp).reshape(n, 3)[:, 1], -0.5, atol=1e-6)
+    assert read_entity(path, "markers/com")["Points3D:positions"][0] is None  # static point
+    times, strips = read_entity(path, "outlines/support")["LineStrips3D:strips"]
+    assert len(strips) == n
+    for i, row in enumerate(strips):
+        pts = np.array(row[0])
+        k = 3 + i % 5
+        np.testing.assert_allclose(pts[:k, 0], np.cos(np.arange(k)), atol=1e-6)
+        np.testing.assert_allclose(pts[k:], np.tile(pts[0], (len(pts) - k, 1)), atol=1e-7)
+        assert pts[0, 2] == i
