@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test test-slow lint bench clean
+.PHONY: venv demo screenshots test test-slow lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -14,10 +14,26 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
+# The parallel run also leaves a video (MuJoCo offscreen rendering: libegl1 or libosmesa6).
+DEMO_RRDS := logs/mm_table_grasp-0.rrd logs/mm_table_grasp-0-sequential.rrd
+
 demo: $(STAMP)
-	$(VENV)/bin/locoman run mm_table_grasp --seed 0 --mode parallel
+	$(VENV)/bin/locoman run mm_table_grasp --seed 0 --mode parallel \
+		--video logs/mm_table_grasp-0.mp4
 	$(VENV)/bin/locoman run mm_table_grasp --seed 0 --mode sequential \
 		--rrd logs/mm_table_grasp-0-sequential.rrd
+
+# The Rerun viewer on each demo recording, headless (Xvfb, software Vulkan), with the file's
+# blueprint, saved as PNG beside it. Needs: apt-get install xvfb mesa-vulkan-drivers xauth
+# (and ffmpeg, with which the viewer decodes the H.264 video). Not part of CI.
+screenshots: $(STAMP)
+	@for rrd in $(DEMO_RRDS); do \
+		test -f $$rrd || { echo "$$rrd missing: run make demo first"; exit 2; }; \
+		xvfb-run -a -s "-screen 0 1600x1000x24" $(VENV)/bin/rerun $$rrd \
+			--window-size 1600x1000 --screenshot-to $${rrd%.rrd}.png >/dev/null 2>&1 \
+			|| { echo "screenshot of $$rrd failed"; exit 1; }; \
+		echo "$${rrd%.rrd}.png"; \
+	done
 
 test: $(STAMP)
 	$(VENV)/bin/ruff check .

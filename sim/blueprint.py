@@ -18,7 +18,7 @@ import rerun.blueprint as rrb
 # (plot title, signal-name patterns); a signal goes to the first group it matches.
 SIGNAL_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("base tracking errors (m, rad)", ("base/*_error",)),
-    ("base speeds (m/s, rad/s)", ("base/v_*", "base/omega_*")),
+    ("base speeds (m/s, rad/s)", ("base/v_*", "base/omega_*", "walk/plan_v")),
     ("wheel speeds (rad/s)", ("wheel/*",)),
     ("arm joints (rad)", ("arm/*_target", "arm/*_measured")),
     ("tau planned / achieved", ("tau/*",)),
@@ -72,7 +72,7 @@ def recording_blueprint(signals: list[str], *, video: bool = False,
         p = np.zeros(3) if start is None else np.asarray(start, dtype=np.float64)
         close_up = rrb.Spatial3DView(
             name="robot (follows it)", origin="/", contents=["+ /**", *excludes],
-            eye_controls=rrb.EyeControls3D(position=p + (-1.6, -2.2, 1.5),
+            eye_controls=rrb.EyeControls3D(position=p + (-1.3, -1.3, 1.6),
                                            look_target=p + (0.0, 0.0, 0.3),
                                            eye_up=(0.0, 0.0, 1.0), tracking_entity=track))
         bottom.insert(0, close_up)
@@ -103,12 +103,13 @@ def recording_blueprint(signals: list[str], *, video: bool = False,
 
 def _overview_eye(scene: tuple[Sequence[float], Sequence[float]] | None
                   ) -> rrb.EyeControls3D | None:
-    """An eye behind and above the scene's start side, looking at its centre."""
+    """An eye high above the scene's start side, looking down at its centre (steep enough to
+    see over walls into corridors)."""
     if scene is None:
         return None
     centre, size = (np.asarray(v, dtype=np.float64) for v in scene)
     reach = float(max(size[0], size[1], 1.0))
-    return rrb.EyeControls3D(position=centre + (-0.35 * reach, -0.75 * reach, 0.55 * reach),
+    return rrb.EyeControls3D(position=centre + (-0.3 * reach, -0.6 * reach, 0.85 * reach),
                              look_target=centre, eye_up=(0.0, 0.0, 1.0))
 
 

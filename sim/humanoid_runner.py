@@ -32,6 +32,7 @@ from models.world import OBJECT_BODY
 from planner.plan import Plan
 from sim.humanoid_metrics import judge_humanoid, pelvis_pose
 from sim.metrics import RunMonitor
+from sim.recorder import RunRecorder
 from sim.result import ExecutionResult
 from sim.walk_recording import WalkRecording
 
@@ -47,8 +48,6 @@ WALL_TIMEOUT = 600.0   # s of wall clock before the run is abandoned as "timeout
 class Recorder(Protocol):
     def frame(self, t: float, poses: dict[str, tuple[np.ndarray, np.ndarray]],
               scalars: dict[str, float]) -> None: ...
-    def model(self, model: mujoco.MjModel, root: str | None = None) -> None: ...
-    def bodies(self, data: mujoco.MjData) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -128,10 +127,10 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
                           t0_plan=float(plan.t[0]))
         walker.task_hooks.append(arm)
     walker.start(plan, t_start=0.0)
-    walk_rec = None
-    if recorder is not None:
+    draws = isinstance(recorder, RunRecorder)  # a recorder of frames only draws no robot
+    walk_rec = WalkRecording(recorder, walker, params) if draws else None
+    if draws:
         recorder.model(model, PELVIS)
-        walk_rec = WalkRecording(recorder, walker, params)
 
     dt = model.opt.timestep
     substeps = max(1, round(params.control_dt / dt))
@@ -180,8 +179,9 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
             if arm is not None:
                 scalars.update(_arm_scalars(arm, grasp, data))
             recorder.frame(float(data.time), _poses(data, entities), scalars)
-            recorder.bodies(data)
-            walk_rec.frame(data)
+            if draws:
+                recorder.bodies(data)
+                walk_rec.frame(data)
         tick += 1
         if walker.fallen(tilt):
             fell = True

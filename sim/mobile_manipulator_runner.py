@@ -31,6 +31,7 @@ from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulat
 from models.world import OBJECT_BODY, build_world
 from planner.plan import Plan
 from sim.metrics import RunMonitor, judge, robot_geom_mask
+from sim.recorder import RunRecorder
 from sim.result import ExecutionResult
 
 if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
@@ -45,8 +46,6 @@ WALL_TIMEOUT = 300.0   # s of wall clock before the run is abandoned as "timeout
 class Recorder(Protocol):
     def frame(self, t: float, poses: dict[str, tuple[np.ndarray, np.ndarray]],
               scalars: dict[str, float]) -> None: ...
-    def model(self, model: mujoco.MjModel, root: str | None = None) -> None: ...
-    def bodies(self, data: mujoco.MjData) -> None: ...
 
 
 def run_mobile_manipulator(scenario: Scenario, plan: Plan, recorder: Recorder | None = None,
@@ -88,7 +87,8 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
     wheel_act = [model.actuator(a).id for a in WHEEL_ACTUATORS]
     wheel_dof = [model.joint(j).dofadr[0] for j in WHEEL_JOINTS]
     entities = _entity_bodies(model)
-    if recorder is not None:
+    draws = isinstance(recorder, RunRecorder)  # a recorder of frames only draws no robot
+    if draws:
         recorder.model(model, BASE_BODY)
 
     t0_plan = float(plan.t[0])
@@ -133,7 +133,8 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
                 scalars[f"arm/{name}_target"] = float(arm_cmd.q_target[i])
                 scalars[f"arm/{name}_measured"] = float(q_meas[i])
             recorder.frame(float(data.time), _poses(data, entities), scalars)
-            recorder.bodies(data)
+            if draws:
+                recorder.bodies(data)
         tick += 1
     wall = time.perf_counter() - start
     return judge(scenario, model, data, monitor, object_initial, timed_out, wall)

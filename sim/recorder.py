@@ -806,11 +806,20 @@ def result_markdown(result: dict | None, failure: str | None, problems: list[str
     if isinstance(result, dict):
         first = {k: result[k] for k in ("execution",) if k in result}
         for key, value in _flatten({**first, **result}):
-            text = json.dumps(value, default=_json_default)
+            text = json.dumps(_rounded(value), default=_json_default)
             if len(text) > 90:
                 text = text[:87] + "..."
             lines.append(f"- **{key}**: {text}")
     return "\n".join(lines)
+
+
+def _rounded(value: Any) -> Any:
+    """Floats to 4 significant digits (lists too), for reading, not for parsing back."""
+    if isinstance(value, float | np.floating):
+        return float(f"{float(value):.4g}")
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_rounded(v) for v in value]
+    return value
 
 
 def _flatten(d: dict, prefix: str = "") -> list[tuple[str, Any]]:

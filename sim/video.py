@@ -11,6 +11,7 @@ recorder's frames, so a 20 s run gives 20 s of video whatever the recording rate
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 from fractions import Fraction
 from pathlib import Path
@@ -20,7 +21,7 @@ import av
 import mujoco
 import numpy as np
 
-WIDTH, HEIGHT, FPS = 640, 480, 25
+WIDTH, HEIGHT, FPS = 640, 480, 20
 BACKENDS = ("egl", "osmesa")
 
 
@@ -34,6 +35,12 @@ def gl_context(width: int, height: int) -> tuple[Any, str]:
     order = (wanted,) if wanted in BACKENDS else BACKENDS
     errors = []
     for name in order:
+        # PyOpenGL binds one platform for the process when first imported, so a backend
+        # whose library is missing must not be tried at all: OSMesa could not follow it
+        if ctypes.util.find_library("EGL" if name == "egl" else "OSMesa") is None:
+            errors.append(f"{name}: its library (lib{'EGL' if name == 'egl' else 'OSMesa'}) "
+                          "is not installed")
+            continue
         try:
             if name == "egl":
                 from mujoco.egl import GLContext
@@ -55,7 +62,7 @@ class VideoWriter:
 
     def __init__(self, model: mujoco.MjModel, path: str | Path, *, track_body: str | None = None,
                  width: int = WIDTH, height: int = HEIGHT, fps: int = FPS,
-                 azimuth: float = 140.0, elevation: float = -22.0) -> None:
+                 azimuth: float = 120.0, elevation: float = -40.0) -> None:
         self.path = Path(path)
         self.model, self.width, self.height, self.fps = model, int(width), int(height), int(fps)
         # the offscreen buffer must hold the frame (visual settings only, no physics change)
@@ -138,7 +145,7 @@ class VideoWriter:
         tree = self.model.body_rootid[self._track]
         ids = np.flatnonzero(self.model.body_rootid == tree)
         spread = float(np.ptp(data.xpos[ids], axis=0).max()) if len(ids) > 1 else 0.5
-        self.camera.distance = 2.2 * max(spread, 0.5) + 0.6
+        self.camera.distance = 1.8 * max(spread, 0.5) + 0.5
 
 
 __all__ = ["VideoError", "VideoWriter", "gl_context"]

@@ -33,3 +33,12 @@ def test_a_real_run_records_what_the_simulation_did(tmp_path):
     assert float(np.ravel(tau[0])[0]) == 0.0 and float(np.ravel(tau[-1])[0]) == 1.0
     _, text = read_entity(rrd, "result")["TextLog:text"]
     assert str(np.ravel(text[-1])[0]).startswith("OK")
+
+    # the robot itself: its bodies' poses are the recorded key frames', its geoms are there
+    _, drawn = read_entity(rrd, "model/base")["Transform3D:translation"]
+    np.testing.assert_allclose(np.reshape(drawn, (-1, 3)), np.reshape(base, (-1, 3)), atol=1e-5)
+    for geom in ("/model/base/base_shell", "/model/hand/hand_palm", "/model/forearm/forearm_link"):
+        assert inspect_recording(rrd)["entities"][geom]["static"], geom
+    # a parallel plan drives, then grasps while driving: the executed path changes colour
+    strips = read_entity(rrd, "exec/base_path")["LineStrips3D:strips"][1][0]
+    assert len(strips) >= 2

@@ -72,7 +72,7 @@ def test_the_recording_holds_the_same_frames_as_a_video_stream(tmp_path: Path) -
     info = inspect_recording(rrd)
     video = info["entities"]["/video"]
     frames = decode(mp4)
-    assert len(frames) == 26  # ticks 0, 0.04, ..., 1 s at the default 25 fps
+    assert len(frames) == 21  # ticks 0, 0.05, ..., 1 s at the default 20 fps
     assert video["components"]["VideoFrameReference:timestamp"]["rows"] == len(frames)
     assert video["components"]["AssetVideo:blob"]["static"]
     assert mp4.stat().st_size > 1000
