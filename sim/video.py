@@ -62,14 +62,19 @@ class VideoWriter:
 
     def __init__(self, model: mujoco.MjModel, path: str | Path, *, track_body: str | None = None,
                  width: int = WIDTH, height: int = HEIGHT, fps: int = FPS,
-                 azimuth: float = 120.0, elevation: float = -40.0) -> None:
+                 azimuth: float = 20.0, elevation: float = -35.0) -> None:
         self.path = Path(path)
         self.model, self.width, self.height, self.fps = model, int(width), int(height), int(fps)
         # the offscreen buffer must hold the frame (visual settings only, no physics change)
         model.vis.global_.offwidth = max(int(model.vis.global_.offwidth), self.width)
         model.vis.global_.offheight = max(int(model.vis.global_.offheight), self.height)
+        # Without a GPU (Mesa's llvmpipe) multisampling, shadows and reflections are most of
+        # a frame's cost; the video is for seeing what happened, so they are off.
+        model.vis.quality.offsamples = 0
         self._ctx, self.backend = gl_context(self.width, self.height)
         self._scene = mujoco.MjvScene(model, maxgeom=10_000)
+        for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
+            self._scene.flags[flag] = False
         self._option = mujoco.MjvOption()
         self._perturb = mujoco.MjvPerturb()
         self._context = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
