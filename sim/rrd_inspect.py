@@ -82,6 +82,10 @@ def format_inspection(info: dict[str, Any]) -> str:
     )
     for warning in info["warnings"]:
         lines.append(f"warning: {warning}")
+    for entity, video in sorted(videos(info).items()):
+        lines.append(f"video {entity}: {video['frames']} frames referenced"
+                     + (f" over {_fmt_time(video['start'])}..{_fmt_time(video['end'])}"
+                        if video["start"] is not None else ""))
     lines.append("timelines:")
     if not info["timelines"]:
         lines.append("  (none)")
@@ -105,6 +109,19 @@ def format_inspection(info: dict[str, Any]) -> str:
             tag = " static" if c["static"] else ""
             lines.append(f"  {'':<{width}}    {comp:<32} {c['type']:<36} {c['rows']:>7}{tag}")
     return "\n".join(lines)
+
+
+def videos(info: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """The video streams of an `inspect_recording` result: entities holding an AssetVideo,
+    with how many frames the recording references and their sim_time span."""
+    out = {}
+    for entity, ent in info["entities"].items():
+        if "AssetVideo:blob" not in ent["components"]:
+            continue
+        refs = ent["components"].get("VideoFrameReference:timestamp", {"rows": 0})
+        span = ent["timelines"].get("sim_time", [None, None])
+        out[entity] = {"frames": refs["rows"], "start": span[0], "end": span[1]}
+    return out
 
 
 # --- reading ---------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sim.recorder import RunRecorder
-from sim.rrd_inspect import inspect_recording
+from sim.rrd_inspect import format_inspection, inspect_recording, videos
 from sim.video import VideoWriter
 
 # A box sliding along x past a fixed post, so the tracked body's surroundings move.
@@ -78,6 +78,9 @@ def test_the_recording_holds_the_same_frames_as_a_video_stream(tmp_path: Path) -
     assert mp4.stat().st_size > 1000
     # the tracking camera follows the cart: the cart stays put, the post moves past
     assert np.abs(frames[-1].astype(int) - frames[0].astype(int)).mean() > 1.0
+    assert videos(info) == {"/video": {"frames": len(frames), "start": pytest.approx(0.01),
+                                       "end": pytest.approx(1.0)}}
+    assert f"video /video: {len(frames)} frames referenced" in format_inspection(info)
     # and the cart's own pose is in the recording, as the body poses
     assert info["entities"]["/model/cart"]["rows"] == 100
 
