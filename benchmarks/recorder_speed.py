@@ -5,8 +5,11 @@ the robot adds: `bodies()` (every body's pose, `--model-bodies`, 30 is the G1 an
 mobile manipulator), the G1's moving markers (CoM, ZMP, DCM) and its support polygon, as a
 ratio to frame() alone in the same run.
 
+Last, a real G1 walk recorded both ways (`--walks` repeats): the run's wall time and file
+size with the frames only against drawing the robot.
+
 Run: `.venv/bin/python benchmarks/recorder_speed.py [--frames 10000] [--bodies 10]
-[--scalars 20] [--model-bodies 30] [--repeats 5]`. A measurement, not a test: it prints
+[--scalars 20] [--model-bodies 30] [--repeats 5] [--walks 3]`. A measurement, not a test: it prints
 numbers, asserts none.
 """
 
@@ -115,7 +118,7 @@ def box_geometry(nbody: int) -> ModelGeometry:
 def recorder_drawing_the_robot(inp: Inputs, out: Path, model_bodies: int = 30,
                                walk: bool = True) -> tuple[float, float]:
     """frame() plus bodies() for `model_bodies` bodies, and with `walk` the G1's overlays:
-    five markers and a support polygon per frame."""
+    five markers and a support polygon per frame (that moves every 25 frames, a step)."""
     rec = RunRecorder(out, "bench")
     rec.log_geometry(box_geometry(model_bodies))
     data = FakeData(model_bodies)
@@ -132,10 +135,52 @@ def recorder_drawing_the_robot(inp: Inputs, out: Path, model_bodies: int = 30,
             rec.markers(t, {"com": data.xpos[1], "com_planned": data.xpos[2],
                             "com_floor": data.xpos[3], "zmp_planned": data.xpos[4],
                             "dcm": data.xpos[5]})
-            rec.outline(t, "support_polygon", polygon + data.xpos[1])
+            # the support polygon moves when a foot lands: every half second
+            rec.outline(t, "support_polygon", polygon + 0.1 * (i // 25))
     t1 = time.perf_counter()
     rec.close({"success": True})
     return t1 - t0, time.perf_counter() - t1
+
+
+class FramesOnly:
+    """Today's recording before the robot was drawn: the runner's frames only (a recorder
+    that is not a RunRecorder gets no model(), bodies() or walk overlays)."""
+
+    def __init__(self, rec: RunRecorder) -> None:
+        self.rec = rec
+
+    def frame(self, t, poses, scalars) -> None:
+        self.rec.frame(t, poses, scalars)
+
+
+def g1_walk(draw: bool, out: Path) -> tuple[float, int]:
+    """Wall seconds of a real 1.5 m G1 walk (the closed loop, recording included) and the
+    file's size; `draw` records the robot's geometry, poses and walk overlays too."""
+    from scenarios.schema import Goal, Scenario, Start, Workspace
+    from sim.hand_plans import unicycle_plan
+    from sim.humanoid_runner import run_humanoid
+
+    plan = unicycle_plan([("line", 1.5)], 0.15, 0.3, 0.4)
+    scenario = Scenario(name="bench", robot="humanoid", workspace=Workspace((-5, 5), (-5, 5)),
+                        start=Start(0.0, 0.0, 0.0), goal=Goal(1.5, 0.0, tau=0.0, tolerance=0.15))
+    rec = RunRecorder(out, "bench", base_entity="robot/pelvis")
+    t0 = time.perf_counter()
+    result = run_humanoid(scenario, plan, recorder=rec if draw else FramesOnly(rec))
+    rec.close(result.to_dict())
+    return time.perf_counter() - t0, out.stat().st_size
+
+
+def real_walks(repeats: int) -> None:
+    """The same G1 walk recorded both ways, interleaved, best of `repeats` each."""
+    best = {False: (float("inf"), 0), True: (float("inf"), 0)}
+    for _ in range(repeats):
+        for draw in (False, True):
+            with tempfile.TemporaryDirectory() as d:
+                wall, size = g1_walk(draw, Path(d) / "walk.rrd")
+            best[draw] = min(best[draw], (wall, size))
+    (w0, s0), (w1, s1) = best[False], best[True]
+    print(f"G1 1.5 m walk, best of {repeats}: frames only {w0:.2f} s, {s0 / 1e6:.2f} MB; "
+          f"robot drawn {w1:.2f} s, {s1 / 1e6:.2f} MB ({w1 / w0:.2f}x the run's wall time)")
 
 
 def naive_rr_log(inp: Inputs, out: Path) -> tuple[float, float]:
@@ -181,6 +226,8 @@ def main() -> None:
     ap.add_argument("--flush-every", type=int, nargs="+", default=[250, 1000, 5000])
     ap.add_argument("--naive-frames", type=int, default=500, help="frames for the rr.log run")
     ap.add_argument("--model-bodies", type=int, default=30, help="bodies drawn by bodies()")
+    ap.add_argument("--walks", type=int, default=3,
+                    help="repeats of a real G1 walk recorded both ways (0: skip)")
     args = ap.parse_args()
 
     inp = Inputs(args.frames, args.bodies, args.scalars)
@@ -227,6 +274,8 @@ def main() -> None:
         cost = results[label] - results["inputs only (caller's part)"]
         print(f"{label}: {cost / today:.2f}x the recorder's own cost per frame (loop + close, "
               f"the caller's part taken out) of frame() alone with flush_every={base_fe}")
+    if args.walks:
+        real_walks(args.walks)
 
 
 if __name__ == "__main__":

@@ -79,6 +79,7 @@ PLANNER_ITERATION = "planner_iteration"
 PLAN_Z = 0.01  # planned base path is drawn just above the floor so it is not z-fighting it
 EXEC_Z = 0.02  # executed base path just above the planned one, so both stay visible
 OUTLINE_POINTS = 16  # outline() polygons are padded to this many points (a closed 15-gon)
+OUTLINE_TOLERANCE = 1e-3  # m; an outline that moved less is not logged again
 
 # One colour per primitive index (cycled), distinct on dark and light backgrounds.
 PALETTE = np.array(
@@ -199,7 +200,7 @@ class RunRecorder:
         self._marker_t = np.empty(cap, dtype=np.float64)
         self._marker_xyz = np.zeros((cap, 0, 3), dtype=np.float32)
         self._marker_n = 0
-        self._outlines: dict[str, list] = {}  # name -> [times, strips, count]
+        self._outlines: dict[str, list] = {}  # entity -> [name, times, strips, count, last]
 
     # --- context manager -------------------------------------------------------------
 
@@ -473,28 +474,35 @@ class RunRecorder:
 
     def outline(self, t: float, entity: str, points: Any, rgb: Any = (255, 255, 255)) -> None:
         """Buffer a closed polygon of at most `OUTLINE_POINTS - 1` corners, (k, 3), drawn at
-        `outlines/<entity>` from time t on."""
+        `outlines/<entity>` from time t on. A polygon within `OUTLINE_TOLERANCE` of the last
+        one logged is not logged again (the viewer shows the latest one at any time): a
+        support polygon changes only when a foot lands or lifts."""
         if self.closed:
             raise RuntimeError(f"RunRecorder({self.path}): outline() after close()")
         pts = np.asarray(points, dtype=np.float32).reshape(-1, 3)
-        if not 0 < len(pts) < OUTLINE_POINTS:
-            raise ValueError(f"outline: {len(pts)} corners; 1 to {OUTLINE_POINTS - 1} are drawn")
-        name = entity.strip("/")
-        buf = self._outlines.get(name)
+        k = len(pts)
+        if not 0 < k < OUTLINE_POINTS:
+            raise ValueError(f"outline: {k} corners; 1 to {OUTLINE_POINTS - 1} are drawn")
+        buf = self._outlines.get(entity)
         if buf is None:
+            name = entity.strip("/")
             self._rec.log(f"outlines/{name}",
                           rr.LineStrips3D.from_fields(colors=[_rgb(rgb)], radii=[0.004]),
                           static=True)
-            buf = self._outlines[name] = [np.empty(self.flush_every),
-                                          np.zeros((self.flush_every, OUTLINE_POINTS, 3),
-                                                   dtype=np.float32), 0]
-        times, strips, i = buf
-        times[i] = t
-        strips[i, :len(pts)] = pts
-        strips[i, len(pts):] = pts[0]  # closed, padded with the first corner (not drawn)
-        buf[2] = i + 1
-        if buf[2] == self.flush_every:
-            self._send_outline(name)
+            buf = self._outlines[entity] = [name, np.empty(self.flush_every),
+                                            np.zeros((self.flush_every, OUTLINE_POINTS, 3),
+                                                     dtype=np.float32), 0, None]
+        last = buf[4]
+        if last is not None and len(last) == k and np.abs(last - pts).max() < OUTLINE_TOLERANCE:
+            return
+        i = buf[3]
+        buf[1][i] = t
+        strips = buf[2]
+        strips[i, :k] = pts
+        strips[i, k:] = pts[0]  # closed, padded with the first corner (not drawn)
+        buf[3], buf[4] = i + 1, pts
+        if buf[3] == self.flush_every:
+            self._send_outline(buf)
 
     def static_strips(self, entity: str, strips: list[Any], rgb: Any, radius: float = 0.004
                       ) -> None:
@@ -763,11 +771,11 @@ class RunRecorder:
                 self._rec.send_columns(f"markers/{name.strip('/')}", indexes=index,
                                        columns=rr.Transform3D.columns(translation=xyz[j]))
             self._marker_n = 0
-        for name in self._outlines:
-            self._send_outline(name)
+        for buf in self._outlines.values():
+            self._send_outline(buf)
 
-    def _send_outline(self, name: str) -> None:
-        times, strips, n = self._outlines[name]
+    def _send_outline(self, buf: list) -> None:
+        name, times, strips, n, _ = buf
         if not n:
             return
         self._rec.send_columns(
@@ -775,7 +783,7 @@ class RunRecorder:
             indexes=[rr.TimeColumn(SIM_TIME, duration=times[:n].copy())],
             columns=rr.LineStrips3D.columns(strips=strips[:n].copy()).partition(np.ones(n, int)),
         )
-        self._outlines[name][2] = 0
+        buf[3] = 0
 
 
 def result_text(result: dict | None, failure: str | None) -> tuple[str, bool]:

@@ -530,6 +530,7 @@ def test_markers_and_outlines_round_trip(tmp_path: Path) -> None:
             k = 3 + i % 5  # the polygon's corner count changes from frame to frame
             corners = np.column_stack([np.cos(np.arange(k)), np.sin(np.arange(k)), np.full(k, i)])
             rec.outline(i * DT, "support", corners)
+            rec.outline(i * DT + 0.001, "support", corners + 0.0004)  # the same, within 1 mm
         with pytest.raises(ValueError, match="corners"):
             rec.outline(1.0, "support", np.zeros((16, 3)))
     times, tr = read_entity(path, "markers/com")["Transform3D:translation"]

@@ -58,9 +58,14 @@ def test_com_zmp_dcm_and_the_support_polygon_follow_the_walk(walk):
     assert com[-1, 0] - com[0, 0] > 0.4  # it walked forward
     _, zmp = read_entity(path, "markers/zmp_planned")["Transform3D:translation"]
     zmp = np.reshape(zmp, (-1, 3))
+    zmp_times, _ = read_entity(path, "markers/zmp_planned")["Transform3D:translation"]
     times, polygons = read_entity(path, "outlines/support_polygon")["LineStrips3D:strips"]
-    assert len(polygons) == len(zmp)
-    inside = [_inside(z[:2], np.array(p[0])[:, :2]) for z, p in zip(zmp, polygons, strict=True)]
+    # logged when it changes (a foot lands or lifts), not every frame
+    assert 10 < len(polygons) < len(zmp) / 2
+    # the polygon the viewer shows at each ZMP sample: the latest one logged
+    latest = np.searchsorted(times, zmp_times, side="right") - 1
+    inside = [_inside(z[:2], np.array(polygons[k][0])[:, :2]) for z, k in zip(zmp, latest,
+                                                                                strict=True)]
     assert np.mean(inside) > 0.9  # the planned ZMP stays in the measured support polygon
 
 
