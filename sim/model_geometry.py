@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+MESH_CELL = 0.003  # m: meshes are simplified on this grid (cluster_vertices)
 # MuJoCo's viewer shows geom groups 0, 1 and 2 by default; higher groups are hidden.
 VISIBLE_GROUPS = 3
 _DEFAULT_RGBA = np.array([0.5, 0.5, 0.5, 1.0], dtype=np.float32)  # "no colour given"
@@ -71,13 +72,15 @@ class ModelGeometry:
         return sum(len(g.faces) for b in self.bodies for g in b.geoms if g.faces is not None)
 
 
-def model_geometry(model: mujoco.MjModel, root: str | None = None) -> ModelGeometry:
+def model_geometry(model: mujoco.MjModel, root: str | None = None, *,
+                   mesh_cell: float = MESH_CELL) -> ModelGeometry:
     """Every body with a visible geom, or only the bodies of the kinematic tree whose root
     holds body `root` (the robot, without the world's obstacles and the object, which the
     recording draws from the scenario).
 
     Geoms of an unsupported type (plane, height field, SDF) and invisible ones (alpha 0, a
-    group MuJoCo's viewer hides) are left out.
+    group MuJoCo's viewer hides) are left out. Meshes are simplified on a `mesh_cell`
+    grid (see `cluster_vertices`; 0 keeps them as compiled).
     """
     if root is not None:
         root_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, root)
@@ -92,7 +95,7 @@ def model_geometry(model: mujoco.MjModel, root: str | None = None) -> ModelGeome
         body = int(model.geom_bodyid[g])
         if body not in per_body:
             continue
-        shape = _geom_shape(model, g)
+        shape = _geom_shape(model, g, mesh_cell)
         if shape is not None:
             per_body[body].append(shape)
     bodies = tuple(BodyGeometry(model.body(b).name or f"body{b}", b, tuple(geoms))
@@ -100,7 +103,7 @@ def model_geometry(model: mujoco.MjModel, root: str | None = None) -> ModelGeome
     return ModelGeometry(bodies)
 
 
-def _geom_shape(model: mujoco.MjModel, g: int) -> GeomShape | None:
+def _geom_shape(model: mujoco.MjModel, g: int, mesh_cell: float) -> GeomShape | None:
     kind = _KINDS.get(int(model.geom_type[g]))
     if kind is None or int(model.geom_group[g]) >= VISIBLE_GROUPS:
         return None
@@ -120,6 +123,8 @@ def _geom_shape(model: mujoco.MjModel, g: int) -> GeomShape | None:
     faces = model.mesh_face[f0:f0 + nf].astype(np.uint32)
     rot = _rotation(quat)
     vertices = local @ rot.T + pos
+    if mesh_cell > 0:
+        vertices, faces = cluster_vertices(vertices, faces, mesh_cell)
     return GeomShape(name, kind, pos, quat, model.geom_size[g].astype(np.float64).copy(), rgba,
                      vertices=vertices.astype(np.float32),
                      normals=vertex_normals(vertices, faces).astype(np.float32), faces=faces)
@@ -132,6 +137,25 @@ def _geom_rgba(model: mujoco.MjModel, g: int) -> np.ndarray:
     if mat >= 0 and np.allclose(rgba, _DEFAULT_RGBA):
         rgba = model.mat_rgba[mat].astype(np.float32)
     return np.round(np.clip(rgba, 0.0, 1.0) * 255).astype(np.uint8)
+
+
+def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cell: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh with its vertices merged per `cell`-sized grid cell (each at the mean of
+    the vertices it replaces) and the triangles that collapsed dropped; windings are kept.
+
+    Why: the G1's meshes hold 208k triangles, 5 MB in every recording; on a 3 mm grid they
+    keep 84k and look the same at any distance a viewer shows a whole robot.
+    """
+    v = np.asarray(vertices, dtype=np.float64)
+    keys = np.floor(v / cell).astype(np.int64)
+    _, cluster = np.unique(keys, axis=0, return_inverse=True)
+    cluster = cluster.reshape(-1)
+    count = np.bincount(cluster)
+    merged = np.column_stack([np.bincount(cluster, weights=v[:, k]) / count for k in range(3)])
+    f = cluster[np.asarray(faces, dtype=np.int64)]
+    keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
+    return merged, f[keep].astype(np.uint32)
 
 
 def vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -158,4 +182,5 @@ def _rotation(quat_wxyz: np.ndarray) -> np.ndarray:
     return mat.reshape(3, 3)
 
 
-__all__ = ["BodyGeometry", "GeomShape", "ModelGeometry", "model_geometry", "vertex_normals"]
+__all__ = ["MESH_CELL", "BodyGeometry", "GeomShape", "ModelGeometry", "cluster_vertices",
+           "model_geometry", "vertex_normals"]

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.model_geometry import model_geometry, vertex_normals
+from sim.model_geometry import cluster_vertices, model_geometry, vertex_normals
 
 # A base with a cylinder, a tilted capsule arm with an (inline, convex) mesh hand, an
 # invisible geom and one in a hidden group, plus a free object that is not the robot's.
@@ -77,7 +77,7 @@ def test_the_robot_tree_with_its_visible_geoms_and_colours(robot):
 
 def test_shapes_sit_where_mujoco_puts_its_geoms(robot):
     model, data = robot
-    for body in model_geometry(model, "base").bodies:
+    for body in model_geometry(model, "base", mesh_cell=0).bodies:
         for g in body.geoms:
             gid = model.geom(g.name).id
             np.testing.assert_allclose(world(data, body.body_id, g.pos), data.geom_xpos[gid],
@@ -101,3 +101,32 @@ def test_vertex_normals_point_out_of_a_closed_mesh():
     centre = v.mean(axis=0)
     assert np.all(np.einsum("ij,ij->i", n, v - centre) > 0)
     assert vertex_normals(np.zeros((1, 3)), np.zeros((0, 3), int)).tolist() == [[0, 0, 1]]
+
+
+def test_clustering_merges_close_vertices_and_drops_collapsed_triangles():
+    # two triangles sharing an edge, plus a sliver whose corners fall in one cell
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0],
+                  [2.0, 2.0, 0], [2.0004, 2.0, 0], [2.0, 2.0004, 0]])
+    f = np.array([[0, 1, 2], [1, 3, 2], [4, 5, 6]])
+    merged, faces = cluster_vertices(v, f, 0.001)
+    assert len(merged) == 5 and faces.shape == (2, 3)
+    np.testing.assert_allclose(merged[faces[0]], v[:3])  # winding kept
+    np.testing.assert_allclose(merged.max(axis=0), [2 + 0.0004 / 3, 2 + 0.0004 / 3, 0],
+                               atol=1e-9)  # the mean of the three
+
+
+def test_g1_meshes_are_simplified_but_keep_their_extent():
+    from models.g1_world import build_humanoid_world
+    from scenarios.schema import load_scenario
+
+    model = build_humanoid_world(load_scenario("humanoid_walk")).compile()
+    full = model_geometry(model, "pelvis", mesh_cell=0)
+    light = model_geometry(model, "pelvis")
+    assert full.triangles > 200_000 and light.triangles < 0.5 * full.triangles
+    for a, b in zip(full.bodies, light.bodies, strict=True):
+        for ga, gb in zip(a.geoms, b.geoms, strict=True):
+            if ga.kind == "mesh":
+                np.testing.assert_allclose(gb.vertices.min(axis=0), ga.vertices.min(axis=0),
+                                           atol=0.003)
+                np.testing.assert_allclose(gb.vertices.max(axis=0), ga.vertices.max(axis=0),
+                                           atol=0.003)
