@@ -6,6 +6,7 @@ simulation, never asserted.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
@@ -13,8 +14,9 @@ import numpy as np
 
 from planner.plan import Plan
 from planner.psearch import SearchResult
+from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
-from scenarios.schema import Scenario
+from scenarios.schema import NAME_PATTERN, Scenario
 from sim.result import ExecutionResult
 
 LOGS = Path("logs")
@@ -27,16 +29,42 @@ class PlanRefused(ValueError):
 
 
 def default_rrd_path(name: str, seed: int) -> Path:
-    return LOGS / f"{name}-{seed}.rrd"
+    """logs/<name>-<seed>.rrd; always inside logs/ (names are validated by the schema)."""
+    path = LOGS / f"{name}-{seed}.rrd"
+    if path.parent != LOGS or not NAME_PATTERN.fullmatch(name) or seed < 0:
+        raise ValueError(f"scenario name {name!r} / seed {seed} would leave {LOGS}/")
+    return path
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | None = None, video: Path | None = None) -> dict:
-    """Plan and execute; returns the result file's dict (see shared design). `video` (an
-    .mp4 path, needs `rrd`) renders the run headless into that file and the recording."""
+                 rrd: Path | Output | None = None, video: Path | Output | None = None) -> dict:
+    """Plan and execute; returns the result file's dict (see shared design).
+
+    `rrd` (a path, or an `Output` the caller checked before its own work) is written by
+    the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
+    `video` (an .mp4, same rules; needs `rrd`) renders the run headless into that file and
+    into the recording.
+    """
     seed = scenario.planner.seed if seed is None else seed
+    if rrd is not None and not isinstance(rrd, Output):
+        rrd = check_output(rrd, "rrd")
+    if video is not None and not isinstance(video, Output):
+        video = check_output(video, "video")
+    if video is not None and rrd is None:
+        raise ValueError("a video is written with its recording: give an rrd path")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
-    recorder = _open_recorder(rrd, scenario, seed, video)
+    if rrd is None:
+        return _execute(scenario, seed, plan, search, None, None)
+    with contextlib.ExitStack() as outputs:
+        sink = outputs.enter_context(streamed(rrd, discard_on=(PlanRefused,)))
+        video_sink = (None if video is None
+                      else outputs.enter_context(streamed(video, discard_on=(PlanRefused,))))
+        return _execute(scenario, seed, plan, search, rrd.path, sink, video_sink)
+
+
+def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
+             rrd: Path | None, sink: Path | None, video_sink: Path | None = None) -> dict:
+    recorder = _open_recorder(sink, scenario, seed, video_sink)
     execution: ExecutionResult | None = None
     result: dict | None = None
     failure_note = None
@@ -88,12 +116,9 @@ def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResul
 
 def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path | None = None):
     if rrd is None:
-        if video is not None:
-            raise ValueError("a video is written with its recording: give an rrd path")
         return None
     from sim.recorder import RunRecorder
 
-    Path(rrd).parent.mkdir(parents=True, exist_ok=True)
     base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
     return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base, video=video)
 

@@ -97,7 +97,8 @@ class VideoWriter:
         self._framed = False
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._container = av.open(str(self.path), mode="w")
+        # the format by name, not by suffix: the path may be a temporary file or a device
+        self._container = av.open(str(self.path), mode="w", format="mp4")
         self._stream = self._container.add_stream("libx264", rate=self.fps)
         self._stream.width, self._stream.height = self.width, self.height
         self._stream.pix_fmt = "yuv420p"
