@@ -33,7 +33,8 @@ Entity paths (relative to the recording root; timelines in brackets):
   Boxes3D, Ellipsoids3D, Capsules3D, Cylinders3D with MuJoCo's colours), from ``model()``.
 - ``markers/<name>``: Transform3D [sim_time] plus a static Points3D (``markers()``): moving
   points such as the G1's CoM, ZMP and DCM. ``outlines/<name>``: LineStrips3D [sim_time]
-  (``outline()``), a polygon that changes every frame (the support polygon).
+  (``outline()``), a polygon that changes over time (the support polygon), logged when it
+  moves. ``footsteps/<kind>``: static LineStrips3D (``static_strips()``).
 - ``video``: AssetVideo, static, and VideoFrameReference [sim_time], when the recorder was
   given a video path: the MuJoCo offscreen render of the run, the same frames as the .mp4.
 - ``signals/<name>``: Scalars [sim_time]; one per key of ``frame(scalars=...)``.
