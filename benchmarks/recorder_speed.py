@@ -118,7 +118,7 @@ def box_geometry(nbody: int) -> ModelGeometry:
 def recorder_drawing_the_robot(inp: Inputs, out: Path, model_bodies: int = 30,
                                walk: bool = True) -> tuple[float, float]:
     """frame() plus bodies() for `model_bodies` bodies, and with `walk` the G1's overlays:
-    five markers and a support polygon per frame (that moves every 25 frames, a step)."""
+    five markers per frame and a support polygon as sim/walk_recording.py draws it."""
     rec = RunRecorder(out, "bench")
     rec.log_geometry(box_geometry(model_bodies))
     data = FakeData(model_bodies)
@@ -135,8 +135,10 @@ def recorder_drawing_the_robot(inp: Inputs, out: Path, model_bodies: int = 30,
             rec.markers(t, {"com": data.xpos[1], "com_planned": data.xpos[2],
                             "com_floor": data.xpos[3], "zmp_planned": data.xpos[4],
                             "dcm": data.xpos[5]})
-            # the support polygon moves when a foot lands: every half second
-            rec.outline(t, "support_polygon", polygon + 0.1 * (i // 25))
+            # sim/walk_recording.py draws the support polygon every 10th frame and when the
+            # support changes; it moves when a foot lands (every half second)
+            if i % 10 == 0 or i % 25 == 0:
+                rec.outline(t, "support_polygon", polygon + 0.1 * (i // 25))
     t1 = time.perf_counter()
     rec.close({"success": True})
     return t1 - t0, time.perf_counter() - t1

@@ -30,6 +30,7 @@ MARKERS = {  # entity: (colour, radius, label)
 PLANNED_RGB = (255, 200, 0)
 PLACED_RGB = (0, 220, 255)
 SUPPORT_RGB = (40, 200, 40)
+POLYGON_EVERY = 10  # frames between two support polygons while the support is unchanged
 
 
 class WalkRecording:
@@ -44,6 +45,7 @@ class WalkRecording:
         self._half = (params.foot_length / 2, params.foot_width / 2)
         self._in_support: set[str] = set()
         self.placed: list[tuple[str, float, float, float]] = []  # side, x, y, yaw
+        self._frames = 0
         for name, (rgb, radius, label) in MARKERS.items():
             recorder.attach_point(name, rgb, radius, label)
 
@@ -63,9 +65,15 @@ class WalkRecording:
         code = int(tel["support"])  # 0 both feet, 1 left, 2 right
         support = set(SIDES) if code == 0 else {SIDES[code - 1]}
         soles = {s: self._measured_sole(data, s) for s in support}
+        changed = support != self._in_support
         for side in sorted(support - self._in_support):  # a foot that just landed
             self.placed.append((side, *soles[side]))
         self._in_support = support
+        self._frames += 1
+        # a stance foot stays put: the polygon is redrawn when the support changes and
+        # every POLYGON_EVERY frames (a slipping foot), not on every frame
+        if not changed and self._frames % POLYGON_EVERY:
+            return
         corners = np.concatenate([self._corners(*soles[s]) for s in sorted(support)])
         hull = convex_hull(corners)
         self.recorder.outline(t, "support_polygon",
