@@ -145,11 +145,14 @@ def cluster_vertices(vertices: np.ndarray, faces: np.ndarray, cell: float
     the vertices it replaces) and the triangles that collapsed dropped; windings are kept.
 
     Why: the G1's meshes hold 208k triangles, 5 MB in every recording; on a 3 mm grid they
-    keep 84k and look the same at any distance a viewer shows a whole robot.
+    keep 86k and look the same at any distance a viewer shows a whole robot.
     """
     v = np.asarray(vertices, dtype=np.float64)
-    keys = np.floor(v / cell).astype(np.int64)
-    _, cluster = np.unique(keys, axis=0, return_inverse=True)
+    cells = np.floor(v / cell).astype(np.int64)
+    cells -= cells.min(axis=0)
+    span = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * span[1] + cells[:, 1]) * span[2] + cells[:, 2]  # one int per cell
+    _, cluster = np.unique(keys, return_inverse=True)
     cluster = cluster.reshape(-1)
     count = np.bincount(cluster)
     merged = np.column_stack([np.bincount(cluster, weights=v[:, k]) / count for k in range(3)])
