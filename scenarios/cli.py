@@ -129,6 +129,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise BadInput("--video: the video goes into the recording too; drop --no-rrd")
         if args.video.suffix.lower() != ".mp4":
             raise BadInput(f"--video {args.video}: the file must end in .mp4")
+        from sim.video import VideoError, check_backend
+
+        try:
+            check_backend()
+        except VideoError as err:
+            raise BadInput(f"--video: {err}") from None
     video = _output(args.video, "--video")
     check_distinct([out, rrd, video], [Path(scenario.path)])
     result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video)

@@ -55,6 +55,14 @@ def gl_context(width: int, height: int) -> tuple[Any, str]:
                      "install libegl1 (EGL) or libosmesa6 (OSMesa)")
 
 
+def check_backend() -> str:
+    """The offscreen backend a video would use, found by making (and freeing) a tiny
+    context; raises VideoError, so a CLI can refuse `--video` before any work."""
+    ctx, name = gl_context(16, 16)
+    ctx.free()
+    return name
+
+
 class VideoWriter:
     """Renders `model` from a camera tracking body `track_body` (the world's centre when
     None) into `path`; `capture(data)` takes a frame when one is due, `close()` finishes
@@ -154,4 +162,4 @@ class VideoWriter:
         self.camera.distance = 1.8 * max(spread, 0.5) + 0.5
 
 
-__all__ = ["VideoError", "VideoWriter", "gl_context"]
+__all__ = ["VideoError", "VideoWriter", "check_backend", "gl_context"]

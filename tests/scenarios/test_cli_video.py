@@ -31,3 +31,15 @@ def test_run_with_video_leaves_a_decodable_mp4_listed_by_the_recording(tmp_path)
     video = inspect_recording(rrd)["entities"]["/video"]
     assert frames > 100
     assert video["components"]["VideoFrameReference:timestamp"]["rows"] == frames
+
+
+def test_video_without_an_offscreen_opengl_exits_2_before_planning(tmp_path, capsys,
+                                                                  monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.setattr("ctypes.util.find_library", lambda name: None)
+    code = main(["run", "mm_table_grasp", "--rrd", str(tmp_path / "r.rrd"),
+                 "--video", str(tmp_path / "r.mp4")])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "--video: no offscreen OpenGL context" in err and "libosmesa6" in err
+    assert list(tmp_path.iterdir()) == []

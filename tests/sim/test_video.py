@@ -11,7 +11,7 @@ import pytest
 
 from sim.recorder import RunRecorder
 from sim.rrd_inspect import format_inspection, inspect_recording, videos
-from sim.video import VideoWriter
+from sim.video import VideoError, VideoWriter, check_backend
 
 # A box sliding along x past a fixed post, so the tracked body's surroundings move.
 SLIDER = """
@@ -89,3 +89,11 @@ def test_an_unknown_tracked_body_is_refused(tmp_path: Path) -> None:
     model = mujoco.MjModel.from_xml_string(SLIDER)
     with pytest.raises(ValueError, match="no body named 'nope'"):
         VideoWriter(model, tmp_path / "x.mp4", track_body="nope")
+
+
+def test_a_missing_backend_is_named_with_what_to_install(monkeypatch):
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    monkeypatch.setattr("ctypes.util.find_library", lambda name: None)
+    with pytest.raises(VideoError, match=r"osmesa: its library \(libOSMesa\) is not installed"
+                       r".*install libegl1 \(EGL\) or libosmesa6"):
+        check_backend()
