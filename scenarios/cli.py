@@ -19,7 +19,14 @@ from pathlib import Path
 from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
 from scenarios.execute import PlanRefused
-from scenarios.outputs import Output, OutputError, check_distinct, check_output, write_text
+from scenarios.outputs import (
+    Output,
+    OutputError,
+    check_distinct,
+    check_output,
+    streamed,
+    write_text,
+)
 from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -88,7 +95,16 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--workers", type=int, default=1)
     batch.add_argument("--mode", choices=(*MODES, "both"), default=None,
                        help="default: each scenario's own mode")
-    batch.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
+    batch.add_argument("--out", type=Path, default=None, help="write the table (JSON); "
+                       "finished runs go to OUT's .runs.jsonl beside it, and a re-run resumes")
+    batch.add_argument("--backend", choices=("local", "ray"), default="local",
+                       help="local worker processes (default) or Ray tasks")
+    batch.add_argument("--address", default=None,
+                       help="Ray cluster to connect to (default: RAY_ADDRESS, else a local one)")
+    batch.add_argument("--ompl-log", type=Path, default=None,
+                       help="also write the runs in OMPL's benchmark log format")
+    batch.add_argument("--plot", type=Path, default=None,
+                       help="also plot success rates and completion times (PNG)")
     batch.set_defaults(handler=_cmd_batch)
 
     inspect = sub.add_parser("inspect", help="what a recording holds")
@@ -153,7 +169,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from scenarios.batch import format_table, run_batch
+    from scenarios.backends import BackendUnavailable, make_backend
+    from scenarios.batch import format_run_errors, format_table, run_batch, run_log_path
 
     if not 0 < args.seeds <= MAX_BATCH_SEEDS:
         raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
@@ -162,13 +179,38 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if not 0 < args.workers <= WORKERS_PER_CPU * cpus:
         raise BadInput(f"--workers must be in 1..{WORKERS_PER_CPU * cpus} (local processes: "
                        f"{WORKERS_PER_CPU} per CPU of this machine's {cpus}), got {args.workers}")
+    if args.address is not None and args.backend != "ray":
+        raise BadInput("--address is for --backend ray")
     scenarios = [load_scenario(name) for name in args.scenarios]
     out = _output(args.out, "--out")
-    check_distinct([out], [Path(s.path) for s in scenarios])
-    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode)
+    runs = run_log_path(args.out, scenarios, args.mode)
+    runs_output = _output(runs, "the run log")
+    ompl_log = _output(args.ompl_log, "--ompl-log")
+    plot = _output(args.plot, "--plot")
+    check_distinct([out, runs_output, ompl_log, plot], [Path(s.path) for s in scenarios])
+    try:
+        backend = make_backend(args.backend, args.workers, args.address)
+    except BackendUnavailable as err:
+        raise BadInput(str(err)) from None
+    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers,
+                      mode=args.mode, backend=backend, run_log=runs)
     print(format_table(table))
+    if errors := format_run_errors(table):
+        print(errors, file=sys.stderr)
+    print(f"runs: {runs}" + (f" ({table['resumed']} resumed)" if table["resumed"] else ""),
+          file=sys.stderr)
     if out is not None:
         write_text(out, json.dumps(table, indent=1))
+    if ompl_log is not None:
+        from scenarios.batch_ompl import write_batch_ompl_log
+
+        with streamed(ompl_log) as path:
+            write_batch_ompl_log(path, table, scenarios)
+    if plot is not None:
+        from scenarios.batch_plot import write_batch_plot
+
+        with streamed(plot) as path:
+            write_batch_plot(path, table)
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table["rows"]) else EXIT_FAILED
 
 
