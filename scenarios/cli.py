@@ -84,6 +84,9 @@ def _parser() -> argparse.ArgumentParser:
                            help="recording path (default logs/<scenario>-<seed>.rrd)")
     recording.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
+    run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4",
+                     help="render the run headless (tracking camera) into FILE.mp4 and the "
+                          "recording")
     run.set_defaults(handler=_cmd_run)
 
     batch = sub.add_parser("batch", help="run many seeds and report success rates")
@@ -137,8 +140,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = _output(args.out, "--out")
     rrd = None if args.no_rrd else _output(args.rrd or default_rrd_path(scenario.name, seed),
                                           "--rrd")
-    check_distinct([out, rrd], [Path(scenario.path)])
-    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd)
+    if args.video is not None:
+        if rrd is None:
+            raise BadInput("--video: the video goes into the recording too; drop --no-rrd")
+        if args.video.suffix.lower() != ".mp4":
+            raise BadInput(f"--video {args.video}: the file must end in .mp4")
+        from sim.video import VideoError, check_backend
+
+        try:
+            check_backend()
+        except VideoError as err:
+            raise BadInput(f"--video: {err}") from None
+    video = _output(args.video, "--video")
+    check_distinct([out, rrd, video], [Path(scenario.path)])
+    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video)
     if out is not None:
         write_text(out, json.dumps(result, indent=1))
     ex = result["execution"]

@@ -6,6 +6,7 @@ simulation, never asserted.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 
@@ -36,25 +37,34 @@ def default_rrd_path(name: str, seed: int) -> Path:
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | Output | None = None) -> dict:
+                 rrd: Path | Output | None = None, video: Path | Output | None = None) -> dict:
     """Plan and execute; returns the result file's dict (see shared design).
 
     `rrd` (a path, or an `Output` the caller checked before its own work) is written by
     the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
+    `video` (an .mp4, same rules; needs `rrd`) renders the run headless into that file and
+    into the recording.
     """
     seed = scenario.planner.seed if seed is None else seed
     if rrd is not None and not isinstance(rrd, Output):
         rrd = check_output(rrd, "rrd")
+    if video is not None and not isinstance(video, Output):
+        video = check_output(video, "video")
+    if video is not None and rrd is None:
+        raise ValueError("a video is written with its recording: give an rrd path")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     if rrd is None:
         return _execute(scenario, seed, plan, search, None, None)
-    with streamed(rrd, discard_on=(PlanRefused,)) as sink:
-        return _execute(scenario, seed, plan, search, rrd.path, sink)
+    with contextlib.ExitStack() as outputs:
+        sink = outputs.enter_context(streamed(rrd, discard_on=(PlanRefused,)))
+        video_sink = (None if video is None
+                      else outputs.enter_context(streamed(video, discard_on=(PlanRefused,))))
+        return _execute(scenario, seed, plan, search, rrd.path, sink, video_sink)
 
 
 def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
-             rrd: Path | None, sink: Path | None) -> dict:
-    recorder = _open_recorder(sink, scenario, seed)
+             rrd: Path | None, sink: Path | None, video_sink: Path | None = None) -> dict:
+    recorder = _open_recorder(sink, scenario, seed, video_sink)
     execution: ExecutionResult | None = None
     result: dict | None = None
     failure_note = None
@@ -105,13 +115,13 @@ def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResul
             "rrd": str(rrd) if rrd is not None else None}
 
 
-def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
+def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path | None = None):
     if rrd is None:
         return None
     from sim.recorder import RunRecorder
 
     base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
-    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
+    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base, video=video)
 
 
 def _record_world(recorder, scenario: Scenario) -> None:
@@ -142,5 +152,7 @@ def _record_plan(recorder, plan: Plan, search: SearchResult) -> None:
         path_prim = np.array([index.get(p, 0) for p in plan.primitive])
     else:
         path, path_prim = np.zeros((0, 5)), np.zeros(0, dtype=int)
-    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim)
+    times = plan.t - plan.t[0] if plan.found else None
+    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim,
+                          path_times=times)
     recorder.cost_history(plan.cost_history)

@@ -32,7 +32,9 @@ from models.world import OBJECT_BODY
 from planner.plan import Plan
 from sim.humanoid_metrics import judge_humanoid, pelvis_pose
 from sim.metrics import RunMonitor
+from sim.recorder import RunRecorder
 from sim.result import ExecutionResult
+from sim.walk_recording import WalkRecording
 
 if TYPE_CHECKING:  # scenarios depend on sim, not the other way
     from scenarios.schema import Scenario
@@ -125,6 +127,10 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
                           t0_plan=float(plan.t[0]))
         walker.task_hooks.append(arm)
     walker.start(plan, t_start=0.0)
+    draws = isinstance(recorder, RunRecorder)  # a recorder of frames only draws no robot
+    walk_rec = WalkRecording(recorder, walker, params) if draws else None
+    if draws:
+        recorder.model(model, PELVIS)
 
     dt = model.opt.timestep
     substeps = max(1, round(params.control_dt / dt))
@@ -173,11 +179,16 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
             if arm is not None:
                 scalars.update(_arm_scalars(arm, grasp, data))
             recorder.frame(float(data.time), _poses(data, entities), scalars)
+            if draws:
+                recorder.bodies(data)
+                walk_rec.frame(data)
         tick += 1
         if walker.fallen(tilt):
             fell = True
             break
     wall = time.perf_counter() - start
+    if walk_rec is not None:
+        walk_rec.finish()
     result = judge_humanoid(scenario, model, data, monitor, fell, timed_out, wall,
                             object_initial=object_initial, grasp=grasp)
     return HumanoidRun(result=result, walker=walker, max_tilt=max_tilt,
