@@ -118,3 +118,15 @@ def test_planned_grasp_executes(scenario, mode, seed):
     assert plan.found
     run = simulate_humanoid(scenario, plan)
     _assert_taken(run, scenario)
+
+
+def test_grasp_while_walking_at_the_planners_manipulation_speed(scenario):
+    """At models/g1_arm.py's max_base_speed (read from benchmarks/g1_grasp_speed_sweep.py),
+    timed like the sweep: the pelvis passes the box as tau reaches close_tau."""
+    m = G1_MANIPULATION
+    v = m.max_base_speed
+    x_tau = scenario.object.position[0] - scenario.start.x - v * m.close_tau * m.duration
+    plan = _walk_past(scenario, v, x_tau=x_tau)
+    run = simulate_humanoid(scenario, plan)
+    _assert_taken(run, scenario)
+    assert plan.at(run.grasp.activation_time).v == pytest.approx(v)

@@ -100,3 +100,14 @@ def test_coarse_far_preview_is_never_walked():
     assert not walker.fallen() and walker.replans >= 4
     assert any(coarse_planned)           # the far preview was coarse ...
     assert set(ratios) == {1.0}          # ... and never walked
+
+
+def test_walker_sustains_its_planner_speed_limit():
+    """A straight walk at G1_WALK.max_speed (what the planner may ask): no fall, the walk
+    finishes and the pelvis ends within a few cm of the plan's end."""
+    plan = constant_speed_plan(G1_WALK.max_speed, 4.0)
+    model, data, walker = _standing_walker(plan)
+    _walk(model, data, walker, 30.0)
+    assert not walker.fallen() and walker.finished(30.0)
+    pelvis = data.xpos[model.body("pelvis").id]
+    assert abs(pelvis[0] - plan.x[-1]) < 0.08 and abs(pelvis[1]) < 0.08
