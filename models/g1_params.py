@@ -32,7 +32,15 @@ class G1WalkParams:
     foot_width: float = 0.06                # m
     trunk_pitch: float = 0.0                # rad
     # --- footsteps from a plan ---
-    max_step_length: float = 0.10           # m forward per step (the recipe's limit)
+    # m forward per step (the recipe's limit). Longer steps walk, but do not take a push:
+    # benchmarks/g1_speed_sweep.py and g1_push_scan.py, 2026-12-15, step period 0.52 s,
+    # 5 m straight (walks) and 3 m straight pushed at 8 phases of a step x +-y (10 N s):
+    #   speed m/s (step m):  0.19 (0.10) 0.22 (0.114) 0.25 (0.13) 0.30 (0.156) 0.40 (0.21)
+    #   5 m walk:            ok          ok           ok          ok           ok
+    #   10 N s held:         16/16       15/16        13/16       12/16        8/16
+    # up to 0.55 m/s walks 5 m unpushed (0.60 falls); 0.10 m is the longest step that
+    # keeps the 10 N s margin at every phase.
+    max_step_length: float = 0.10
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
     replan_every: int = 2                   # steps between re-plans (drift re-plans at once)
