@@ -43,9 +43,12 @@ class G1ManipulationParams:
     duration: float = 4.0          # s for tau 0 -> 1 at the full rate
     # m/s walking while manipulating. benchmarks/g1_grasp_speed_sweep.py, 2026-12-15,
     # straight passes of humanoid_remove_object, tau timed to the box +-5 cm, box +-2 cm:
-    #   speed 0.10: 6/6 | 0.15: 16/16 | 0.18: 16/16 (no falls; walker cap 0.19 m/s)
-    # 0.15 keeps one measured step below the highest speed that held every run.
-    max_base_speed: float = 0.15
+    #   speed 0.10: 6/6 | 0.15: 16/16 | 0.18: 16/16 (no falls; the walker's cap is 0.19)
+    # The hand takes the box at 0.15 m/s (tests/sim/test_humanoid_grasp.py), but at 0.15
+    # P-Search* finds no parallel plan for humanoid_remove_object seed 0 in its 2500
+    # iterations (seeds 0-5: 4/6 found against 5/6 at 0.10; common seeds 1.8% cheaper),
+    # so the limit waits on the planner's convergence.
+    max_base_speed: float = 0.10
     engage_tau: float = 0.55       # from here on the hand must reach the object
     close_tau: float = 0.80        # the grasp closes between close_tau and 1
     lift_height: float = 0.08      # m the object rises as tau reaches 1 (balance check)

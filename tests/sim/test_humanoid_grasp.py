@@ -19,6 +19,7 @@ from sim.humanoid_runner import simulate_humanoid
 
 SPEED, ACCEL = 0.15, 0.3
 GRASP_SPEED = 0.08          # m/s past the table while tau rises (parallel mode)
+SWEPT_GRASP_SPEED = 0.15    # m/s: 16/16 in benchmarks/g1_grasp_speed_sweep.py (models/g1_arm.py)
 
 
 class FrameLog:
@@ -120,13 +121,13 @@ def test_planned_grasp_executes(scenario, mode, seed):
     _assert_taken(run, scenario)
 
 
-def test_grasp_while_walking_at_the_planners_manipulation_speed(scenario):
-    """At models/g1_arm.py's max_base_speed (read from benchmarks/g1_grasp_speed_sweep.py),
-    timed like the sweep: the pelvis passes the box as tau reaches close_tau."""
+def test_grasp_while_walking_at_the_swept_speed(scenario):
+    """At SWEPT_GRASP_SPEED, timed like benchmarks/g1_grasp_speed_sweep.py: tau starts so
+    that the pelvis passes the box as tau reaches close_tau."""
     m = G1_MANIPULATION
-    v = m.max_base_speed
+    v = SWEPT_GRASP_SPEED
     x_tau = scenario.object.position[0] - scenario.start.x - v * m.close_tau * m.duration
-    plan = _walk_past(scenario, v, x_tau=x_tau)
+    plan = manipulation_walk_plan(scenario.goal.x, x_tau, v, v, ACCEL, m.duration)
     run = simulate_humanoid(scenario, plan)
     _assert_taken(run, scenario)
     assert plan.at(run.grasp.activation_time).v == pytest.approx(v)
