@@ -104,6 +104,13 @@ class Primitive(ABC):
         """Costs (or lower bounds, see `exact_cost_bound`) of edges from starts to ends,
         (N, 5) against (1, 5) or (N, 5) either way round."""
 
+    def completion_target(self, z: np.ndarray) -> np.ndarray | None:
+        """A state worth connecting a fresh node z to directly, or None: e.g. the end of
+        a manipulation carried straight on at the trim speed. RRT* alone would need
+        many lucky samples to chain such a motion, and a chain it cannot rewire
+        (rewiring must reproduce each node's full state) never improves."""
+        return None
+
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
         """Dynamic checks of an edge following a node made by `parent_primitive`
         (None for the start): speed while manipulating, reach, ZMP..."""

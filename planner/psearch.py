@@ -54,6 +54,10 @@ class BiasSampler:
     primitive: int
     probability: float
     sample: Callable[[np.random.Generator], np.ndarray]
+    #: the sample is a state worth reaching exactly (e.g. where a manipulation can
+    #: start and succeed): ChooseParent connects Near nodes to it, instead of the
+    #: nearest node steering toward it and, most often, stopping short
+    reach_exactly: bool = True
 
 
 @dataclass
@@ -157,8 +161,8 @@ class PSearch:
                     continue  # xi holds nowhere in the tree yet
                 if p.sampling_share < 1.0 and self.rng.random() >= p.sampling_share:
                     continue
-                z_rand = self._sample(pi, p)
-                self._local_rrt_star(pi, z_rand)
+                z_rand, exact = self._sample(pi, p)
+                self._local_rrt_star(pi, z_rand, exact)
             if self.goal_nodes:
                 c = float(tree.cost[self.goal_nodes].min())
                 if c < best - EPS:
@@ -176,18 +180,21 @@ class PSearch:
         return SearchResult(tree, self.prims, best_node, it, elapsed, first_time, history,
                             stopped_by)
 
-    def _sample(self, pi: int, p: Primitive) -> np.ndarray:
+    def _sample(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool]:
+        """A sample for primitive pi, and whether to reach it exactly."""
         goal, rng = self.problem.goal, self.rng
         if pi == goal.primitive and len(self.goal_nodes) < goal.max_goal_samples \
                 and rng.random() < self.settings.goal_bias:
-            return goal.sample(rng)
+            return goal.sample(rng), False
         for bias in self.problem.bias:
             if bias.primitive == pi and rng.random() < bias.probability:
-                return bias.sample(rng)
-        return p.sample(rng)
+                return bias.sample(rng), bias.reach_exactly
+        return p.sample(rng), False
 
     # -- LocalRRT* ----------------------------------------------------------------------
-    def _local_rrt_star(self, pi: int, z_rand: np.ndarray) -> None:
+    def _local_rrt_star(self, pi: int, z_rand: np.ndarray, exact: bool = False) -> None:
+        """One extension in primitive pi's image space. `exact`: z_rand must be reached
+        as it is, by the best of its Near set, or not at all."""
         tree, p = self.tree, self.prims[pi]
         ids, coords = tree.members(pi)
         all_ids, all_coords = ids, coords
@@ -197,38 +204,61 @@ class PSearch:
             if ids.size == 0:
                 return
         i_near = int(ids[np.argmin(p.space.distance(coords, z_rand))])      # Nearest
-        edge = next((e for e in p.steer_options(tree.states[i_near], z_rand)  # Steer
-                     if self._valid(i_near, p, e)), None)                  # Unfeasible,
-        if edge is None or edge.duration <= EPS:                           # ObstacleFree
-            return  # (a zero-length edge would only duplicate its parent)
-        z_new = edge.end
-        if p.filters_candidates:  # Near looks at the nodes that may lead to z_new itself
-            mask = p.candidate_mask(tree.states[all_ids], z_new)
-            ids, coords = all_ids[mask], all_coords[mask]
+        if exact:
+            edge, z_new = None, z_rand
+        else:
+            edge = next((e for e in p.steer_options(tree.states[i_near], z_rand)  # Steer
+                         if self._valid(i_near, p, e)), None)              # Unfeasible,
+            if edge is None or edge.duration <= EPS:                       # ObstacleFree
+                return  # (a zero-length edge would only duplicate its parent)
+            z_new = edge.end
+            if p.filters_candidates:  # Near looks at the nodes that may lead to z_new
+                mask = p.candidate_mask(tree.states[all_ids], z_new)
+                ids, coords = all_ids[mask], all_coords[mask]
         near = self._near(ids, p.space.distance(coords, z_new), pi)          # Near
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
+        if best_edge is None or best_edge.duration <= EPS:
+            return
         new = tree.add(best_edge.end, parent, pi, best_edge, best_edge.cost)
-        self._rewire(new, self._index_new(new), pi, near)
-        if self.problem.goal.satisfied(tree.states[new][None])[0]:
-            self.goal_nodes.append(new)
-        elif pi == self.problem.goal.primitive:
-            self._connect_goal(new, p)
+        member = self._index_new(new)
+        self._rewire(new, member, pi, near)
+        self._connect_directly(new, member)
 
-    def _connect_goal(self, node: int, p: Primitive) -> None:
-        """Try the goal directly from a new node: a shortcut RRT* would otherwise find
-        only through many lucky samples, since reaching it needs v = 0 exactly."""
-        tree = self.tree
-        target = self.problem.goal.connection_target(tree.states[node])
+    def _connect_directly(self, node: int, member: list[bool]) -> None:
+        """Shortcuts from a new node that RRT* would otherwise find only through many
+        lucky samples: the goal (reaching it needs v = 0 exactly), and the completion of
+        a primitive that may run from here (a moving manipulation cannot be rewired
+        once chained, so it had better be whole)."""
+        tree, goal = self.tree, self.problem.goal
+        if goal.satisfied(tree.states[node][None])[0]:
+            self.goal_nodes.append(node)
+            return
+        if member[goal.primitive]:
+            self._try_edge(node, goal.primitive, goal.connection_target(tree.states[node]),
+                           to_goal=True)
+        for qi, q in enumerate(self.prims):
+            if member[qi] and qi != goal.primitive:
+                end = self._try_edge(node, qi, q.completion_target(tree.states[node]))
+                if end is not None:
+                    self._connect_directly(end, self._index_new(end))
+
+    def _try_edge(self, node: int, qi: int, target: np.ndarray | None,
+                  to_goal: bool = False) -> int | None:
+        """Connect `node` to `target` with primitive qi; the new node, or None."""
+        tree, q = self.tree, self.prims[qi]
         if target is None:
-            return
-        edge = p.connect(tree.states[node], target)
-        if edge is None or not self._valid(node, p, edge):
-            return
-        if self.goal_nodes and tree.cost[node] + edge.cost >= tree.cost[self.goal_nodes].min():
-            return
-        goal_node = tree.add(edge.end, node, self.prims.index(p), edge, edge.cost)
-        self._index_new(goal_node)
-        self.goal_nodes.append(goal_node)
+            return None
+        edge = q.connect(tree.states[node], target)
+        if edge is None or not self._valid(node, q, edge):
+            return None
+        if to_goal and self.goal_nodes \
+                and tree.cost[node] + edge.cost >= tree.cost[self.goal_nodes].min():
+            return None
+        end = tree.add(edge.end, node, qi, edge, edge.cost)
+        if to_goal:
+            self._index_new(end)
+            self.goal_nodes.append(end)
+        return end
 
     def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int) -> np.ndarray:
         n = len(self.tree)
@@ -245,11 +275,13 @@ class PSearch:
                 sel = sel[np.argpartition(dist[sel], s.max_neighbours - 1)[: s.max_neighbours]]
         return ids[sel]
 
-    def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge,
-                       z_new: np.ndarray) -> tuple[int, Edge]:
+    def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
+                       z_new: np.ndarray) -> tuple[int, Edge | None]:
+        """The cheapest valid way into z_new: from i_near by `edge`, or from a Near node
+        (with no `edge`, i_near too is only a candidate)."""
         tree = self.tree
         best_parent, best_edge = i_near, edge
-        best_cost = tree.cost[i_near] + edge.cost
+        best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
         if near.size == 0:
             return best_parent, best_edge
         bound = tree.cost[near] + p.cost_many(tree.states[near], z_new[None, :])
@@ -271,7 +303,7 @@ class PSearch:
             j = int(near[k])
             if bound[k] >= best_cost - EPS:
                 break
-            if j == i_near:
+            if j == i_near and edge is not None:
                 continue
             e = self._first_valid(p.connect_options(tree.states[j], z_new), j, p,
                                   best_cost - tree.cost[j], checked=p.straight_edges)

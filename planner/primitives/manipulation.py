@@ -153,29 +153,39 @@ class Manipulation(Primitive):
         return z
 
     def entry_sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
-        """A free base state where the trigger holds (object within reach, slow enough),
-        heading past the object: biasing locomotion toward these is how the tree finds
-        the manipulation at all. The object's tau is NaN so any sheet may extend to it."""
-        mx, my = self.task.arm.mount_xy
+        """A free base state where the trigger holds and from which the manipulation can
+        succeed by construction: biasing locomotion toward these is how the tree finds
+        the manipulation at all. The search reaches it exactly (see BiasSampler).
+
+        A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
+        entry works back from the grasp: the yaw axis passes the object at its closest
+        in the middle of the engaged window (tau in [engage_tau, 1] at the full rate),
+        so driving straight on at the trim speed keeps the object within reach for the
+        whole time the hand must be at it."""
+        task = self.task
+        mx, my = task.arm.mount_xy
+        stop = self.entry_stop_share
+        z = np.zeros(5)
         for _ in range(tries):
-            z = np.zeros(5)
-            r = self.task.reach * math.sqrt(rng.uniform(0.3, 1.0))
-            a = rng.uniform(-math.pi, math.pi)
-            past = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent to the reach
+            u = rng.random()  # stopped, at the fastest trim speed, or in between
+            v = self._speed_cap() * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
+                                     else rng.random())
+            r = task.reach * math.sqrt(rng.uniform(0.3, 1.0))
+            a = rng.uniform(-math.pi, math.pi)  # the yaw axis at angle a from the object
+            heading = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent there
             if self.toward is not None and rng.random() < 0.8:
                 # mostly the tangent that carries on toward where the robot goes next
                 gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
-                if math.cos(past) * gx + math.sin(past) * gy < 0:
-                    past += math.pi
-            z[2] = _wrap(past + rng.normal(0, 0.3))
+                if math.cos(heading) * gx + math.sin(heading) * gy < 0:
+                    heading += math.pi
+            z[2] = _wrap(heading + rng.normal(0, 0.3))
             c, sn = math.cos(z[2]), math.sin(z[2])
-            z[0] = self._obj[0] + r * math.cos(a) - (c * mx - sn * my)
-            z[1] = self._obj[1] + r * math.sin(a) - (sn * mx + c * my)
-            u = rng.random()  # stopped, at the fastest trim speed, or in between
-            stop = self.entry_stop_share
-            z[3] = self._speed_cap() * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
-                                        else rng.random())
-            if self.space.world.points_free(z[None, :2])[0]:
+            # back along the heading from the closest approach to the entry
+            back = v * task.duration * (1.0 + task.engage_tau) / 2.0
+            z[0] = self._obj[0] + r * math.cos(a) - back * c - (c * mx - sn * my)
+            z[1] = self._obj[1] + r * math.sin(a) - back * sn - (sn * mx + c * my)
+            z[3] = v
+            if self.space.world.points_free(z[None, :2])[0] and self.trigger(z)[0]:
                 break
         z[TAU] = 0.0
         return z
@@ -230,6 +240,20 @@ class Manipulation(Primitive):
             return None  # tau cannot keep up with the base: the arm is too slow
         return self._edge(z_from, v, k, duration, progress / duration, end_tau=float(z_to[TAU]),
                           end_xy=(float(z_to[0]), float(z_to[1])))
+
+    def completion_target(self, z: np.ndarray) -> np.ndarray | None:
+        """From an entry (where the trigger holds), the whole task at the full rate, the
+        base going straight on at its speed or standing still: the motion moving
+        entries are placed for. Nodes inside a manipulation get no shortcut: their
+        entry had it already."""
+        if not self.trigger(z)[0]:
+            return None
+        run = float(z[3]) * self.task.duration
+        target = z.copy()
+        target[0] += run * math.cos(z[2])
+        target[1] += run * math.sin(z[2])
+        target[TAU] = 1.0
+        return target
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:

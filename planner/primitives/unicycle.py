@@ -128,7 +128,8 @@ class UnicycleLocomotion(Primitive):
     filters_candidates = True
 
     def __init__(self, space: ImageSpace, limits: UnicycleLimits, max_length: float = 0.6,
-                 stop_probability: float = 0.2, name: str = "locomotion",
+                 stop_probability: float = 0.2, cruise_probability: float = 0.4,
+                 name: str = "locomotion",
                  sheets: tuple[float, ...] = (0.0,), max_sagitta: float = 0.003,
                  alternatives: int = 3, turn_in_place: bool = False):
         self.name = name
@@ -136,6 +137,7 @@ class UnicycleLocomotion(Primitive):
         self.limits = limits
         self.max_length = max_length
         self.stop_probability = stop_probability
+        self.cruise_probability = cruise_probability
         self.sheets = sheets
         self.max_sagitta = max_sagitta
         self.alternatives = alternatives
@@ -156,8 +158,11 @@ class UnicycleLocomotion(Primitive):
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         z = self.space.sample_uniform(rng, np.zeros(5))
-        if rng.random() < self.stop_probability:
+        u = rng.random()
+        if u < self.stop_probability:
             z[3] = 0.0  # stops are points of measure zero: draw them on purpose
+        elif u < self.stop_probability + self.cruise_probability:
+            z[3] = self.limits.max_speed  # so is cruising, where fast paths spend most time
         z[TAU] = np.nan  # the nearest node's tau carries on
         return z
 
