@@ -56,6 +56,9 @@ class Plan:
     first_solution_time_s: float = float("nan")
     mode: str = "parallel"
     cost_history: list[tuple[float, int, float]] = field(default_factory=list)
+    #: what ended the search: "iterations" (reproducible on any machine) or
+    #: "time_limit" (the plan then depends on the machine's speed and load)
+    stopped_by: str = "iterations"
 
     @classmethod
     def not_found(cls, **stats: object) -> Plan:
@@ -118,6 +121,7 @@ class Plan:
             "planning_time_s": self.planning_time_s,
             "first_solution_time_s": _finite_or_none(self.first_solution_time_s),
             "waypoints": len(self),
+            "stopped_by": self.stopped_by,
         }
 
     def to_dict(self) -> dict:
@@ -145,6 +149,7 @@ class Plan:
             first_solution_time_s=_none_to_nan(data.get("first_solution_time_s")),
             mode=str(data.get("mode", "parallel")),
             cost_history=[tuple(r) for r in data.get("cost_history", [])],
+            stopped_by=str(data.get("stopped_by", "iterations")),
         )
 
     def save(self, path: Path) -> None:

@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -93,10 +94,12 @@ class Primitive(ABC):
         if edge is not None:
             yield edge
 
-    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray) -> Iterator[Edge]:
-        """Exact connections, cheapest first (see steer_options)."""
+    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray,
+                        budget: float = math.inf) -> Iterator[Edge]:
+        """Exact connections cheaper than `budget`, cheapest first (see steer_options).
+        A primitive that knows an option's cost before building it skips the rest."""
         edge = self.connect(z_from, z_to)
-        if edge is not None:
+        if edge is not None and edge.cost < budget:
             yield edge
 
     @abstractmethod
@@ -110,6 +113,12 @@ class Primitive(ABC):
         many lucky samples to chain such a motion, and a chain it cannot rewire
         (rewiring must reproduce each node's full state) never improves."""
         return None
+
+    def connect_costs(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """Lower bounds on the cost of every exact connection from starts to ends, as
+        tight as the primitive can afford for a whole Near set at once (inf: none
+        exists). ChooseParent and Rewire steer only candidates whose bound can win."""
+        return self.cost_many(starts, ends)
 
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
         """Dynamic checks of an edge following a node made by `parent_primitive`

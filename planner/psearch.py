@@ -94,7 +94,7 @@ class SearchResult:
         stats = dict(iterations=self.iterations, nodes=len(self.tree),
                      planning_time_s=self.planning_time_s,
                      first_solution_time_s=self.first_solution_time_s, mode=mode,
-                     cost_history=list(self.cost_history))
+                     cost_history=list(self.cost_history), stopped_by=self.stopped_by)
         if not self.found:
             return Plan.not_found(**stats)
         nodes = self.path_nodes()
@@ -284,7 +284,7 @@ class PSearch:
         best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
         if near.size == 0:
             return best_parent, best_edge
-        bound = tree.cost[near] + p.cost_many(tree.states[near], z_new[None, :])
+        bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :])
         order = np.argsort(bound, kind="stable")
         order = order[bound[order] < best_cost - EPS]
         if p.straight_edges and order.size:
@@ -305,8 +305,9 @@ class PSearch:
                 break
             if j == i_near and edge is not None:
                 continue
-            e = self._first_valid(p.connect_options(tree.states[j], z_new), j, p,
-                                  best_cost - tree.cost[j], checked=p.straight_edges)
+            budget = best_cost - tree.cost[j]
+            e = self._first_valid(p.connect_options(tree.states[j], z_new, budget - EPS), j,
+                                  p, budget, checked=p.straight_edges)
             if e is None:
                 continue
             best_parent, best_edge, best_cost = j, e, tree.cost[j] + e.cost
@@ -337,7 +338,7 @@ class PSearch:
             if near.size == 0:
                 continue
             c_new = tree.cost[new]
-            bound = c_new + q.cost_many(z_new[None, :], tree.states[near])
+            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near])
             improving = near[bound < tree.cost[near] - EPS]
             if q.straight_edges and improving.size:
                 # exact costs and straight segments: one vectorised sweep checks them all
@@ -347,8 +348,9 @@ class PSearch:
             for j in improving.tolist():
                 if j == new or j == tree.parent[new] or tree.is_ancestor(j, new):
                     continue
-                e = self._first_valid(q.connect_options(z_new, tree.states[j]), new, q,
-                                      tree.cost[j] - c_new, target=tree.states[j],
+                budget = tree.cost[j] - c_new
+                e = self._first_valid(q.connect_options(z_new, tree.states[j], budget - EPS),
+                                      new, q, budget, target=tree.states[j],
                                       checked=q.straight_edges)
                 if e is not None:
                     tree.rewire(j, new, e, e.cost)

@@ -7,6 +7,7 @@ the primitives here.
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -235,4 +236,8 @@ def plan_scenario(scenario: Scenario, seed: int | None = None, mode: str | None 
     """Plan a scenario with P-Search*; the plan holds timed waypoints every PLAN_DT."""
     problem, settings = build_problem(scenario, seed=seed, mode=mode, **overrides)
     result = PSearch(problem, settings).solve()
+    if result.stopped_by == "time_limit":
+        print(f"warning: {scenario.name}: the planner's time limit {settings.time_limit} s cut "
+              f"the search at iteration {result.iterations} of {settings.max_iterations}; this "
+              "plan depends on the machine's speed", file=sys.stderr)
     return result.to_plan(PLAN_DT, mode=settings.mode), result

@@ -3,6 +3,10 @@
 A path is three segments, each a left arc (L), straight line (S) or right arc (R) of
 radius R. Every candidate word is verified by integrating it to its end pose, so a
 path returned here always lands exactly on the requested pose.
+
+The word solvers and the landing check are compiled (numba, cached on disk): steering
+runs them for every ChooseParent and Rewire candidate. `word_lengths` is the one
+definition; the path objects are built from its rows.
 """
 
 from __future__ import annotations
@@ -11,14 +15,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
-
-
-def mod2pi(a: float) -> float:
-    return a % TWO_PI
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,7 @@ class DubinsPath:
         return pts, float(sagitta)
 
 
+@njit(cache=True)
 def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
     if k == 0.0:
         return x + ds * math.cos(th), y + ds * math.sin(th), th
@@ -96,101 +98,135 @@ def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, fl
 
 
 def shortest_path(start: np.ndarray, goal: np.ndarray, radius: float) -> DubinsPath | None:
-    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta); candidate
-    words are verified shortest first, so usually one integration suffices."""
-    for path in sorted(_candidates(start, goal, radius), key=lambda p: p.length):
-        if _lands(path, goal):
-            return path
-    return None
+    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta)."""
+    paths = all_paths(start, goal, radius)
+    return min(paths, key=lambda p: p.length) if paths else None
 
 
 def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
-    """Every word's path that lands exactly on `goal`."""
-    return [p for p in _candidates(start, goal, radius) if _lands(p, goal)]
+    """Every word's path that lands exactly on `goal`, in the order of WORDS."""
+    rows = word_lengths(float(start[0]), float(start[1]), float(start[2]), float(goal[0]),
+                        float(goal[1]), float(goal[2]), radius)
+    return paths_from_rows(start, radius, rows)
 
 
-def _lands(path: DubinsPath, goal: np.ndarray) -> bool:
-    ex, ey, eth = path.end()
-    err = math.hypot(ex - goal[0], ey - goal[1]) + abs(_wrap(eth - goal[2])) * path.radius
-    return err < 1e-6 * max(1.0, path.radius)
+def paths_from_rows(start: np.ndarray, radius: float, rows: np.ndarray) -> list[DubinsPath]:
+    """DubinsPath objects for the landing rows of `word_lengths`."""
+    origin = (float(start[0]), float(start[1]), float(start[2]))
+    return [DubinsPath(origin, radius, word, (float(r[0]), float(r[1]), float(r[2])))
+            for word, r in zip(WORDS, rows, strict=True) if not math.isnan(r[0])]
 
 
-def _candidates(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
-    x0, y0, th0 = (float(v) for v in start[:3])
-    x1, y1, th1 = (float(v) for v in goal[:3])
+@njit(cache=True)
+def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                 radius: float) -> np.ndarray:
+    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
+    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
     dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
     d = math.hypot(dx, dy)
     phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
     a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
-    out = []
-    for word in WORDS:
-        tpq = _WORD_SOLVERS[word](a, b, d)
-        if tpq is None:
+    out = np.full((6, 3), np.nan)
+    for w in range(6):
+        if w == 0:
+            t, p, q = _lsl(a, b, d)
+        elif w == 1:
+            t, p, q = _rsr(a, b, d)
+        elif w == 2:
+            t, p, q = _lsr(a, b, d)
+        elif w == 3:
+            t, p, q = _rsl(a, b, d)
+        elif w == 4:
+            t, p, q = _rlr(a, b, d)
+        else:
+            t, p, q = _lrl(a, b, d)
+        if math.isnan(t):
             continue
-        out.append(DubinsPath((x0, y0, th0), radius, word, tuple(radius * v for v in tpq)))
+        # integrate the word to its end: it must land on the goal pose
+        x, y, th = x0, y0, th0
+        for k, seg in enumerate((t, p, q)):
+            x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
+        err = math.hypot(x - x1, y - y1) + abs(_wrap(th - th1)) * radius
+        if err < 1e-6 * max(1.0, radius):
+            out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
     return out
 
 
+_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
+
+
+@njit(cache=True)
+def mod2pi(a: float) -> float:
+    return a % TWO_PI
+
+
+@njit(cache=True)
 def _wrap(a: float) -> float:
-    return (a + np.pi) % TWO_PI - np.pi
+    return (a + math.pi) % TWO_PI - math.pi
 
 
-def _lsl(a: float, b: float, d: float):
+NO_WORD = (math.nan, math.nan, math.nan)
+
+
+@njit(cache=True)
+def _lsl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sa - sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     tmp = math.atan2(cb - ca, d + sa - sb)
     return mod2pi(-a + tmp), math.sqrt(p2), mod2pi(b - tmp)
 
 
-def _rsr(a: float, b: float, d: float):
+@njit(cache=True)
+def _rsr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sb - sa)
     if p2 < 0:
-        return None
+        return NO_WORD
     tmp = math.atan2(ca - cb, d - sa + sb)
     return mod2pi(a - tmp), math.sqrt(p2), mod2pi(-b + tmp)
 
 
-def _lsr(a: float, b: float, d: float):
+@njit(cache=True)
+def _lsr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = -2 + d * d + 2 * math.cos(a - b) + 2 * d * (sa + sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     p = math.sqrt(p2)
     tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
     return mod2pi(-a + tmp), p, mod2pi(-mod2pi(b) + tmp)
 
 
-def _rsl(a: float, b: float, d: float):
+@njit(cache=True)
+def _rsl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = -2 + d * d + 2 * math.cos(a - b) - 2 * d * (sa + sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     p = math.sqrt(p2)
     tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
     return mod2pi(a - tmp), p, mod2pi(b - tmp)
 
 
-def _rlr(a: float, b: float, d: float):
+@njit(cache=True)
+def _rlr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sa - sb)) / 8.0
     if abs(tmp) > 1:
-        return None
+        return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
     t = mod2pi(a - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
     return t, p, mod2pi(a - b - t + p)
 
 
-def _lrl(a: float, b: float, d: float):
+@njit(cache=True)
+def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sb - sa)) / 8.0
     if abs(tmp) > 1:
-        return None
+        return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
     t = mod2pi(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
     return t, p, mod2pi(mod2pi(b) - a - t + p)
-
-
-_WORD_SOLVERS = {"LSL": _lsl, "RSR": _rsr, "LSR": _lsr, "RSL": _rsl, "RLR": _rlr, "LRL": _lrl}

@@ -6,7 +6,8 @@ minimum of a forward pass (accelerate as hard as allowed) and a backward pass (b
 late as allowed). With piecewise-constant limits both passes have closed forms at the
 segment boundaries, and inside a segment the profile is a trapezoid (or triangle)
 between its boundary speeds, so the whole profile is a short list of
-constant-acceleration phases: exact, and cheap enough for every ChooseParent candidate.
+constant-acceleration phases: exact, and compiled (numba, cached on disk), since
+steering computes one for every ChooseParent and Rewire candidate.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 TOL = 1e-9
 
@@ -61,49 +63,80 @@ def time_optimal(lengths: list[float], limits: list[float], v_start: float, v_en
     """Fastest profile over consecutive segments (metres, speed limits), from v_start to
     v_end (None: as fast as possible at the end). None when infeasible: v_start above the
     first limit, or v_end neither reachable nor brakeable to in the distance."""
-    segs = [(length, lim) for length, lim in zip(lengths, limits, strict=True) if length > TOL]
-    if v_start > limits[0] + TOL:
+    if len(lengths) != len(limits):
+        raise ValueError("one speed limit per segment")
+    ok, s0, t0, v0, acc, end_speed = phases(
+        np.asarray(lengths, dtype=float), np.asarray(limits, dtype=float), float(v_start),
+        math.nan if v_end is None else float(v_end), float(accel))
+    if not ok:
         return None
-    if not segs:
-        if v_end is not None and abs(v_end - v_start) > TOL:
-            return None
+    if s0.size == 0:
         return SpeedProfile(np.zeros(1), np.zeros(1), np.array([v_start]), np.zeros(1), 0.0, 0.0,
                             v_start)
-    if v_start > segs[0][1] + TOL:
-        return None
-    n = len(segs)
+    length, duration = s0[-1], t0[-1]
+    return SpeedProfile(s0[:-1], t0[:-1], v0[:-1], acc[:-1], float(length), float(duration),
+                        float(end_speed))
+
+
+@njit(cache=True)
+def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float,
+           accel: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The compiled core of `time_optimal` (v_end NaN: free). Returns feasible, then the
+    phases' start arc lengths, start times, start speeds and accelerations with one
+    closing row (total length, total duration), and the end speed. No phases at all
+    when every segment is empty (the robot stays where it is)."""
+    none = np.zeros(0)
+    if v_start > limits[0] + TOL:
+        return False, none, none, none, none, 0.0
+    keep = lengths > TOL
+    seg_len, seg_lim = lengths[keep], limits[keep]
+    n = seg_len.size
+    if n == 0:
+        if not math.isnan(v_end) and abs(v_end - v_start) > TOL:
+            return False, none, none, none, none, 0.0
+        return True, none, none, none, none, v_start
+    if v_start > seg_lim[0] + TOL:
+        return False, none, none, none, none, 0.0
     # boundary speed caps: a boundary obeys both neighbouring limits
-    cap = [segs[0][1]] + [min(segs[k][1], segs[k + 1][1]) for k in range(n - 1)] + [segs[-1][1]]
-    forward = [v_start]
-    for k, (length, _) in enumerate(segs):
-        forward.append(min(cap[k + 1], math.sqrt(forward[k] ** 2 + 2 * accel * length)))
-    if v_end is None:
-        v_end = forward[-1]
-    elif v_end > forward[-1] + TOL:
-        return None
-    backward = [0.0] * (n + 1)
+    cap = np.empty(n + 1)
+    cap[0], cap[n] = seg_lim[0], seg_lim[n - 1]
+    for k in range(n - 1):
+        cap[k + 1] = min(seg_lim[k], seg_lim[k + 1])
+    forward = np.empty(n + 1)
+    forward[0] = v_start
+    for k in range(n):
+        forward[k + 1] = min(cap[k + 1], math.sqrt(forward[k] ** 2 + 2 * accel * seg_len[k]))
+    if math.isnan(v_end):
+        v_end = forward[n]
+    elif v_end > forward[n] + TOL:
+        return False, none, none, none, none, 0.0
+    backward = np.empty(n + 1)
     backward[n] = v_end
     for k in range(n - 1, -1, -1):
-        backward[k] = min(cap[k], math.sqrt(backward[k + 1] ** 2 + 2 * accel * segs[k][0]))
+        backward[k] = min(cap[k], math.sqrt(backward[k + 1] ** 2 + 2 * accel * seg_len[k]))
     if backward[0] < v_start - TOL:
-        return None
-    w = [min(f, b) for f, b in zip(forward, backward, strict=True)]
-    w[0], w[-1] = v_start, min(w[-1], v_end)
-    s0, t0, v0, acc = [], [], [], []
+        return False, none, none, none, none, 0.0
+    w = np.minimum(forward, backward)
+    w[0], w[n] = v_start, min(w[n], v_end)
+    s0, t0, v0, acc = np.empty(3 * n + 1), np.empty(3 * n + 1), np.empty(3 * n + 1), \
+        np.empty(3 * n + 1)
+    m = 0
     s = t = 0.0
-    for k, (length, lim) in enumerate(segs):
-        for ds, v, a, v_out in _trapezoid(w[k], w[k + 1], lim, accel, length):
+    for k in range(n):
+        trap = _trapezoid(w[k], w[k + 1], seg_lim[k], accel, seg_len[k])
+        for j in range(3):
+            ds, v, a, v_out = trap[j]
             if ds <= 0:
                 continue
-            s0.append(s)
-            t0.append(t)
-            v0.append(v)
-            acc.append(a)
+            s0[m], t0[m], v0[m], acc[m] = s, t, v, a
+            m += 1
             t += (2 * ds / (v + v_out)) if v + v_out > 0 else 0.0
             s += ds
-    return SpeedProfile(np.array(s0), np.array(t0), np.array(v0), np.array(acc), s, t, w[-1])
+    s0[m], t0[m], v0[m], acc[m] = s, t, w[n], 0.0
+    return True, s0[:m + 1], t0[:m + 1], v0[:m + 1], acc[:m + 1], w[n]
 
 
+@njit(cache=True)
 def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: float):
     """Phases (distance, start speed, acceleration, end speed) of the fastest run over
     `length` from v_in to v_out under `lim`: accelerate, cruise, brake. The end speeds
@@ -115,5 +148,5 @@ def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: floa
     d_down = max((peak * peak - v_out * v_out) / (2 * accel), 0.0)
     cruise = max(length - d_up - d_down, 0.0)
     scale = length / (d_up + d_down + cruise) if d_up + d_down + cruise > 0 else 0.0
-    return [(d_up * scale, v_in, accel, peak), (cruise * scale, peak, 0.0, peak),
-            (d_down * scale, peak, -accel, v_out)]
+    return ((d_up * scale, v_in, accel, peak), (cruise * scale, peak, 0.0, peak),
+            (d_down * scale, peak, -accel, v_out))

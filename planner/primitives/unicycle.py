@@ -18,11 +18,12 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from planner.image_space import TAU, ImageSpace
 from planner.primitive import Edge, Primitive
-from planner.primitives.dubins import DubinsPath, all_paths, shortest_path
-from planner.primitives.speed_profile import SpeedProfile, time_optimal
+from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
+from planner.primitives.speed_profile import SpeedProfile, phases, time_optimal
 
 
 @dataclass(frozen=True)
@@ -167,9 +168,29 @@ class UnicycleLocomotion(Primitive):
         return z
 
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Lower bound on time: the straight distance at full speed."""
+        """Lower bound on time: the larger of the turn at the top turn rate and the
+        fastest run along a straight line from the start speed to the end speed (any
+        path is at least that long, and at least as long as the speed change needs)."""
+        lim = self.limits
         d = np.hypot(ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1])
-        return d / self.limits.max_speed
+        turn = np.abs((ends[:, 2] - starts[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+        run = min_run_time(d, starts[:, 3], ends[:, 3], lim.max_speed, lim.max_accel)
+        return np.maximum(run, turn / lim.max_turn_rate)
+
+    def connect_costs(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """The cheapest exact connection's cost for each pair, inf where none exists, in
+        one compiled call (every Dubins word and radius with its speed profile). A turn
+        on the spot is not computed here: from a standstill its analytic bound stands in."""
+        lim = self.limits
+        starts, ends = np.broadcast_arrays(starts, ends)
+        costs = fastest_words(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
+                              np.array(lim.radii()), lim.max_speed, lim.max_turn_rate,
+                              lim.max_accel)
+        if self.turn_in_place:
+            standing = starts[:, 3] <= 1e-12
+            costs[standing] = np.minimum(costs[standing],
+                                         self.cost_many(starts[standing], ends[standing]))
+        return costs
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         return next(self.steer_options(z_from, z_to), None)
@@ -180,46 +201,58 @@ class UnicycleLocomotion(Primitive):
     def steer_options(self, z_from: np.ndarray, z_to: np.ndarray) -> Iterator[Edge]:
         yield from self._options(z_from, z_to, exact=False)
 
-    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray) -> Iterator[Edge]:
+    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray,
+                        budget: float = math.inf) -> Iterator[Edge]:
         if z_from[TAU] != z_to[TAU]:
             return
-        for edge in self._options(z_from, z_to, exact=True):
+        for edge in self._options(z_from, z_to, exact=True, budget=budget):
             edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
             yield edge
 
-    def _options(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool) -> Iterator[Edge]:
+    def _options(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool,
+                 budget: float = math.inf) -> Iterator[Edge]:
         """The fastest edge first: the shortest word for each radius (and a turn on the
         spot when the robot may and stands still). Only if the caller asks for more (the
-        first collided) the other words follow, fastest first, up to `alternatives`."""
-        first = []
-        for radius in self.limits.radii():
-            path = shortest_path(z_from, z_to, radius)
-            profile = self._profile(path, z_from, z_to, exact) if path else None
-            if profile is not None:
-                first.append((profile.duration, path, profile))
+        first collided) the other words follow, fastest first, up to `alternatives`.
+        Every word's duration comes from one compiled call; edges are built only for
+        the words the caller takes, and none whose duration reaches `budget`."""
+        lim = self.limits
+        radii = np.array(lim.radii())
+        v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
+        lengths, durations = word_table(z_from, z_to, radii, lim.max_speed, lim.max_turn_rate,
+                                        lim.max_accel, v_end, not exact)
+        totals = np.where(np.isnan(lengths[:, :, 0]), np.inf, lengths.sum(axis=2))
+        first: list[tuple[float, int, int]] = []  # (duration, radius index, word index)
+        for r in range(radii.size):
+            w = int(np.argmin(totals[r]))
+            if np.isfinite(totals[r, w]) and np.isfinite(durations[r, w]):
+                first.append((float(durations[r, w]), r, w))
         turn = self._point_turn(z_from, z_to, exact) if self.turn_in_place else None
         if turn is not None:
-            first.append((turn[0], None, turn[1]))
+            first.append((turn[0], -1, -1))
         first.sort(key=lambda item: item[0])
-        if not first:
+        if not first or first[0][0] >= budget:
             return
-        yield self._build(z_from, first[0], exact)
-        rest = [item for item in first[1:]]
-        for radius in self.limits.radii():
-            for path in all_paths(z_from, z_to, radius):
-                if any(path == item[1] for item in first):
-                    continue
-                profile = self._profile(path, z_from, z_to, exact)
-                if profile is not None:
-                    rest.append((profile.duration, path, profile))
+        yield self._build(z_from, z_to, first[0], radii, lengths, exact, turn)
+        taken = {(r, w) for _, r, w in first}
+        rest = first[1:] + [(float(durations[r, w]), int(r), int(w))
+                            for r, w in zip(*np.nonzero(np.isfinite(durations)), strict=True)
+                            if (int(r), int(w)) not in taken]
         rest.sort(key=lambda item: item[0])
         for item in rest[: self.alternatives]:
-            yield self._build(z_from, item, exact)
+            if item[0] >= budget:
+                return
+            yield self._build(z_from, z_to, item, radii, lengths, exact, turn)
 
-    def _build(self, z_from: np.ndarray, item: tuple, exact: bool) -> Edge:
-        _, path, profile = item
-        if path is None:
-            return profile  # a ready PointTurnEdge
+    def _build(self, z_from: np.ndarray, z_to: np.ndarray, item: tuple[float, int, int],
+               radii: np.ndarray, lengths: np.ndarray, exact: bool,
+               turn: tuple[float, Edge] | None) -> Edge:
+        _, r, w = item
+        if r < 0:
+            return turn[1]  # the turn on the spot, built whole by _point_turn
+        path = DubinsPath((float(z_from[0]), float(z_from[1]), float(z_from[2])),
+                          float(radii[r]), WORDS[w], tuple(float(v) for v in lengths[r, w]))
+        profile = self._profile(path, z_from, z_to, exact)
         if not exact and profile.length > self.max_length:
             profile = profile.truncated(self.max_length)
         return self._edge(z_from, path, profile)
@@ -277,6 +310,63 @@ class UnicycleLocomotion(Primitive):
         edge = UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration)
         edge.path, edge.profile, edge.max_sagitta = path, profile, self.max_sagitta
         return edge
+
+
+@njit(cache=True)
+def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
+               max_turn_rate: float, accel: float, v_end: float,
+               free_end: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Every Dubins word for each radius: segment lengths (R, 6, 3), NaN where the word
+    does not land, and the time-optimal duration (R, 6) from z_from's speed to v_end,
+    inf where no profile exists (`free_end`: then as fast as possible at the end).
+    Arcs are limited to the speed the turn-rate limit allows on them."""
+    n_r = radii.size
+    lengths = np.full((n_r, 6, 3), np.nan)
+    durations = np.full((n_r, 6), np.inf)
+    limits = np.empty(3)
+    for r in range(n_r):
+        rows = word_lengths(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+                            radii[r])
+        arc_speed = min(max_speed, max_turn_rate * radii[r])
+        for w in range(6):
+            if math.isnan(rows[w, 0]):
+                continue
+            lengths[r, w] = rows[w]
+            limits[:] = arc_speed
+            if w < 4:  # LSL RSR LSR RSL: the middle segment is straight
+                limits[1] = max_speed
+            ok, _, t0, _, _, _ = phases(rows[w], limits, z_from[3], v_end, accel)
+            if not ok and free_end:
+                ok, _, t0, _, _, _ = phases(rows[w], limits, z_from[3], math.nan, accel)
+            if ok:
+                durations[r, w] = t0[-1] if t0.size else 0.0
+    return lengths, durations
+
+
+@njit(cache=True)
+def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
+                  max_turn_rate: float, accel: float) -> np.ndarray:
+    """(N,) least duration over every word and radius of `word_table` from starts[i]
+    exactly onto ends[i] (inf where none lands with a feasible profile)."""
+    out = np.empty(starts.shape[0])
+    for i in range(starts.shape[0]):
+        _, durations = word_table(starts[i], ends[i], radii, max_speed, max_turn_rate, accel,
+                                  ends[i, 3], False)
+        out[i] = durations.min()
+    return out
+
+
+def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
+                 accel: float) -> np.ndarray:
+    """Least time to cover at least `length` from speed v0 to speed v1 under the top
+    speed and acceleration: accelerate, cruise, brake, over no less than the distance
+    the speed change itself takes (the time only grows with the distance from there)."""
+    v0, v1 = np.broadcast_arrays(np.asarray(v0, dtype=float), np.asarray(v1, dtype=float))
+    length = np.maximum(length, np.abs(v1 * v1 - v0 * v0) / (2 * accel))
+    peak = np.sqrt((v0 * v0 + v1 * v1) / 2 + accel * length)
+    triangle = (2 * peak - v0 - v1) / accel
+    cruise = length / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top)
+    return np.where(peak <= top, triangle, cruise)
 
 
 def _cut(lengths: tuple[float, float, float], total: float) -> tuple[float, float, float]:

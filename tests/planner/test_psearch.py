@@ -110,3 +110,11 @@ def test_parallel_plans_are_faster_than_sequential(scenario):
                        for s in range(3)]
     assert all(np.isfinite(c) for cs in costs.values() for c in cs)
     assert np.mean(costs["parallel"]) < np.mean(costs["sequential"])
+
+
+def test_a_time_limit_that_cuts_the_search_is_reported(scenario, capsys):
+    plan, result = plan_scenario(scenario, seed=0, max_iterations=100_000, time_limit=0.05)
+    assert result.stopped_by == "time_limit" and plan.stopped_by == "time_limit"
+    assert plan.summary()["stopped_by"] == "time_limit"
+    assert Plan.from_dict(plan.to_dict()).stopped_by == "time_limit"
+    assert "time limit" in capsys.readouterr().err
