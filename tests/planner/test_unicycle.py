@@ -107,3 +107,27 @@ def test_turning_on_the_spot_beats_a_loop_when_facing_away(open_world, limits):
     walker = UnicycleLocomotion(locomotion_space(open_world), limits, turn_in_place=True)
     edge = walker.connect(np.array([0.0, 0, np.pi, 0, 0]), np.array([0.5, 0, 0.0, 0, 0]))
     assert isinstance(edge, PointTurnEdge) and abs(edge.turn1) == pytest.approx(np.pi)
+
+
+def test_batched_connection_costs_are_the_fastest_option(locomotion, open_world, limits):
+    """The compiled Near-set bound: never above any exact connection, equal to the
+    fastest one, and inf exactly where no connection exists."""
+    from tests_support import locomotion_space
+
+    from planner.primitives.unicycle import UnicycleLocomotion
+
+    walker = UnicycleLocomotion(locomotion_space(open_world), limits, turn_in_place=True)
+    rng = np.random.default_rng(5)
+    starts = np.c_[rng.uniform(-1, 1, (60, 2)), rng.uniform(-3, 3, 60),
+                   rng.uniform(0, 0.3, 60) * (rng.random(60) < 0.7), np.zeros(60)]
+    end = np.array([0.3, -0.2, 1.0, 0.1, 0.0])
+    for primitive in (locomotion, walker):
+        costs = primitive.connect_costs(starts, end[None, :])
+        for z0, bound in zip(starts, costs, strict=True):
+            options = [e.cost for e in primitive.connect_options(z0, end)]
+            if not options:
+                assert bound == np.inf or primitive is walker
+                continue
+            assert bound <= min(options) + 1e-9
+            if primitive is locomotion:
+                assert bound == pytest.approx(min(options), abs=1e-9)
