@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 #: below this many (segment, box) pairs scalar code beats numpy's per-call overhead
 SCALAR_PAIRS = 24
@@ -30,7 +31,7 @@ class DiscWorld:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "boxes", np.asarray(self.boxes, dtype=float).reshape(-1, 4))
-        object.__setattr__(self, "_box_tuples", [tuple(map(float, b)) for b in self.boxes])
+        object.__setattr__(self, "_bounds", np.array(self.bounds, dtype=float))
 
     @property
     def free_area(self) -> float:
@@ -63,28 +64,9 @@ class DiscWorld:
         return ok & ~_segments_hit(p0, p1, self.boxes, self.radius + margin)
 
     def polyline_free(self, points: np.ndarray, margin: float = 0.0) -> bool:
-        """True when the disc swept along the polyline `points` (M, 2) is free.
-
-        Scalar code on purpose: edges have few vertices and obstacles are few, where
-        numpy's per-call overhead would cost ten times the arithmetic.
-        """
-        xmin, xmax, ymin, ymax = self.bounds
-        xmin, xmax, ymin, ymax = xmin + margin, xmax - margin, ymin + margin, ymax - margin
-        pts = points.tolist()
-        for x, y in pts:
-            if not (xmin <= x <= xmax and ymin <= y <= ymax):
-                return False
-        r = self.radius + margin
-        r2 = r * r
-        boxes = self._box_tuples
-        if len(pts) == 1:
-            x, y = pts[0]
-            return not any(_point_box_d2(x, y, b) < r2 for b in boxes)
-        for (ax, ay), (bx, by) in zip(pts[:-1], pts[1:], strict=True):
-            for b in boxes:
-                if _segment_hits_box(ax, ay, bx, by, b, r, r2):
-                    return False
-        return True
+        """True when the disc swept along the polyline `points` (M, 2) is free."""
+        return polyline_free(np.ascontiguousarray(points, dtype=float), self._bounds,
+                             self.boxes, self.radius + margin, margin)
 
     def _in_bounds(self, p: np.ndarray, margin: float) -> np.ndarray:
         xmin, xmax, ymin, ymax = self.bounds
@@ -92,18 +74,46 @@ class DiscWorld:
                 & (p[:, 1] >= ymin + margin) & (p[:, 1] <= ymax - margin))
 
 
-def _point_box_d2(x: float, y: float, b: tuple[float, float, float, float]) -> float:
+@njit(cache=True)
+def polyline_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: float,
+                  margin: float) -> bool:
+    """The swept-disc test of `DiscWorld.polyline_free` (compiled: edges have few
+    vertices and obstacles are few, where numpy's per-call overhead would dominate):
+    every vertex within the bounds shrunk by `margin`, every segment farther than r
+    from every box."""
+    for i in range(points.shape[0]):
+        x, y = points[i, 0], points[i, 1]
+        if not (bounds[0] + margin <= x <= bounds[1] - margin
+                and bounds[2] + margin <= y <= bounds[3] - margin):
+            return False
+    r2 = r * r
+    if points.shape[0] == 1:
+        for k in range(boxes.shape[0]):
+            if _point_box_d2(points[0, 0], points[0, 1], boxes[k]) < r2:
+                return False
+        return True
+    for i in range(points.shape[0] - 1):
+        for k in range(boxes.shape[0]):
+            if _segment_hits_box(points[i, 0], points[i, 1], points[i + 1, 0],
+                                 points[i + 1, 1], boxes[k], r, r2):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _point_box_d2(x: float, y: float, b: np.ndarray) -> float:
     dx = max(b[0] - x, 0.0, x - b[2])
     dy = max(b[1] - y, 0.0, y - b[3])
     return dx * dx + dy * dy
 
 
-def _segment_hits_box(ax: float, ay: float, bx: float, by: float,
-                      b: tuple[float, float, float, float], r: float, r2: float) -> bool:
+@njit(cache=True)
+def _segment_hits_box(ax: float, ay: float, bx: float, by: float, b: np.ndarray, r: float,
+                      r2: float) -> bool:
     """Whether segment a-b passes closer than r to box b. Two disjoint convex shapes are
     closest at a vertex of one of them, so the endpoints, the corners and a crossing
     test decide it exactly."""
-    x0, y0, x1, y1 = b
+    x0, y0, x1, y1 = b[0], b[1], b[2], b[3]
     if (ax < x0 - r and bx < x0 - r) or (ax > x1 + r and bx > x1 + r) \
             or (ay < y0 - r and by < y0 - r) or (ay > y1 + r and by > y1 + r):
         return False

@@ -39,29 +39,8 @@ class DubinsPath:
     def pose_at(self, s: np.ndarray) -> np.ndarray:
         """Poses (N, 3) at arc lengths s (N,), in closed form per segment."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
-        starts, k = self._segment_starts()
-        bounds = np.cumsum(self.lengths)
-        seg = np.minimum(np.searchsorted(bounds, s, side="right"), 2)
-        ds = s - np.concatenate([[0.0], bounds[:2]])[seg]
-        x0, y0, th0 = starts[seg, 0], starts[seg, 1], starts[seg, 2]
-        kk = k[seg]
-        th = th0 + kk * ds
-        straight = kk == 0.0
-        safe = np.where(straight, 1.0, kk)
-        out = np.empty((s.size, 3))
-        sin_d, cos_d = np.sin(th) - np.sin(th0), np.cos(th) - np.cos(th0)
-        out[:, 0] = np.where(straight, x0 + ds * np.cos(th0), x0 + sin_d / safe)
-        out[:, 1] = np.where(straight, y0 + ds * np.sin(th0), y0 - cos_d / safe)
-        out[:, 2] = th
-        return out
-
-    def _segment_starts(self) -> tuple[np.ndarray, np.ndarray]:
-        poses = [self.start]
-        x, y, th = self.start
-        for c, seg_len in zip(self.word[:2], self.lengths[:2], strict=True):
-            x, y, th = _step(x, y, th, _CURVATURE_SIGN[c] / self.radius, seg_len)
-            poses.append((x, y, th))
-        return np.array(poses), np.array(self.curvatures())
+        return poses_along(np.array(self.start), np.array(self.curvatures()),
+                           np.array(self.lengths), s)
 
     def end(self) -> tuple[float, float, float]:
         """The end pose, in scalar arithmetic (it is checked for every candidate word)."""
@@ -87,6 +66,27 @@ class DubinsPath:
                                      if c != "S"), default=0.0)) / self.radius
         sagitta = self.radius * (1.0 - np.cos(chord_angle / 2.0))
         return pts, float(sagitta)
+
+
+@njit(cache=True)
+def poses_along(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+                s: np.ndarray) -> np.ndarray:
+    """Poses (N, 3) at arc lengths s (N,) in [0, total] along consecutive segments of
+    the given curvatures and lengths from `start`."""
+    out = np.empty((s.size, 3))
+    for i in range(s.size):
+        x, y, th = start[0], start[1], start[2]
+        left = s[i]
+        for k in range(lengths.size):
+            last = k == lengths.size - 1
+            if left < lengths[k] or last:
+                x, y, th = _step(x, y, th, curvatures[k], min(left, lengths[k]) if not last
+                                 else left)
+                break
+            x, y, th = _step(x, y, th, curvatures[k], lengths[k])
+            left -= lengths[k]
+        out[i, 0], out[i, 1], out[i, 2] = x, y, th
+    return out
 
 
 @njit(cache=True)

@@ -332,15 +332,25 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
             if math.isnan(rows[w, 0]):
                 continue
             lengths[r, w] = rows[w]
-            limits[:] = arc_speed
-            if w < 4:  # LSL RSR LSR RSL: the middle segment is straight
-                limits[1] = max_speed
-            ok, _, t0, _, _, _ = phases(rows[w], limits, z_from[3], v_end, accel)
-            if not ok and free_end:
-                ok, _, t0, _, _, _ = phases(rows[w], limits, z_from[3], math.nan, accel)
-            if ok:
-                durations[r, w] = t0[-1] if t0.size else 0.0
+            durations[r, w] = _word_duration(rows[w], w, arc_speed, max_speed, z_from[3],
+                                             v_end, accel, free_end, limits)
     return lengths, durations
+
+
+@njit(cache=True)
+def _word_duration(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
+                   v_start: float, v_end: float, accel: float, free_end: bool,
+                   limits: np.ndarray) -> float:
+    """Time-optimal duration along one word (inf: no profile); `limits` is scratch."""
+    limits[:] = arc_speed
+    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
+        limits[1] = max_speed
+    ok, _, t0, _, _, _ = phases(lengths, limits, v_start, v_end, accel)
+    if not ok and free_end:
+        ok, _, t0, _, _, _ = phases(lengths, limits, v_start, math.nan, accel)
+    if not ok:
+        return math.inf
+    return t0[-1] if t0.size else 0.0
 
 
 @njit(cache=True)
@@ -348,11 +358,19 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
                   max_turn_rate: float, accel: float) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
     exactly onto ends[i] (inf where none lands with a feasible profile)."""
-    out = np.empty(starts.shape[0])
+    out = np.full(starts.shape[0], np.inf)
+    limits = np.empty(3)
     for i in range(starts.shape[0]):
-        _, durations = word_table(starts[i], ends[i], radii, max_speed, max_turn_rate, accel,
-                                  ends[i, 3], False)
-        out[i] = durations.min()
+        a, b = starts[i], ends[i]
+        for r in range(radii.size):
+            rows = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radii[r])
+            totals = rows.sum(axis=1)
+            arc_speed = min(max_speed, max_turn_rate * radii[r])
+            for w in np.argsort(totals):  # NaN (no word) last
+                if not totals[w] / max_speed < out[i]:
+                    break  # no longer word can be faster at the top speed
+                out[i] = min(out[i], _word_duration(rows[w], w, arc_speed, max_speed, a[3],
+                                                    b[3], accel, False, limits))
     return out
 
 
