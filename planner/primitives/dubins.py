@@ -51,21 +51,29 @@ class DubinsPath:
 
     def polyline(self, max_sagitta: float) -> tuple[np.ndarray, float]:
         """Chord vertices (M, 2) along the path and the largest sagitta of their arcs."""
-        step = 2.0 * self.radius * np.arccos(max(1.0 - max_sagitta / self.radius, -1.0))
-        marks = [0.0]
-        s0 = 0.0
-        for c, seg_len in zip(self.word, self.lengths, strict=True):
-            if c != "S" and seg_len > 0:
-                n = int(np.ceil(seg_len / step))
-                marks.extend(s0 + seg_len * np.arange(1, n + 1) / n)
-            elif seg_len > 0:
-                marks.append(s0 + seg_len)
-            s0 += seg_len
-        pts = self.pose_at(np.array(marks))[:, :2]
+        step = 2.0 * self.radius * math.acos(max(1.0 - max_sagitta / self.radius, -1.0))
+        pts = chord_vertices(np.array(self.start), np.array(self.curvatures()),
+                             np.array(self.lengths), step)
         chord_angle = min(step, max((lg for c, lg in zip(self.word, self.lengths, strict=True)
                                      if c != "S"), default=0.0)) / self.radius
-        sagitta = self.radius * (1.0 - np.cos(chord_angle / 2.0))
+        sagitta = self.radius * (1.0 - math.cos(chord_angle / 2.0))
         return pts, float(sagitta)
+
+
+@njit(cache=True)
+def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+                   step: float) -> np.ndarray:
+    """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
+    of arc, each straight segment's end."""
+    marks = [0.0]
+    s0 = 0.0
+    for k in range(lengths.size):
+        if lengths[k] > 0:
+            n = int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
+            for j in range(1, n + 1):
+                marks.append(s0 + lengths[k] * j / n)
+        s0 += lengths[k]
+    return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
 
 
 @njit(cache=True)
