@@ -9,6 +9,11 @@ the largest dimension over the primitives, or its k-nearest form), ChooseParent 
 every candidate that can reach the new node, and Rewire through every primitive that
 can start at the new node. Costs are cached and propagated after each rewire. The loop
 is anytime: it keeps improving after the first solution and records cost over time.
+
+Two shortcuts serve what RRT* would otherwise find only through many lucky samples:
+bias samples that must be reached exactly (manipulation entries, placed so the task can
+succeed from them) are joined by ChooseParent over their Near set, and a new node tries
+the goal and each primitive's completion (a whole manipulation) directly.
 """
 
 from __future__ import annotations
@@ -41,7 +46,7 @@ class SearchSettings:
     goal_bias: float = 0.05
     neighbours: str = "radius"  # "radius" (Karaman-Frazzoli) or "k_nearest"
     rewire_factor: float = 1.1
-    max_neighbours: int = 48       # a cap for primitives whose exact steering is costly
+    max_neighbours: int = 100      # a cap for primitives whose exact steering is costly
     neighbour_range: float = math.inf  # Near ignores nodes farther than this (OMPL's range)
     mode: str = "parallel"
 

@@ -161,7 +161,8 @@ class Manipulation(Primitive):
         entry works back from the grasp: the yaw axis passes the object at its closest
         in the middle of the engaged window (tau in [engage_tau, 1] at the full rate),
         so driving straight on at the trim speed keeps the object within reach for the
-        whole time the hand must be at it."""
+        whole time the hand must be at it. Candidates are drawn until that straight
+        run is free and within the arm's reach."""
         task = self.task
         mx, my = task.arm.mount_xy
         stop = self.entry_stop_share
@@ -185,10 +186,21 @@ class Manipulation(Primitive):
             z[0] = self._obj[0] + r * math.cos(a) - back * c - (c * mx - sn * my)
             z[1] = self._obj[1] + r * math.sin(a) - back * sn - (sn * mx + c * my)
             z[3] = v
-            if self.space.world.points_free(z[None, :2])[0] and self.trigger(z)[0]:
+            z[TAU] = 0.0
+            if self._completes(z):
                 break
-        z[TAU] = 0.0
         return z
+
+    def _completes(self, z: np.ndarray) -> bool:
+        """Whether the whole task straight on from z is free and within the arm's reach
+        (the balance, the dearest check, is left to the search)."""
+        if not (self.space.world.points_free(z[None, :2])[0] and self.trigger(z)[0]):
+            return False
+        edge = self.connect(z, self.completion_target(z))
+        if edge is None or not self.space.world.polyline_free(*edge.geometry()):
+            return False
+        n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
+        return self._arm_reaches(edge.sample(np.linspace(0.0, edge.duration, n)))
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -261,22 +273,28 @@ class Manipulation(Primitive):
             return True
         n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
         states = edge.sample(np.linspace(0.0, edge.duration, n))
-        engaged = states[states[:, TAU] >= self.task.engage_tau]
-        if engaged.size:
-            local = self.object_in_base(engaged)
-            mount = np.asarray(self.task.arm.mount_xy)
-            if np.any(np.hypot(*(local[:, :2] - mount).T) > self.task.reach):
-                return True  # the same margin on the reach as the trigger trusts
-            if not self.task.arm.reachable(local).all():
-                return True
-            # the arm reaching from its yaw axis to the object must clear other obstacles
-            reach_from = self._mount_world(engaged)
-            to = np.broadcast_to(self._obj[:2], reach_from.shape)
-            if not self._arm_world.segments_free(reach_from, to).all():
-                return True
+        if not self._arm_reaches(states):
+            return True
         # last, as the dearest: the balance of the whole body along the edge
         balance = self.task.balance
         return balance is not None and not balance(states, edge.duration / (n - 1))
+
+    def _arm_reaches(self, states: np.ndarray) -> bool:
+        """Whether the hand can be at the object wherever tau has reached engage_tau:
+        within the trusted reach, inside the joint limits, the arm clear of obstacles."""
+        engaged = states[states[:, TAU] >= self.task.engage_tau]
+        if not engaged.size:
+            return True
+        local = self.object_in_base(engaged)
+        mount = np.asarray(self.task.arm.mount_xy)
+        if np.any(np.hypot(*(local[:, :2] - mount).T) > self.task.reach):
+            return False  # the same margin on the reach as the trigger trusts
+        if not self.task.arm.reachable(local).all():
+            return False
+        # the arm reaching from its yaw axis to the object must clear other obstacles
+        reach_from = self._mount_world(engaged)
+        to = np.broadcast_to(self._obj[:2], reach_from.shape)
+        return bool(self._arm_world.segments_free(reach_from, to).all())
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""
