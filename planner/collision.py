@@ -75,32 +75,6 @@ class DiscWorld:
 
 
 @njit(cache=True)
-def polyline_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: float,
-                  margin: float) -> bool:
-    """The swept-disc test of `DiscWorld.polyline_free` (compiled: edges have few
-    vertices and obstacles are few, where numpy's per-call overhead would dominate):
-    every vertex within the bounds shrunk by `margin`, every segment farther than r
-    from every box."""
-    for i in range(points.shape[0]):
-        x, y = points[i, 0], points[i, 1]
-        if not (bounds[0] + margin <= x <= bounds[1] - margin
-                and bounds[2] + margin <= y <= bounds[3] - margin):
-            return False
-    r2 = r * r
-    if points.shape[0] == 1:
-        for k in range(boxes.shape[0]):
-            if _point_box_d2(points[0, 0], points[0, 1], boxes[k]) < r2:
-                return False
-        return True
-    for i in range(points.shape[0] - 1):
-        for k in range(boxes.shape[0]):
-            if _segment_hits_box(points[i, 0], points[i, 1], points[i + 1, 0],
-                                 points[i + 1, 1], boxes[k], r, r2):
-                return False
-    return True
-
-
-@njit(cache=True)
 def _point_box_d2(x: float, y: float, b: np.ndarray) -> float:
     dx = max(b[0] - x, 0.0, x - b[2])
     dy = max(b[1] - y, 0.0, y - b[3])
@@ -142,6 +116,32 @@ def _segment_hits_box(ax: float, ay: float, bx: float, by: float, b: np.ndarray,
         if ex * ex + ey * ey < r2:
             return True
     return False
+
+
+@njit("boolean(float64[:, :], float64[:], float64[:, :], float64, float64)", cache=True)
+def polyline_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: float,
+                  margin: float) -> bool:
+    """The swept-disc test of `DiscWorld.polyline_free` (compiled: edges have few
+    vertices and obstacles are few, where numpy's per-call overhead would dominate):
+    every vertex within the bounds shrunk by `margin`, every segment farther than r
+    from every box."""
+    for i in range(points.shape[0]):
+        x, y = points[i, 0], points[i, 1]
+        if not (bounds[0] + margin <= x <= bounds[1] - margin
+                and bounds[2] + margin <= y <= bounds[3] - margin):
+            return False
+    r2 = r * r
+    if points.shape[0] == 1:
+        for k in range(boxes.shape[0]):
+            if _point_box_d2(points[0, 0], points[0, 1], boxes[k]) < r2:
+                return False
+        return True
+    for i in range(points.shape[0] - 1):
+        for k in range(boxes.shape[0]):
+            if _segment_hits_box(points[i, 0], points[i, 1], points[i + 1, 0],
+                                 points[i + 1, 1], boxes[k], r, r2):
+                return False
+    return True
 
 
 def _points_hit(p: np.ndarray, boxes: np.ndarray, r: float) -> np.ndarray:

@@ -61,22 +61,24 @@ class DubinsPath:
 
 
 @njit(cache=True)
-def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
-                   step: float) -> np.ndarray:
-    """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
-    of arc, each straight segment's end."""
-    marks = [0.0]
-    s0 = 0.0
-    for k in range(lengths.size):
-        if lengths[k] > 0:
-            n = int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
-            for j in range(1, n + 1):
-                marks.append(s0 + lengths[k] * j / n)
-        s0 += lengths[k]
-    return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
+def mod2pi(a: float) -> float:
+    return a % TWO_PI
 
 
 @njit(cache=True)
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
+def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
+    if k == 0.0:
+        return x + ds * math.cos(th), y + ds * math.sin(th), th
+    th1 = th + k * ds
+    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
+
+
+@njit("float64[:, :](float64[:], float64[:], float64[:], float64[:])", cache=True)
 def poses_along(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
                 s: np.ndarray) -> np.ndarray:
     """Poses (N, 3) at arc lengths s (N,) in [0, total] along consecutive segments of
@@ -97,80 +99,20 @@ def poses_along(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
     return out
 
 
-@njit(cache=True)
-def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
-    if k == 0.0:
-        return x + ds * math.cos(th), y + ds * math.sin(th), th
-    th1 = th + k * ds
-    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
-
-
-def shortest_path(start: np.ndarray, goal: np.ndarray, radius: float) -> DubinsPath | None:
-    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta)."""
-    paths = all_paths(start, goal, radius)
-    return min(paths, key=lambda p: p.length) if paths else None
-
-
-def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
-    """Every word's path that lands exactly on `goal`, in the order of WORDS."""
-    rows = word_lengths(float(start[0]), float(start[1]), float(start[2]), float(goal[0]),
-                        float(goal[1]), float(goal[2]), radius)
-    return paths_from_rows(start, radius, rows)
-
-
-def paths_from_rows(start: np.ndarray, radius: float, rows: np.ndarray) -> list[DubinsPath]:
-    """DubinsPath objects for the landing rows of `word_lengths`."""
-    origin = (float(start[0]), float(start[1]), float(start[2]))
-    return [DubinsPath(origin, radius, word, (float(r[0]), float(r[1]), float(r[2])))
-            for word, r in zip(WORDS, rows, strict=True) if not math.isnan(r[0])]
-
-
-@njit(cache=True)
-def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
-                 radius: float) -> np.ndarray:
-    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
-    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
-    dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
-    d = math.hypot(dx, dy)
-    phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
-    a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
-    out = np.full((6, 3), np.nan)
-    for w in range(6):
-        if w == 0:
-            t, p, q = _lsl(a, b, d)
-        elif w == 1:
-            t, p, q = _rsr(a, b, d)
-        elif w == 2:
-            t, p, q = _lsr(a, b, d)
-        elif w == 3:
-            t, p, q = _rsl(a, b, d)
-        elif w == 4:
-            t, p, q = _rlr(a, b, d)
-        else:
-            t, p, q = _lrl(a, b, d)
-        if math.isnan(t):
-            continue
-        # integrate the word to its end: it must land on the goal pose
-        x, y, th = x0, y0, th0
-        for k, seg in enumerate((t, p, q)):
-            x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
-        err = math.hypot(x - x1, y - y1) + abs(_wrap(th - th1)) * radius
-        if err < 1e-6 * max(1.0, radius):
-            out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
-    return out
-
-
-_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
-
-
-@njit(cache=True)
-def mod2pi(a: float) -> float:
-    return a % TWO_PI
-
-
-@njit(cache=True)
-def _wrap(a: float) -> float:
-    return (a + math.pi) % TWO_PI - math.pi
+@njit("float64[:, :](float64[:], float64[:], float64[:], float64)", cache=True)
+def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+                   step: float) -> np.ndarray:
+    """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
+    of arc, each straight segment's end."""
+    marks = [0.0]
+    s0 = 0.0
+    for k in range(lengths.size):
+        if lengths[k] > 0:
+            n = int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
+            for j in range(1, n + 1):
+                marks.append(s0 + lengths[k] * j / n)
+        s0 += lengths[k]
+    return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
 
 
 NO_WORD = (math.nan, math.nan, math.nan)
@@ -238,3 +180,63 @@ def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
     p = mod2pi(TWO_PI - math.acos(tmp))
     t = mod2pi(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
     return t, p, mod2pi(mod2pi(b) - a - t + p)
+
+
+
+_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
+
+
+@njit("float64[:, :](float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                 radius: float) -> np.ndarray:
+    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
+    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
+    dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
+    d = math.hypot(dx, dy)
+    phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
+    a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
+    out = np.full((6, 3), np.nan)
+    for w in range(6):
+        if w == 0:
+            t, p, q = _lsl(a, b, d)
+        elif w == 1:
+            t, p, q = _rsr(a, b, d)
+        elif w == 2:
+            t, p, q = _lsr(a, b, d)
+        elif w == 3:
+            t, p, q = _rsl(a, b, d)
+        elif w == 4:
+            t, p, q = _rlr(a, b, d)
+        else:
+            t, p, q = _lrl(a, b, d)
+        if math.isnan(t):
+            continue
+        # integrate the word to its end: it must land on the goal pose
+        x, y, th = x0, y0, th0
+        for k, seg in enumerate((t, p, q)):
+            x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
+        err = math.hypot(x - x1, y - y1) + abs(_wrap(th - th1)) * radius
+        if err < 1e-6 * max(1.0, radius):
+            out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
+    return out
+
+
+def shortest_path(start: np.ndarray, goal: np.ndarray, radius: float) -> DubinsPath | None:
+    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta)."""
+    paths = all_paths(start, goal, radius)
+    return min(paths, key=lambda p: p.length) if paths else None
+
+
+def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
+    """Every word's path that lands exactly on `goal`, in the order of WORDS."""
+    rows = word_lengths(float(start[0]), float(start[1]), float(start[2]), float(goal[0]),
+                        float(goal[1]), float(goal[2]), radius)
+    return paths_from_rows(start, radius, rows)
+
+
+def paths_from_rows(start: np.ndarray, radius: float, rows: np.ndarray) -> list[DubinsPath]:
+    """DubinsPath objects for the landing rows of `word_lengths`."""
+    origin = (float(start[0]), float(start[1]), float(start[2]))
+    return [DubinsPath(origin, radius, word, (float(r[0]), float(r[1]), float(r[2])))
+            for word, r in zip(WORDS, rows, strict=True) if not math.isnan(r[0])]

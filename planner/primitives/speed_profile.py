@@ -79,6 +79,24 @@ def time_optimal(lengths: list[float], limits: list[float], v_start: float, v_en
 
 
 @njit(cache=True)
+def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: float):
+    """Phases (distance, start speed, acceleration, end speed) of the fastest run over
+    `length` from v_in to v_out under `lim`: accelerate, cruise, brake. The end speeds
+    are the known ones, not sqrt(v^2 + 2 a ds): near a stop that square root cancels
+    catastrophically (1e-17 under the root is 4e-9 m/s, and a phase time that is off)."""
+    peak2 = (v_in * v_in + v_out * v_out) / 2 + accel * length
+    peak = min(math.sqrt(peak2), lim)
+    d_up = max((peak * peak - v_in * v_in) / (2 * accel), 0.0)
+    d_down = max((peak * peak - v_out * v_out) / (2 * accel), 0.0)
+    cruise = max(length - d_up - d_down, 0.0)
+    scale = length / (d_up + d_down + cruise) if d_up + d_down + cruise > 0 else 0.0
+    return ((d_up * scale, v_in, accel, peak), (cruise * scale, peak, 0.0, peak),
+            (d_down * scale, peak, -accel, v_out))
+
+
+
+@njit("Tuple((boolean, float64[:], float64[:], float64[:], float64[:], float64))"
+      "(float64[:], float64[:], float64, float64, float64)", cache=True)
 def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float,
            accel: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
     """The compiled core of `time_optimal` (v_end NaN: free). Returns feasible, then the
@@ -134,19 +152,3 @@ def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float
             s += ds
     s0[m], t0[m], v0[m], acc[m] = s, t, w[n], 0.0
     return True, s0[:m + 1], t0[:m + 1], v0[:m + 1], acc[:m + 1], w[n]
-
-
-@njit(cache=True)
-def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: float):
-    """Phases (distance, start speed, acceleration, end speed) of the fastest run over
-    `length` from v_in to v_out under `lim`: accelerate, cruise, brake. The end speeds
-    are the known ones, not sqrt(v^2 + 2 a ds): near a stop that square root cancels
-    catastrophically (1e-17 under the root is 4e-9 m/s, and a phase time that is off)."""
-    peak2 = (v_in * v_in + v_out * v_out) / 2 + accel * length
-    peak = min(math.sqrt(peak2), lim)
-    d_up = max((peak * peak - v_in * v_in) / (2 * accel), 0.0)
-    d_down = max((peak * peak - v_out * v_out) / (2 * accel), 0.0)
-    cruise = max(length - d_up - d_down, 0.0)
-    scale = length / (d_up + d_down + cruise) if d_up + d_down + cruise > 0 else 0.0
-    return ((d_up * scale, v_in, accel, peak), (cruise * scale, peak, 0.0, peak),
-            (d_down * scale, peak, -accel, v_out))

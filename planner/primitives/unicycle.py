@@ -312,7 +312,25 @@ class UnicycleLocomotion(Primitive):
         return edge
 
 
-@njit(cache=True)
+@njit("float64(float64[:], int64, float64, float64, float64, float64, float64, boolean,"
+      " float64[:])", cache=True)
+def _word_duration(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
+                   v_start: float, v_end: float, accel: float, free_end: bool,
+                   limits: np.ndarray) -> float:
+    """Time-optimal duration along one word (inf: no profile); `limits` is scratch."""
+    limits[:] = arc_speed
+    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
+        limits[1] = max_speed
+    ok, _, t0, _, _, _ = phases(lengths, limits, v_start, v_end, accel)
+    if not ok and free_end:
+        ok, _, t0, _, _, _ = phases(lengths, limits, v_start, math.nan, accel)
+    if not ok:
+        return math.inf
+    return t0[-1] if t0.size else 0.0
+
+
+@njit("Tuple((float64[:, :, :], float64[:, :]))(float64[:], float64[:], float64[:], float64,"
+      " float64, float64, float64, boolean)", cache=True)
 def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
                max_turn_rate: float, accel: float, v_end: float,
                free_end: bool) -> tuple[np.ndarray, np.ndarray]:
@@ -337,23 +355,8 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
     return lengths, durations
 
 
-@njit(cache=True)
-def _word_duration(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
-                   v_start: float, v_end: float, accel: float, free_end: bool,
-                   limits: np.ndarray) -> float:
-    """Time-optimal duration along one word (inf: no profile); `limits` is scratch."""
-    limits[:] = arc_speed
-    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
-        limits[1] = max_speed
-    ok, _, t0, _, _, _ = phases(lengths, limits, v_start, v_end, accel)
-    if not ok and free_end:
-        ok, _, t0, _, _, _ = phases(lengths, limits, v_start, math.nan, accel)
-    if not ok:
-        return math.inf
-    return t0[-1] if t0.size else 0.0
-
-
-@njit(cache=True)
+@njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64)",
+      cache=True)
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
                   max_turn_rate: float, accel: float) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
