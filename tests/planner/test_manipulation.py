@@ -98,3 +98,21 @@ def test_the_reaching_arm_must_clear_other_obstacles():
     edge = manip.steer(z0, np.array([z0[0], z0[1], 0, 0, 1.0]))
     assert not clear.unfeasible(edge, "manipulation")
     assert manip.unfeasible(edge, "manipulation")
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_entries_can_complete_the_task_straight_on(problems, mode):
+    """Moving entries are placed for the grasp: the whole task run straight on from an
+    entry at its speed is free, within reach wherever the hand must be at the object,
+    and passes Unfeasible; in sequential mode every entry stands still."""
+    manip = problems[mode].primitives[1]
+    rng = np.random.default_rng(7)
+    entries = [manip.entry_sample(rng) for _ in range(60)]
+    moving = [z for z in entries if z[3] > 0]
+    assert (len(moving) > 20) == (mode == "parallel")
+    for z in entries:
+        edge = manip.connect(z, manip.completion_target(z))
+        assert edge is not None and edge.end[TAU] == 1.0
+        assert edge.duration == pytest.approx(manip.task.duration)
+        assert manip.space.world.polyline_free(*edge.geometry())
+        assert not manip.unfeasible(edge, "locomotion")
