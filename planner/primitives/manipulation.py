@@ -159,19 +159,26 @@ class Manipulation(Primitive):
 
         A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
         entry works back from the grasp: the yaw axis passes the object at its closest
-        in the middle of the engaged window (tau in [engage_tau, 1] at the full rate),
-        so driving straight on at the trim speed keeps the object within reach for the
-        whole time the hand must be at it. Candidates are drawn until that straight
-        run is free and within the arm's reach."""
+        halfway through the task at the full rate, so driving straight on at the trim
+        speed keeps the object within reach from the trigger to the end. Candidates
+        are drawn until that straight run is free and within the arm's reach."""
         task = self.task
         mx, my = task.arm.mount_xy
         stop = self.entry_stop_share
         z = np.zeros(5)
+        # the trigger wants the object in reach at the start and the hand needs it to the
+        # end: a straight run of v duration metres past it, so no faster than this
+        r_min = task.reach * math.sqrt(0.3)
+        fastest = min(self._speed_cap(),
+                      2.0 * math.sqrt(task.reach ** 2 - r_min ** 2) / task.duration)
+        u = rng.random()  # stopped, at the fastest trim speed, or in between, drawn once
+        v = fastest * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
+                       else rng.random())  # (so rejections cannot skew the mix)
+        # the heading's skew off the tangent drifts the run sideways by up to
+        # v duration sin(skew): a few centimetres, or the straight run leaves the
+        # narrow band between the reach and the obstacle the object stands on
+        skew_sd = 0.3 if v == 0.0 else min(0.3, 0.05 / (v * task.duration))
         for _ in range(tries):
-            u = rng.random()  # stopped, at the fastest trim speed, or in between
-            v = self._speed_cap() * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
-                                     else rng.random())
-            r = task.reach * math.sqrt(rng.uniform(0.3, 1.0))
             a = rng.uniform(-math.pi, math.pi)  # the yaw axis at angle a from the object
             heading = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent there
             if self.toward is not None and rng.random() < 0.8:
@@ -179,12 +186,21 @@ class Manipulation(Primitive):
                 gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
                 if math.cos(heading) * gx + math.sin(heading) * gy < 0:
                     heading += math.pi
-            z[2] = _wrap(heading + rng.normal(0, 0.3))
+            skew = rng.normal(0, skew_sd)
+            z[2] = _wrap(heading + skew)
+            # at distance r from the object halfway through the run, the yaw axis is at
+            # most sqrt(r^2 + d^2 + 2 r d |sin skew|) from it at the run's ends, d = v
+            # duration / 2 away: keep that within reach
+            d = v * task.duration / 2.0
+            s_k = abs(math.sin(skew))
+            r_max = -d * s_k + math.sqrt(max(d * d * s_k * s_k - d * d + task.reach ** 2, 0.0))
+            if r_max <= r_min:
+                continue
+            r = math.sqrt(rng.uniform(r_min ** 2, r_max ** 2))
             c, sn = math.cos(z[2]), math.sin(z[2])
             # back along the heading from the closest approach to the entry
-            back = v * task.duration * (1.0 + task.engage_tau) / 2.0
-            z[0] = self._obj[0] + r * math.cos(a) - back * c - (c * mx - sn * my)
-            z[1] = self._obj[1] + r * math.sin(a) - back * sn - (sn * mx + c * my)
+            z[0] = self._obj[0] + r * math.cos(a) - d * c - (c * mx - sn * my)
+            z[1] = self._obj[1] + r * math.sin(a) - d * sn - (sn * mx + c * my)
             z[3] = v
             z[TAU] = 0.0
             if self._completes(z):
