@@ -3,6 +3,10 @@
 A path is three segments, each a left arc (L), straight line (S) or right arc (R) of
 radius R. Every candidate word is verified by integrating it to its end pose, so a
 path returned here always lands exactly on the requested pose.
+
+The word solvers and the landing check are compiled (numba, cached on disk): steering
+runs them for every ChooseParent and Rewire candidate. `word_lengths` is the one
+definition; the path objects are built from its rows.
 """
 
 from __future__ import annotations
@@ -11,14 +15,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
-
-
-def mod2pi(a: float) -> float:
-    return a % TWO_PI
 
 
 @dataclass(frozen=True)
@@ -38,29 +39,8 @@ class DubinsPath:
     def pose_at(self, s: np.ndarray) -> np.ndarray:
         """Poses (N, 3) at arc lengths s (N,), in closed form per segment."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
-        starts, k = self._segment_starts()
-        bounds = np.cumsum(self.lengths)
-        seg = np.minimum(np.searchsorted(bounds, s, side="right"), 2)
-        ds = s - np.concatenate([[0.0], bounds[:2]])[seg]
-        x0, y0, th0 = starts[seg, 0], starts[seg, 1], starts[seg, 2]
-        kk = k[seg]
-        th = th0 + kk * ds
-        straight = kk == 0.0
-        safe = np.where(straight, 1.0, kk)
-        out = np.empty((s.size, 3))
-        sin_d, cos_d = np.sin(th) - np.sin(th0), np.cos(th) - np.cos(th0)
-        out[:, 0] = np.where(straight, x0 + ds * np.cos(th0), x0 + sin_d / safe)
-        out[:, 1] = np.where(straight, y0 + ds * np.sin(th0), y0 - cos_d / safe)
-        out[:, 2] = th
-        return out
-
-    def _segment_starts(self) -> tuple[np.ndarray, np.ndarray]:
-        poses = [self.start]
-        x, y, th = self.start
-        for c, seg_len in zip(self.word[:2], self.lengths[:2], strict=True):
-            x, y, th = _step(x, y, th, _CURVATURE_SIGN[c] / self.radius, seg_len)
-            poses.append((x, y, th))
-        return np.array(poses), np.array(self.curvatures())
+        return poses_along(np.array(self.start), np.array(self.curvatures()),
+                           np.array(self.lengths), s)
 
     def end(self) -> tuple[float, float, float]:
         """The end pose, in scalar arithmetic (it is checked for every candidate word)."""
@@ -71,23 +51,26 @@ class DubinsPath:
 
     def polyline(self, max_sagitta: float) -> tuple[np.ndarray, float]:
         """Chord vertices (M, 2) along the path and the largest sagitta of their arcs."""
-        step = 2.0 * self.radius * np.arccos(max(1.0 - max_sagitta / self.radius, -1.0))
-        marks = [0.0]
-        s0 = 0.0
-        for c, seg_len in zip(self.word, self.lengths, strict=True):
-            if c != "S" and seg_len > 0:
-                n = int(np.ceil(seg_len / step))
-                marks.extend(s0 + seg_len * np.arange(1, n + 1) / n)
-            elif seg_len > 0:
-                marks.append(s0 + seg_len)
-            s0 += seg_len
-        pts = self.pose_at(np.array(marks))[:, :2]
+        step = 2.0 * self.radius * math.acos(max(1.0 - max_sagitta / self.radius, -1.0))
+        pts = chord_vertices(np.array(self.start), np.array(self.curvatures()),
+                             np.array(self.lengths), step)
         chord_angle = min(step, max((lg for c, lg in zip(self.word, self.lengths, strict=True)
                                      if c != "S"), default=0.0)) / self.radius
-        sagitta = self.radius * (1.0 - np.cos(chord_angle / 2.0))
+        sagitta = self.radius * (1.0 - math.cos(chord_angle / 2.0))
         return pts, float(sagitta)
 
 
+@njit(cache=True)
+def mod2pi(a: float) -> float:
+    return a % TWO_PI
+
+
+@njit(cache=True)
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
 def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
     if k == 0.0:
         return x + ds * math.cos(th), y + ds * math.sin(th), th
@@ -95,102 +78,165 @@ def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, fl
     return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
 
 
-def shortest_path(start: np.ndarray, goal: np.ndarray, radius: float) -> DubinsPath | None:
-    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta); candidate
-    words are verified shortest first, so usually one integration suffices."""
-    for path in sorted(_candidates(start, goal, radius), key=lambda p: p.length):
-        if _lands(path, goal):
-            return path
-    return None
-
-
-def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
-    """Every word's path that lands exactly on `goal`."""
-    return [p for p in _candidates(start, goal, radius) if _lands(p, goal)]
-
-
-def _lands(path: DubinsPath, goal: np.ndarray) -> bool:
-    ex, ey, eth = path.end()
-    err = math.hypot(ex - goal[0], ey - goal[1]) + abs(_wrap(eth - goal[2])) * path.radius
-    return err < 1e-6 * max(1.0, path.radius)
-
-
-def _candidates(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
-    x0, y0, th0 = (float(v) for v in start[:3])
-    x1, y1, th1 = (float(v) for v in goal[:3])
-    dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
-    d = math.hypot(dx, dy)
-    phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
-    a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
-    out = []
-    for word in WORDS:
-        tpq = _WORD_SOLVERS[word](a, b, d)
-        if tpq is None:
-            continue
-        out.append(DubinsPath((x0, y0, th0), radius, word, tuple(radius * v for v in tpq)))
+@njit("float64[:, :](float64[:], float64[:], float64[:], float64[:])", cache=True)
+def poses_along(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+                s: np.ndarray) -> np.ndarray:
+    """Poses (N, 3) at arc lengths s (N,) in [0, total] along consecutive segments of
+    the given curvatures and lengths from `start`."""
+    out = np.empty((s.size, 3))
+    for i in range(s.size):
+        x, y, th = start[0], start[1], start[2]
+        left = s[i]
+        for k in range(lengths.size):
+            last = k == lengths.size - 1
+            if left < lengths[k] or last:
+                x, y, th = _step(x, y, th, curvatures[k], min(left, lengths[k]) if not last
+                                 else left)
+                break
+            x, y, th = _step(x, y, th, curvatures[k], lengths[k])
+            left -= lengths[k]
+        out[i, 0], out[i, 1], out[i, 2] = x, y, th
     return out
 
 
-def _wrap(a: float) -> float:
-    return (a + np.pi) % TWO_PI - np.pi
+@njit("float64[:, :](float64[:], float64[:], float64[:], float64)", cache=True)
+def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+                   step: float) -> np.ndarray:
+    """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
+    of arc, each straight segment's end."""
+    marks = [0.0]
+    s0 = 0.0
+    for k in range(lengths.size):
+        if lengths[k] > 0:
+            n = int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
+            for j in range(1, n + 1):
+                marks.append(s0 + lengths[k] * j / n)
+        s0 += lengths[k]
+    return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
 
 
-def _lsl(a: float, b: float, d: float):
+NO_WORD = (math.nan, math.nan, math.nan)
+
+
+@njit(cache=True)
+def _lsl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sa - sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     tmp = math.atan2(cb - ca, d + sa - sb)
     return mod2pi(-a + tmp), math.sqrt(p2), mod2pi(b - tmp)
 
 
-def _rsr(a: float, b: float, d: float):
+@njit(cache=True)
+def _rsr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sb - sa)
     if p2 < 0:
-        return None
+        return NO_WORD
     tmp = math.atan2(ca - cb, d - sa + sb)
     return mod2pi(a - tmp), math.sqrt(p2), mod2pi(-b + tmp)
 
 
-def _lsr(a: float, b: float, d: float):
+@njit(cache=True)
+def _lsr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = -2 + d * d + 2 * math.cos(a - b) + 2 * d * (sa + sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     p = math.sqrt(p2)
     tmp = math.atan2(-ca - cb, d + sa + sb) - math.atan2(-2.0, p)
     return mod2pi(-a + tmp), p, mod2pi(-mod2pi(b) + tmp)
 
 
-def _rsl(a: float, b: float, d: float):
+@njit(cache=True)
+def _rsl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     p2 = -2 + d * d + 2 * math.cos(a - b) - 2 * d * (sa + sb)
     if p2 < 0:
-        return None
+        return NO_WORD
     p = math.sqrt(p2)
     tmp = math.atan2(ca + cb, d - sa - sb) - math.atan2(2.0, p)
     return mod2pi(a - tmp), p, mod2pi(b - tmp)
 
 
-def _rlr(a: float, b: float, d: float):
+@njit(cache=True)
+def _rlr(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sa - sb)) / 8.0
     if abs(tmp) > 1:
-        return None
+        return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
     t = mod2pi(a - math.atan2(ca - cb, d - sa + sb) + p / 2.0)
     return t, p, mod2pi(a - b - t + p)
 
 
-def _lrl(a: float, b: float, d: float):
+@njit(cache=True)
+def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
     sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
     tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sb - sa)) / 8.0
     if abs(tmp) > 1:
-        return None
+        return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
     t = mod2pi(-a - math.atan2(ca - cb, d + sa - sb) + p / 2.0)
     return t, p, mod2pi(mod2pi(b) - a - t + p)
 
 
-_WORD_SOLVERS = {"LSL": _lsl, "RSR": _rsr, "LSR": _lsr, "RSL": _rsl, "RLR": _rlr, "LRL": _lrl}
+
+_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
+
+
+@njit("float64[:, :](float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                 radius: float) -> np.ndarray:
+    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
+    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
+    dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
+    d = math.hypot(dx, dy)
+    phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
+    a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
+    out = np.full((6, 3), np.nan)
+    for w in range(6):
+        if w == 0:
+            t, p, q = _lsl(a, b, d)
+        elif w == 1:
+            t, p, q = _rsr(a, b, d)
+        elif w == 2:
+            t, p, q = _lsr(a, b, d)
+        elif w == 3:
+            t, p, q = _rsl(a, b, d)
+        elif w == 4:
+            t, p, q = _rlr(a, b, d)
+        else:
+            t, p, q = _lrl(a, b, d)
+        if math.isnan(t):
+            continue
+        # integrate the word to its end: it must land on the goal pose
+        x, y, th = x0, y0, th0
+        for k, seg in enumerate((t, p, q)):
+            x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
+        err = math.hypot(x - x1, y - y1) + abs(_wrap(th - th1)) * radius
+        if err < 1e-6 * max(1.0, radius):
+            out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
+    return out
+
+
+def shortest_path(start: np.ndarray, goal: np.ndarray, radius: float) -> DubinsPath | None:
+    """The shortest Dubins path from pose `start` to pose `goal` (x, y, theta)."""
+    paths = all_paths(start, goal, radius)
+    return min(paths, key=lambda p: p.length) if paths else None
+
+
+def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[DubinsPath]:
+    """Every word's path that lands exactly on `goal`, in the order of WORDS."""
+    rows = word_lengths(float(start[0]), float(start[1]), float(start[2]), float(goal[0]),
+                        float(goal[1]), float(goal[2]), radius)
+    return paths_from_rows(start, radius, rows)
+
+
+def paths_from_rows(start: np.ndarray, radius: float, rows: np.ndarray) -> list[DubinsPath]:
+    """DubinsPath objects for the landing rows of `word_lengths`."""
+    origin = (float(start[0]), float(start[1]), float(start[2]))
+    return [DubinsPath(origin, radius, word, (float(r[0]), float(r[1]), float(r[2])))
+            for word, r in zip(WORDS, rows, strict=True) if not math.isnan(r[0])]

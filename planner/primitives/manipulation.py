@@ -153,32 +153,70 @@ class Manipulation(Primitive):
         return z
 
     def entry_sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
-        """A free base state where the trigger holds (object within reach, slow enough),
-        heading past the object: biasing locomotion toward these is how the tree finds
-        the manipulation at all. The object's tau is NaN so any sheet may extend to it."""
-        mx, my = self.task.arm.mount_xy
+        """A free base state where the trigger holds and from which the manipulation can
+        succeed by construction: biasing locomotion toward these is how the tree finds
+        the manipulation at all. The search reaches it exactly (see BiasSampler).
+
+        A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
+        entry works back from the grasp: the yaw axis passes the object at its closest
+        halfway through the task at the full rate, so driving straight on at the trim
+        speed keeps the object within reach from the trigger to the end. Candidates
+        are drawn until that straight run is free and within the arm's reach."""
+        task = self.task
+        mx, my = task.arm.mount_xy
+        stop = self.entry_stop_share
+        z = np.zeros(5)
+        # the trigger wants the object in reach at the start and the hand needs it to the
+        # end: a straight run of v duration metres past it, so no faster than this
+        r_min = task.reach * math.sqrt(0.3)
+        fastest = min(self._speed_cap(),
+                      2.0 * math.sqrt(task.reach ** 2 - r_min ** 2) / task.duration)
+        u = rng.random()  # stopped, at the fastest trim speed, or in between, drawn once
+        v = fastest * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
+                       else rng.random())  # (so rejections cannot skew the mix)
+        # the heading's skew off the tangent drifts the run sideways by up to
+        # v duration sin(skew): a few centimetres, or the straight run leaves the
+        # narrow band between the reach and the obstacle the object stands on
+        skew_sd = 0.3 if v == 0.0 else min(0.3, 0.05 / (v * task.duration))
         for _ in range(tries):
-            z = np.zeros(5)
-            r = self.task.reach * math.sqrt(rng.uniform(0.3, 1.0))
-            a = rng.uniform(-math.pi, math.pi)
-            past = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent to the reach
+            a = rng.uniform(-math.pi, math.pi)  # the yaw axis at angle a from the object
+            heading = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent there
             if self.toward is not None and rng.random() < 0.8:
                 # mostly the tangent that carries on toward where the robot goes next
                 gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
-                if math.cos(past) * gx + math.sin(past) * gy < 0:
-                    past += math.pi
-            z[2] = _wrap(past + rng.normal(0, 0.3))
+                if math.cos(heading) * gx + math.sin(heading) * gy < 0:
+                    heading += math.pi
+            skew = rng.normal(0, skew_sd)
+            z[2] = _wrap(heading + skew)
+            # at distance r from the object halfway through the run, the yaw axis is at
+            # most sqrt(r^2 + d^2 + 2 r d |sin skew|) from it at the run's ends, d = v
+            # duration / 2 away: keep that within reach
+            d = v * task.duration / 2.0
+            s_k = abs(math.sin(skew))
+            r_max = -d * s_k + math.sqrt(max(d * d * s_k * s_k - d * d + task.reach ** 2, 0.0))
+            if r_max <= r_min:
+                continue
+            r = math.sqrt(rng.uniform(r_min ** 2, r_max ** 2))
             c, sn = math.cos(z[2]), math.sin(z[2])
-            z[0] = self._obj[0] + r * math.cos(a) - (c * mx - sn * my)
-            z[1] = self._obj[1] + r * math.sin(a) - (sn * mx + c * my)
-            u = rng.random()  # stopped, at the fastest trim speed, or in between
-            stop = self.entry_stop_share
-            z[3] = self._speed_cap() * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
-                                        else rng.random())
-            if self.space.world.points_free(z[None, :2])[0]:
+            # back along the heading from the closest approach to the entry
+            z[0] = self._obj[0] + r * math.cos(a) - d * c - (c * mx - sn * my)
+            z[1] = self._obj[1] + r * math.sin(a) - d * sn - (sn * mx + c * my)
+            z[3] = v
+            z[TAU] = 0.0
+            if self._completes(z):
                 break
-        z[TAU] = 0.0
         return z
+
+    def _completes(self, z: np.ndarray) -> bool:
+        """Whether the whole task straight on from z is free and within the arm's reach
+        (the balance, the dearest check, is left to the search)."""
+        if not (self.space.world.points_free(z[None, :2])[0] and self.trigger(z)[0]):
+            return False
+        edge = self.connect(z, self.completion_target(z))
+        if edge is None or not self.space.world.polyline_free(*edge.geometry()):
+            return False
+        n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
+        return self._arm_reaches(edge.sample(np.linspace(0.0, edge.duration, n)))
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -231,28 +269,48 @@ class Manipulation(Primitive):
         return self._edge(z_from, v, k, duration, progress / duration, end_tau=float(z_to[TAU]),
                           end_xy=(float(z_to[0]), float(z_to[1])))
 
+    def completion_target(self, z: np.ndarray) -> np.ndarray | None:
+        """From an entry (where the trigger holds), the whole task at the full rate, the
+        base going straight on at its speed or standing still: the motion moving
+        entries are placed for. Nodes inside a manipulation get no shortcut: their
+        entry had it already."""
+        if not self.trigger(z)[0]:
+            return None
+        run = float(z[3]) * self.task.duration
+        target = z.copy()
+        target[0] += run * math.cos(z[2])
+        target[1] += run * math.sin(z[2])
+        target[TAU] = 1.0
+        return target
+
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
         if edge.start[3] > self._speed_cap() + 1e-12:
             return True
         n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
         states = edge.sample(np.linspace(0.0, edge.duration, n))
-        engaged = states[states[:, TAU] >= self.task.engage_tau]
-        if engaged.size:
-            local = self.object_in_base(engaged)
-            mount = np.asarray(self.task.arm.mount_xy)
-            if np.any(np.hypot(*(local[:, :2] - mount).T) > self.task.reach):
-                return True  # the same margin on the reach as the trigger trusts
-            if not self.task.arm.reachable(local).all():
-                return True
-            # the arm reaching from its yaw axis to the object must clear other obstacles
-            reach_from = self._mount_world(engaged)
-            to = np.broadcast_to(self._obj[:2], reach_from.shape)
-            if not self._arm_world.segments_free(reach_from, to).all():
-                return True
+        if not self._arm_reaches(states):
+            return True
         # last, as the dearest: the balance of the whole body along the edge
         balance = self.task.balance
         return balance is not None and not balance(states, edge.duration / (n - 1))
+
+    def _arm_reaches(self, states: np.ndarray) -> bool:
+        """Whether the hand can be at the object wherever tau has reached engage_tau:
+        within the trusted reach, inside the joint limits, the arm clear of obstacles."""
+        engaged = states[states[:, TAU] >= self.task.engage_tau]
+        if not engaged.size:
+            return True
+        local = self.object_in_base(engaged)
+        mount = np.asarray(self.task.arm.mount_xy)
+        if np.any(np.hypot(*(local[:, :2] - mount).T) > self.task.reach):
+            return False  # the same margin on the reach as the trigger trusts
+        if not self.task.arm.reachable(local).all():
+            return False
+        # the arm reaching from its yaw axis to the object must clear other obstacles
+        reach_from = self._mount_world(engaged)
+        to = np.broadcast_to(self._obj[:2], reach_from.shape)
+        return bool(self._arm_world.segments_free(reach_from, to).all())
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""

@@ -18,11 +18,12 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from planner.image_space import TAU, ImageSpace
 from planner.primitive import Edge, Primitive
-from planner.primitives.dubins import DubinsPath, all_paths, shortest_path
-from planner.primitives.speed_profile import SpeedProfile, time_optimal
+from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
+from planner.primitives.speed_profile import SpeedProfile, phases, time_optimal
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,8 @@ class UnicycleLocomotion(Primitive):
     filters_candidates = True
 
     def __init__(self, space: ImageSpace, limits: UnicycleLimits, max_length: float = 0.6,
-                 stop_probability: float = 0.2, name: str = "locomotion",
+                 stop_probability: float = 0.2, cruise_probability: float = 0.4,
+                 name: str = "locomotion",
                  sheets: tuple[float, ...] = (0.0,), max_sagitta: float = 0.003,
                  alternatives: int = 3, turn_in_place: bool = False):
         self.name = name
@@ -136,6 +138,7 @@ class UnicycleLocomotion(Primitive):
         self.limits = limits
         self.max_length = max_length
         self.stop_probability = stop_probability
+        self.cruise_probability = cruise_probability
         self.sheets = sheets
         self.max_sagitta = max_sagitta
         self.alternatives = alternatives
@@ -156,15 +159,38 @@ class UnicycleLocomotion(Primitive):
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         z = self.space.sample_uniform(rng, np.zeros(5))
-        if rng.random() < self.stop_probability:
+        u = rng.random()
+        if u < self.stop_probability:
             z[3] = 0.0  # stops are points of measure zero: draw them on purpose
+        elif u < self.stop_probability + self.cruise_probability:
+            z[3] = self.limits.max_speed  # so is cruising, where fast paths spend most time
         z[TAU] = np.nan  # the nearest node's tau carries on
         return z
 
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Lower bound on time: the straight distance at full speed."""
+        """Lower bound on time: the larger of the turn at the top turn rate and the
+        fastest run along a straight line from the start speed to the end speed (any
+        path is at least that long, and at least as long as the speed change needs)."""
+        lim = self.limits
         d = np.hypot(ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1])
-        return d / self.limits.max_speed
+        turn = np.abs((ends[:, 2] - starts[:, 2] + np.pi) % (2 * np.pi) - np.pi)
+        run = min_run_time(d, starts[:, 3], ends[:, 3], lim.max_speed, lim.max_accel)
+        return np.maximum(run, turn / lim.max_turn_rate)
+
+    def connect_costs(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """The cheapest exact connection's cost for each pair, inf where none exists, in
+        one compiled call (every Dubins word and radius with its speed profile). A turn
+        on the spot is not computed here: from a standstill its analytic bound stands in."""
+        lim = self.limits
+        starts, ends = np.broadcast_arrays(starts, ends)
+        costs = fastest_words(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
+                              np.array(lim.radii()), lim.max_speed, lim.max_turn_rate,
+                              lim.max_accel)
+        if self.turn_in_place:
+            standing = starts[:, 3] <= 1e-12
+            costs[standing] = np.minimum(costs[standing],
+                                         self.cost_many(starts[standing], ends[standing]))
+        return costs
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         return next(self.steer_options(z_from, z_to), None)
@@ -175,46 +201,58 @@ class UnicycleLocomotion(Primitive):
     def steer_options(self, z_from: np.ndarray, z_to: np.ndarray) -> Iterator[Edge]:
         yield from self._options(z_from, z_to, exact=False)
 
-    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray) -> Iterator[Edge]:
+    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray,
+                        budget: float = math.inf) -> Iterator[Edge]:
         if z_from[TAU] != z_to[TAU]:
             return
-        for edge in self._options(z_from, z_to, exact=True):
+        for edge in self._options(z_from, z_to, exact=True, budget=budget):
             edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
             yield edge
 
-    def _options(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool) -> Iterator[Edge]:
+    def _options(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool,
+                 budget: float = math.inf) -> Iterator[Edge]:
         """The fastest edge first: the shortest word for each radius (and a turn on the
         spot when the robot may and stands still). Only if the caller asks for more (the
-        first collided) the other words follow, fastest first, up to `alternatives`."""
-        first = []
-        for radius in self.limits.radii():
-            path = shortest_path(z_from, z_to, radius)
-            profile = self._profile(path, z_from, z_to, exact) if path else None
-            if profile is not None:
-                first.append((profile.duration, path, profile))
+        first collided) the other words follow, fastest first, up to `alternatives`.
+        Every word's duration comes from one compiled call; edges are built only for
+        the words the caller takes, and none whose duration reaches `budget`."""
+        lim = self.limits
+        radii = np.array(lim.radii())
+        v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
+        lengths, durations = word_table(z_from, z_to, radii, lim.max_speed, lim.max_turn_rate,
+                                        lim.max_accel, v_end, not exact)
+        totals = np.where(np.isnan(lengths[:, :, 0]), np.inf, lengths.sum(axis=2))
+        first: list[tuple[float, int, int]] = []  # (duration, radius index, word index)
+        for r in range(radii.size):
+            w = int(np.argmin(totals[r]))
+            if np.isfinite(totals[r, w]) and np.isfinite(durations[r, w]):
+                first.append((float(durations[r, w]), r, w))
         turn = self._point_turn(z_from, z_to, exact) if self.turn_in_place else None
         if turn is not None:
-            first.append((turn[0], None, turn[1]))
+            first.append((turn[0], -1, -1))
         first.sort(key=lambda item: item[0])
-        if not first:
+        if not first or first[0][0] >= budget:
             return
-        yield self._build(z_from, first[0], exact)
-        rest = [item for item in first[1:]]
-        for radius in self.limits.radii():
-            for path in all_paths(z_from, z_to, radius):
-                if any(path == item[1] for item in first):
-                    continue
-                profile = self._profile(path, z_from, z_to, exact)
-                if profile is not None:
-                    rest.append((profile.duration, path, profile))
+        yield self._build(z_from, z_to, first[0], radii, lengths, exact, turn)
+        taken = {(r, w) for _, r, w in first}
+        rest = first[1:] + [(float(durations[r, w]), int(r), int(w))
+                            for r, w in zip(*np.nonzero(np.isfinite(durations)), strict=True)
+                            if (int(r), int(w)) not in taken]
         rest.sort(key=lambda item: item[0])
         for item in rest[: self.alternatives]:
-            yield self._build(z_from, item, exact)
+            if item[0] >= budget:
+                return
+            yield self._build(z_from, z_to, item, radii, lengths, exact, turn)
 
-    def _build(self, z_from: np.ndarray, item: tuple, exact: bool) -> Edge:
-        _, path, profile = item
-        if path is None:
-            return profile  # a ready PointTurnEdge
+    def _build(self, z_from: np.ndarray, z_to: np.ndarray, item: tuple[float, int, int],
+               radii: np.ndarray, lengths: np.ndarray, exact: bool,
+               turn: tuple[float, Edge] | None) -> Edge:
+        _, r, w = item
+        if r < 0:
+            return turn[1]  # the turn on the spot, built whole by _point_turn
+        path = DubinsPath((float(z_from[0]), float(z_from[1]), float(z_from[2])),
+                          float(radii[r]), WORDS[w], tuple(float(v) for v in lengths[r, w]))
+        profile = self._profile(path, z_from, z_to, exact)
         if not exact and profile.length > self.max_length:
             profile = profile.truncated(self.max_length)
         return self._edge(z_from, path, profile)
@@ -272,6 +310,84 @@ class UnicycleLocomotion(Primitive):
         edge = UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration)
         edge.path, edge.profile, edge.max_sagitta = path, profile, self.max_sagitta
         return edge
+
+
+@njit("float64(float64[:], int64, float64, float64, float64, float64, float64, boolean,"
+      " float64[:])", cache=True)
+def _word_duration(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
+                   v_start: float, v_end: float, accel: float, free_end: bool,
+                   limits: np.ndarray) -> float:
+    """Time-optimal duration along one word (inf: no profile); `limits` is scratch."""
+    limits[:] = arc_speed
+    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
+        limits[1] = max_speed
+    ok, _, t0, _, _, _ = phases(lengths, limits, v_start, v_end, accel)
+    if not ok and free_end:
+        ok, _, t0, _, _, _ = phases(lengths, limits, v_start, math.nan, accel)
+    if not ok:
+        return math.inf
+    return t0[-1] if t0.size else 0.0
+
+
+@njit("Tuple((float64[:, :, :], float64[:, :]))(float64[:], float64[:], float64[:], float64,"
+      " float64, float64, float64, boolean)", cache=True)
+def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
+               max_turn_rate: float, accel: float, v_end: float,
+               free_end: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Every Dubins word for each radius: segment lengths (R, 6, 3), NaN where the word
+    does not land, and the time-optimal duration (R, 6) from z_from's speed to v_end,
+    inf where no profile exists (`free_end`: then as fast as possible at the end).
+    Arcs are limited to the speed the turn-rate limit allows on them."""
+    n_r = radii.size
+    lengths = np.full((n_r, 6, 3), np.nan)
+    durations = np.full((n_r, 6), np.inf)
+    limits = np.empty(3)
+    for r in range(n_r):
+        rows = word_lengths(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+                            radii[r])
+        arc_speed = min(max_speed, max_turn_rate * radii[r])
+        for w in range(6):
+            if math.isnan(rows[w, 0]):
+                continue
+            lengths[r, w] = rows[w]
+            durations[r, w] = _word_duration(rows[w], w, arc_speed, max_speed, z_from[3],
+                                             v_end, accel, free_end, limits)
+    return lengths, durations
+
+
+@njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64)",
+      cache=True)
+def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
+                  max_turn_rate: float, accel: float) -> np.ndarray:
+    """(N,) least duration over every word and radius of `word_table` from starts[i]
+    exactly onto ends[i] (inf where none lands with a feasible profile)."""
+    out = np.full(starts.shape[0], np.inf)
+    limits = np.empty(3)
+    for i in range(starts.shape[0]):
+        a, b = starts[i], ends[i]
+        for r in range(radii.size):
+            rows = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radii[r])
+            totals = rows.sum(axis=1)
+            arc_speed = min(max_speed, max_turn_rate * radii[r])
+            for w in np.argsort(totals):  # NaN (no word) last
+                if not totals[w] / max_speed < out[i]:
+                    break  # no longer word can be faster at the top speed
+                out[i] = min(out[i], _word_duration(rows[w], w, arc_speed, max_speed, a[3],
+                                                    b[3], accel, False, limits))
+    return out
+
+
+def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
+                 accel: float) -> np.ndarray:
+    """Least time to cover at least `length` from speed v0 to speed v1 under the top
+    speed and acceleration: accelerate, cruise, brake, over no less than the distance
+    the speed change itself takes (the time only grows with the distance from there)."""
+    v0, v1 = np.broadcast_arrays(np.asarray(v0, dtype=float), np.asarray(v1, dtype=float))
+    length = np.maximum(length, np.abs(v1 * v1 - v0 * v0) / (2 * accel))
+    peak = np.sqrt((v0 * v0 + v1 * v1) / 2 + accel * length)
+    triangle = (2 * peak - v0 - v1) / accel
+    cruise = length / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top)
+    return np.where(peak <= top, triangle, cruise)
 
 
 def _cut(lengths: tuple[float, float, float], total: float) -> tuple[float, float, float]:
