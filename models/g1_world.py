@@ -14,15 +14,11 @@ contact, no grasp.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import mujoco
 
 from models.g1 import HANDS, PELVIS, mujoco_spec
+from models.scene import Scenario
 from models.world import OBJECT_BODY, add_contact_sensors, add_object, add_obstacles
-
-if TYPE_CHECKING:  # scenarios depend on models, not the other way
-    from scenarios.schema import Scenario
 
 GRASP_WELDS = {side: f"{side}_grasp_weld" for side in HANDS}
 

@@ -10,15 +10,12 @@ friction alone (notes/mobile-manipulator.md: it slips 2 mm instead of 15 mm).
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
 
 import mujoco
 
 from models.mobile_manipulator import BASE_BODY, ROBOT_BIT, WORLD_BIT, add_mobile_manipulator
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
-
-if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
-    from scenarios.schema import Box, ObjectSpec, Scenario
+from models.scene import Box, ObjectSpec, Scenario
 
 FLOOR_GEOM = "floor"
 OBSTACLE_PREFIX = "obstacle_"

@@ -6,7 +6,6 @@ simulation, never asserted.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -15,15 +14,15 @@ from planner.plan import Plan
 from planner.psearch import SearchResult
 from scenarios.problem import plan_scenario
 from scenarios.schema import Scenario
+from sim.execution import execute_plan
 from sim.result import ExecutionResult
+from sim.robot import PlanRefused, get_robot
+
+__all__ = ["PlanRefused", "default_rrd_path", "execute_plan", "run_scenario"]
 
 LOGS = Path("logs")
 BOX_COLOURS = {"floor": (200, 200, 200), "obstacle": (150, 90, 60), "table": (170, 130, 80),
                "object": (220, 40, 40)}
-
-
-class PlanRefused(ValueError):
-    """The robot's controller cannot follow the plan (checked before simulating)."""
 
 
 def default_rrd_path(name: str, seed: int) -> Path:
@@ -58,26 +57,6 @@ def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None =
     return result
 
 
-def execute_plan(scenario: Scenario, plan: Plan, recorder=None) -> ExecutionResult:
-    """Run a plan on the scenario's robot in MuJoCo and judge it from the physics."""
-    start = time.perf_counter()
-    if scenario.robot == "mobile_manipulator":
-        from sim.mobile_manipulator_runner import run_mobile_manipulator
-
-        result = run_mobile_manipulator(scenario, plan, recorder=recorder)
-    else:
-        from controllers.zmp_walker import PlanNotWalkable
-        from sim.humanoid_runner import run_humanoid
-
-        try:
-            result = run_humanoid(scenario, plan, recorder=recorder)
-        except PlanNotWalkable as err:
-            raise PlanRefused(str(err)) from None
-    if not result.wall_time_s:
-        result.wall_time_s = time.perf_counter() - start
-    return result
-
-
 def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResult,
             rrd: Path | None) -> dict:
     return {"scenario": scenario.name, "robot": scenario.robot, "seed": seed, "mode": plan.mode,
@@ -91,7 +70,7 @@ def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
     from sim.recorder import RunRecorder
 
     Path(rrd).parent.mkdir(parents=True, exist_ok=True)
-    base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
+    base = f"robot/{get_robot(scenario.robot).root_body}"
     return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
 
 

@@ -1,31 +1,26 @@
-"""From a scenario and the robot's data in models/ to a P-Search* problem, and a plan.
+"""From a scenario and its robot's registration (sim/robot.py) to a P-Search* problem,
+and a plan.
 
-This is the one place where robot parameters meet the planner, which never imports
-models/ itself: the footprint, the base limits and the arm's kinematics are handed to
-the primitives here.
+This is where robot parameters meet the planner, which never imports models/ itself:
+the registration hands over the footprint, the base limits and how the robot
+manipulates; the primitives are built here the same way for every robot.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import lru_cache
-
 import numpy as np
 
-from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
+from models.scene import Scenario, UnsupportedScene
 from planner.collision import DiscWorld
 from planner.goal import PoseGoal
 from planner.image_space import ImageSpace
 from planner.plan import Plan
 from planner.primitive import Primitive
-from planner.primitives.arm_kinematics import ArmModel
-from planner.primitives.humanoid_arms import HumanoidArms
 from planner.primitives.manipulation import Manipulation, ManipulationTask
-from planner.primitives.serial_arm import SerialArm
 from planner.primitives.unicycle import UnicycleLimits, UnicycleLocomotion
 from planner.psearch import BiasSampler, Problem, PSearch, SearchResult, SearchSettings
-from planner.zmp import BalanceCheck, SupportPolygon
-from scenarios.schema import Scenario, ScenarioError
+from scenarios.schema import ScenarioError
+from sim.robot import Locomotion, get_robot
 
 CLEARANCE = 0.03          # the clearance delta added to the footprint, metres
 THETA_WEIGHT = 0.6        # metres per radian in the locomotion metric
@@ -34,48 +29,11 @@ TAU_WEIGHT = 0.3          # metres per unit of task completion
 PLAN_DT = 0.05            # seconds between the plan's waypoints
 GOAL_SHARE = 0.5          # plans end within this share of the judged goal tolerance,
 #                           leaving the rest to the controllers' tracking error
-OBJECT_BIAS = 0.15        # share of locomotion samples drawn where manipulation may start
-HUMANOID_OBJECT_BIAS = 0.3  # (a walker's reach band beside a table is narrower)
 
 
-@dataclass(frozen=True)
-class RobotModel:
-    """What the planner needs to know about a robot."""
-
-    locomotion_name: str
-    footprint_radius: float
-    limits: UnicycleLimits
-    turn_in_place: bool = False
-
-
-def mobile_manipulator_model(params: MobileManipulatorParams = MOBILE_MANIPULATOR) -> RobotModel:
-    b = params.base
-    return RobotModel("locomotion", b.radius,
-                      UnicycleLimits(b.max_speed, b.max_accel, b.max_turn_rate, b.min_turn_radius))
-
-
-HUMANOID_MANIPULATION_SHARE = 0.6
-HUMANOID_PLANNING_RADIUS = 0.2  # m: the walker turns on the spot, Dubins arcs need R > 0
-
-
-def humanoid_model() -> RobotModel:
-    from models.g1_params import G1_WALK
-
-    radius = max(G1_WALK.min_turn_radius, HUMANOID_PLANNING_RADIUS)
-    return RobotModel("walking", G1_WALK.footprint_radius,
-                      UnicycleLimits(G1_WALK.max_speed, G1_WALK.max_accel, G1_WALK.max_turn_rate,
-                                     radius), turn_in_place=G1_WALK.min_turn_radius == 0.0)
-
-
-def arm_model(params: MobileManipulatorParams = MOBILE_MANIPULATOR) -> ArmModel:
-    a = params.arm
-    return ArmModel(a.mount_xy, a.shoulder_height, a.upper_arm, a.forearm, a.hand,
-                    a.joint_limits)
-
-
-def robot_model(scenario: Scenario) -> RobotModel:
-    return mobile_manipulator_model() if scenario.robot == "mobile_manipulator" \
-        else humanoid_model()
+def robot_model(scenario: Scenario) -> Locomotion:
+    """The planner's view of the scenario's robot's base."""
+    return get_robot(scenario.robot).locomotion()
 
 
 def obstacle_boxes(scenario: Scenario) -> np.ndarray:
@@ -111,15 +69,16 @@ def build_problem(scenario: Scenario, seed: int | None = None, mode: str | None 
         "locomotion [x y theta v]", (0, 1, 2, 3),
         np.array([ws.x, ws.y, (-np.pi, np.pi), (0.0, lim.max_speed)]), world,
         weights=np.array([1.0, 1.0, THETA_WEIGHT, SPEED_WEIGHT]))
-    primitives: list[Primitive] = [UnicycleLocomotion(loco_space, lim, name=robot.locomotion_name,
+    primitives: list[Primitive] = [UnicycleLocomotion(loco_space, lim, name=robot.name,
                                                       sheets=sheets,
                                                       turn_in_place=robot.turn_in_place)]
     bias = []
     if manipulating:
-        manipulation = _manipulation_primitive(scenario, world, mode, lim, file)
-        manipulation.toward = (scenario.goal.x, scenario.goal.y)
+        try:
+            manipulation, share = _manipulation_primitive(scenario, world, mode, lim)
+        except UnsupportedScene as err:
+            raise ScenarioError(file, err.key, err.reason) from None
         primitives.append(manipulation)
-        share = HUMANOID_OBJECT_BIAS if scenario.robot == "humanoid" else OBJECT_BIAS
         bias.append(BiasSampler(0, share, manipulation.entry_sample))
     start = np.array([scenario.start.x, scenario.start.y, scenario.start.theta,
                       scenario.start.v, 0.0])
@@ -137,97 +96,33 @@ def build_problem(scenario: Scenario, seed: int | None = None, mode: str | None 
 
 
 def _manipulation_primitive(scenario: Scenario, world: DiscWorld, mode: str,
-                            lim: UnicycleLimits, file: str) -> Manipulation:
-    if scenario.robot == "humanoid":
-        return _humanoid_manipulation(scenario, world, mode, lim, file)
-    params = MOBILE_MANIPULATOR
-    obj = scenario.object
-    arm = arm_model(params)
-    if max(obj.size[0], obj.size[1]) > 2 * params.arm.finger_opening:
-        raise ScenarioError(file, "object.size", "unsupported object: wider than the gripper "
-                            f"opens ({2 * params.arm.finger_opening:.3f} m)")
-    if obj.mass > 0.5:
-        raise ScenarioError(file, "object.mass", "unsupported object: heavier than the arm "
-                            "lifts (0.5 kg)")
-    m = params.manipulation
+                            lim: UnicycleLimits) -> tuple[Manipulation, float]:
+    """The robot's manipulation of the scenario's object, and the share of locomotion
+    samples drawn where it may start; UnsupportedScene for an object it cannot take."""
+    robot = get_robot(scenario.robot)
+    if robot.manipulation is None:
+        raise UnsupportedScene("goal.tau", f"the robot {robot.name} cannot manipulate")
+    recipe = robot.manipulation(scenario)
+    obj, m = scenario.object, recipe.timing
     support = scenario.support
     others = [(*b.min, *b.max) for b in scenario.obstacles if b is not support]
-    task = ManipulationTask(obj.position, arm, m.duration, m.max_base_speed, m.engage_tau,
-                            m.reach_margin, lim.max_turn_rate, m.min_turn_radius,
-                            sequential=(mode == "sequential"),
-                            arm_obstacles=np.array(others, dtype=float).reshape(-1, 4))
-    if task.reach <= params.base.radius:
-        raise ScenarioError(file, "object.position", f"at height {obj.position[2]} m the "
-                            "object is out of the arm's reach")
-    ox, oy = obj.position[0], obj.position[1]
-    r = task.reach + float(np.hypot(*arm.mount_xy))
-    space = ImageSpace("manipulation [x y tau]", (0, 1, 4),
-                       np.array([(ox - r, ox + r), (oy - r, oy + r), (0.0, 1.0)]), world,
-                       weights=np.array([1.0, 1.0, TAU_WEIGHT]))
-    return Manipulation(space, task)
-
-
-@lru_cache(maxsize=4)
-def humanoid_arms(height: float) -> HumanoidArms:
-    """Both G1 arms from the URDF, with reach grids solved at the object's height."""
-    from models.g1_arm import ARM_POSTURE, PELVIS_HEIGHT, arm_data, transform
-
-    def serial(side: str) -> tuple[SerialArm, np.ndarray]:
-        a = arm_data(side)
-        base = np.eye(4)
-        base[2, 3] = PELVIS_HEIGHT
-        rest = np.array([ARM_POSTURE[j.name] for j in a.joints])
-        arm = SerialArm(
-            mount=base @ a.mount, origins=np.array([transform(j.xyz, j.rpy) for j in a.joints]),
-            axes=np.array([j.axis for j in a.joints], dtype=float),
-            limits=np.array([j.limits for j in a.joints]),
-            masses=np.array([j.link_mass for j in a.joints]),
-            coms=np.array([j.link_com for j in a.joints]), hand=np.array(a.hand_offset),
-            hand_mass=a.hand_mass, hand_com=np.array(a.hand_com), rest=rest)
-        return arm, rest
-
-    (left, stow_l), (right, stow_r) = serial("left"), serial("right")
-    return HumanoidArms(left, right, height, (stow_l, stow_r))
-
-
-def _humanoid_manipulation(scenario: Scenario, world: DiscWorld, mode: str,
-                           lim: UnicycleLimits, file: str) -> Manipulation:
-    from models.g1_arm import G1_MANIPULATION as m
-    from models.g1_arm import arm_data
-    from models.g1_params import G1_WALK
-
-    obj = scenario.object
-    support = scenario.support
-    surface = support.height if support is not None else 0.0
-    if not m.min_surface <= surface <= m.max_surface:
-        raise ScenarioError(file, "object.position", "unsupported object for the humanoid: "
-                            f"it stands on a surface {surface:.2f} m high, outside "
-                            f"{m.min_surface}-{m.max_surface} m")
-    if obj.mass > m.max_object_mass:
-        raise ScenarioError(file, "object.mass", f"unsupported object: heavier than "
-                            f"{m.max_object_mass} kg")
-    arms = humanoid_arms(float(obj.position[2]))
-    walk = G1_WALK
-    balance = BalanceCheck(
-        arms, arm_data("left").robot_mass, walk.com_height, obj.mass, np.array(obj.position),
-        SupportPolygon(walk.foot_length, walk.foot_width, walk.feet_spacing, m.zmp_margin),
-        m.engage_tau, m.close_tau, m.lift_height)
-    others = [(*b.min, *b.max) for b in scenario.obstacles if b is not support]
-    task = ManipulationTask(obj.position, arms, m.duration, m.max_base_speed, m.engage_tau,
-                            m.reach_margin, lim.max_turn_rate, m.min_turn_radius,
+    task = ManipulationTask(obj.position, recipe.arm, m.duration, m.max_base_speed,
+                            m.engage_tau, m.reach_margin, lim.max_turn_rate, m.min_turn_radius,
                             sequential=(mode == "sequential"),
                             arm_obstacles=np.array(others, dtype=float).reshape(-1, 4),
-                            balance=balance)
+                            balance=recipe.balance)
+    if recipe.min_reach is not None and task.reach <= recipe.min_reach:
+        raise UnsupportedScene("object.position", f"at height {obj.position[2]} m the "
+                               "object is out of the arm's reach")
     ox, oy = obj.position[0], obj.position[1]
-    r = task.reach
+    r = task.reach + float(np.hypot(*recipe.arm.mount_xy))
     space = ImageSpace("manipulation [x y tau]", (0, 1, 4),
                        np.array([(ox - r, ox + r), (oy - r, oy + r), (0.0, 1.0)]), world,
                        weights=np.array([1.0, 1.0, TAU_WEIGHT]))
-    manipulation = Manipulation(space, task)
-    # the reach window of a walking humanoid is narrow: give the arm more of the rounds
-    manipulation.sampling_share = HUMANOID_MANIPULATION_SHARE
-    manipulation.entry_stop_share = 0.5  # a walker's reach window is short: stop more often
-    return manipulation
+    manipulation = Manipulation(space, task, sampling_share=recipe.sampling_share,
+                                entry_stop_share=recipe.entry_stop_share,
+                                toward=(scenario.goal.x, scenario.goal.y))
+    return manipulation, recipe.object_bias
 
 
 def plan_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,

@@ -1,4 +1,4 @@
-"""Scenario files: TOML loaded into frozen dataclasses, every key validated.
+"""Scenario files: TOML loaded into the scene model (models/scene.py), every key validated.
 
 A user's mistake must come back as one clear sentence naming the file, the key and
 what is wrong (ScenarioError), never as a traceback deep inside the planner.
@@ -8,10 +8,26 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 
-ROBOTS = ("mobile_manipulator", "humanoid")
+from models.scene import (
+    SUPPORT_TOLERANCE,
+    Box,
+    Goal,
+    ObjectSpec,
+    PlannerSettings,
+    Scenario,
+    Start,
+    Workspace,
+    support_of,
+)
+from sim.robot import robot_names
+
+# the scene model lives in models/scene.py; these names are re-exported for readers
+__all__ = ["MODES", "SCENARIO_DIR", "Box", "Goal", "ObjectSpec", "PlannerSettings",
+           "Scenario", "ScenarioError", "Start", "Workspace", "load_scenario",
+           "parse_scenario", "resolve_path"]
+
 MODES = ("parallel", "sequential")
 SCENARIO_DIR = Path(__file__).resolve().parent
 
@@ -25,74 +41,6 @@ class ScenarioError(ValueError):
         super().__init__(where + reason)
 
 
-@dataclass(frozen=True)
-class Box:
-    """An axis-aligned box standing on the floor (a table is one too)."""
-
-    min: tuple[float, float]
-    max: tuple[float, float]
-    height: float
-
-
-@dataclass(frozen=True)
-class Workspace:
-    x: tuple[float, float]
-    y: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class Start:
-    x: float
-    y: float
-    theta: float = 0.0
-    v: float = 0.0
-
-
-@dataclass(frozen=True)
-class Goal:
-    x: float
-    y: float
-    theta: float | None = None
-    tau: float = 1.0
-    tolerance: float = 0.10
-
-
-@dataclass(frozen=True)
-class ObjectSpec:
-    position: tuple[float, float, float]
-    size: tuple[float, float, float]
-    mass: float = 0.05
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    seed: int = 0
-    time_limit: float = 10.0
-    max_iterations: int = 5000
-    mode: str = "parallel"
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    robot: str
-    workspace: Workspace
-    start: Start
-    goal: Goal
-    description: str = ""
-    object: ObjectSpec | None = None
-    obstacles: tuple[Box, ...] = ()
-    planner: PlannerSettings = field(default_factory=PlannerSettings)
-    path: str = ""
-
-    @property
-    def support(self) -> Box | None:
-        """The obstacle the object stands on (None for an object on the floor)."""
-        if self.object is None:
-            return None
-        return _support_of(self.object, self.obstacles)
-
-
 _TOP_KEYS = {"name", "robot", "description", "workspace", "start", "goal", "object",
              "obstacles", "planner"}
 _TABLES = {
@@ -104,7 +52,6 @@ _TABLES = {
     "planner": {"seed", "time_limit", "max_iterations", "mode"},
 }
 _REQUIRED = object()
-SUPPORT_TOLERANCE = 0.01  # metres between an object's bottom and its table's top
 
 
 def resolve_path(name_or_path: str) -> Path:
@@ -137,8 +84,9 @@ def parse_scenario(data: dict, file: str | Path = "<scenario>") -> Scenario:
     r.no_unknown(data, _TOP_KEYS, "")
     name = r.string(data, "name")
     robot = r.string(data, "robot")
-    if robot not in ROBOTS:
-        raise ScenarioError(file, "robot", f"must be one of {', '.join(ROBOTS)}, got '{robot}'")
+    robots = robot_names()
+    if robot not in robots:
+        raise ScenarioError(file, "robot", f"must be one of {', '.join(robots)}, got '{robot}'")
     description = r.string(data, "description", required=False) or ""
 
     ws = r.table(data, "workspace")
@@ -224,24 +172,12 @@ def _check_geometry(s: Scenario, file: str | Path) -> None:
     if s.object is not None:
         if s.object.size[2] / 2 > s.object.position[2] + SUPPORT_TOLERANCE:
             raise ScenarioError(file, "object.position", "the object sinks below the floor")
-        if _support_of(s.object, s.obstacles) is None:
+        if support_of(s.object, s.obstacles) is None:
             raise ScenarioError(
                 file, "object.position",
                 "an object above the floor must stand on an obstacle (a table): its bottom "
                 f"z={s.object.position[2] - s.object.size[2] / 2:.3f} m matches no box top "
                 "under its centre")
-
-
-def _support_of(obj: ObjectSpec, obstacles: tuple[Box, ...]) -> Box | None:
-    bottom = obj.position[2] - obj.size[2] / 2
-    if abs(bottom) <= SUPPORT_TOLERANCE:
-        return None  # on the floor: supported, no table
-    for box in obstacles:
-        inside = (box.min[0] <= obj.position[0] <= box.max[0]
-                  and box.min[1] <= obj.position[1] <= box.max[1])
-        if inside and abs(box.height - bottom) <= SUPPORT_TOLERANCE:
-            return box
-    return None
 
 
 class _Reader:

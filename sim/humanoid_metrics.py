@@ -29,18 +29,16 @@ allowed, and so is the object touching anything).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Protocol
+from typing import Protocol
 
 import mujoco
 import numpy as np
 
 from models.g1 import PELVIS
+from models.scene import Scenario
 from models.world import OBJECT_BODY
 from sim.metrics import RunMonitor, verdict
 from sim.result import ExecutionResult
-
-if TYPE_CHECKING:  # scenarios depend on sim, not the other way
-    from scenarios.schema import Scenario
 
 LIFT_THRESHOLD = 0.02   # m above the object's initial height
 CLEAR_DISTANCE = 0.15   # m horizontally from the initial position, and off the table

@@ -17,17 +17,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from models.mobile_manipulator import BASE_BODY, FINGER_PADS, base_pose
+from models.scene import Scenario
 from models.world import OBJECT_BODY, OBJECT_GEOM, OBSTACLE_PREFIX, contact_sensor_name
 from sim.result import ExecutionResult
-
-if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
-    from scenarios.schema import Scenario
 
 LIFT_THRESHOLD = 0.02    # m above the object's initial height
 MAX_QACC = 1e5           # beyond this the integration is not physics any more

@@ -11,8 +11,8 @@ from __future__ import annotations
 import numpy as np
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
+from models.scene import Box, Goal, ObjectSpec, Scenario, Start, Workspace
 from planner.plan import Plan
-from scenarios.schema import Box, Goal, ObjectSpec, Scenario, Start, Workspace
 
 TABLE = Box((1.1, 0.30), (1.3, 0.50), 0.30)
 OBJECT_SIZE = (0.04, 0.04, 0.06)

@@ -14,6 +14,9 @@ class ExecutionResult:
     failure: str | None
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
+    #: the first sim time from which every success condition held to the end (None on
+    #: failure); sim_time_s adds the settle time after it
+    completion_time_s: float | None = None
     final_base: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     goal_error_m: float = float("nan")
     object_initial: list[float] | None = None

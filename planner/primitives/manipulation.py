@@ -101,12 +101,14 @@ def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray
 class Manipulation(Primitive):
     filters_candidates = True
     symmetric_candidates = False
-    sampling_share = 0.3
 
     def __init__(self, space: ImageSpace, task: ManipulationTask, max_duration: float = 1.5,
                  name: str = "manipulation", max_sagitta: float = 0.003,
-                 check_step: float = 0.05):
+                 check_step: float = 0.05, *, sampling_share: float = 0.3,
+                 entry_stop_share: float = 0.2,
+                 toward: tuple[float, float] | None = None):
         self.name = name
+        self.sampling_share = sampling_share
         self.space = space
         self.task = task
         self.max_duration = max_duration
@@ -114,10 +116,10 @@ class Manipulation(Primitive):
         self.check_step = check_step
         self._obj = np.asarray(task.object_position, dtype=float)
         #: where the robot heads after the manipulation (the goal), for entry samples
-        self.toward: tuple[float, float] | None = None
+        self.toward = toward
         #: share of entry samples standing still (the rest split between the fastest
         #: trim speed and any speed below it)
-        self.entry_stop_share = 0.2
+        self.entry_stop_share = entry_stop_share
         self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
                                     task.arm_radius)
 

@@ -7,7 +7,7 @@ import pytest
 
 from models.g1 import HAND_SITES, mujoco_spec
 from models.g1_arm import PELVIS_HEIGHT, arm_data
-from scenarios.problem import humanoid_arms
+from sim.robots.humanoid import humanoid_arms
 
 
 @pytest.fixture(scope="module")

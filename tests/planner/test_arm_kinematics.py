@@ -3,7 +3,7 @@
 import numpy as np
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR
-from scenarios.problem import arm_model
+from sim.robots.mobile_manipulator import arm_model
 
 
 def test_inverse_then_forward_lands_on_the_target():

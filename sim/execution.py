@@ -1,0 +1,101 @@
+"""A plan executed on its scenario's robot: world, controller, the one run loop, judge.
+
+Every robot goes through `simulate`; what differs between robots comes from its
+registration (sim/robot.py).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from models.scene import Scenario
+from models.world import OBJECT_BODY
+from planner.plan import Plan
+from sim.metrics import RunMonitor, robot_geom_mask
+from sim.result import ExecutionResult
+from sim.robot import Robot, get_robot
+from sim.run_loop import Controller, Event, HeldForce, LoopLimits, LoopOutcome, Recorder, run_loop
+
+
+@dataclass
+class Simulation:
+    """One executed run: the verdict and what tests and benchmarks look into."""
+
+    result: ExecutionResult
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    controller: Controller
+    monitor: RunMonitor
+    outcome: LoopOutcome
+    initial_qpos: np.ndarray
+
+
+def execute_plan(scenario: Scenario, plan: Plan, recorder: Recorder | None = None, *,
+                 events: Sequence[Event] = ()) -> ExecutionResult:
+    """Run a plan on the scenario's robot in MuJoCo and judge it from the physics; raises
+    PlanRefused before simulating a plan the robot's controller cannot follow."""
+    robot = get_robot(scenario.robot)
+    robot.check_plan(plan)
+    return simulate(robot, scenario, plan, recorder, events=events).result
+
+
+def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | None = None,
+             *, model: mujoco.MjModel | None = None, events: Sequence[Event] = (),
+             forces: Sequence[HeldForce] = (),
+             on_control: Callable[[mujoco.MjData], None] | None = None,
+             wall_timeout: float | None = None, **controller_options) -> Simulation:
+    """Build the world (unless a compiled `model` is given), start the robot's controller
+    with `controller_options`, run the loop and judge."""
+    if not len(plan):
+        raise ValueError("cannot execute an empty plan")
+    if model is None:
+        model = robot.build_world(scenario).compile()
+    data = mujoco.MjData(model)
+    controller = robot.controller(model, data, scenario, plan, **controller_options)
+    initial_qpos = getattr(controller, "initial_qpos", None)
+    initial_qpos = data.qpos.copy() if initial_qpos is None else initial_qpos
+    judge = robot.judge(scenario, model, data, controller)
+    monitor = RunMonitor(model, root=robot.root_body)
+    entities = (robot.recorded_bodies or subtree_bodies(robot.root_body))(model)
+    limits = LoopLimits(sim_time=plan.duration + robot.sim_margin,
+                        wall_time=robot.wall_timeout if wall_timeout is None else wall_timeout)
+    outcome = run_loop(model, data, controller, monitor, holds=judge.holds, limits=limits,
+                       recorder=recorder, poses=lambda: read_poses(data, entities),
+                       events=events, forces=forces, on_control=on_control)
+    result = judge.verdict(monitor, outcome)
+    return Simulation(result, model, data, controller, monitor, outcome, initial_qpos)
+
+
+def subtree_bodies(root: str) -> Callable[[mujoco.MjModel], list[tuple[str, str, int]]]:
+    """Every body of the robot below `root` (with geoms, or rigidly in its tree), and the
+    object: the default bodies a recording shows."""
+
+    def bodies(model: mujoco.MjModel) -> list[tuple[str, str, int]]:
+        robot = set(model.geom_bodyid[robot_geom_mask(model, root)].tolist())
+        root_id = model.body(root).id
+        ids = sorted(robot | {b for b in range(model.nbody) if model.body_rootid[b] == root_id})
+        out = [(f"robot/{model.body(b).name}", "body", b) for b in ids]
+        obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+        if obj >= 0:
+            out.append((OBJECT_BODY, "body", obj))
+        return out
+
+    return bodies
+
+
+def read_poses(data: mujoco.MjData, entities: list[tuple[str, str, int]]
+               ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """World position and quaternion of each (entity, "body" or "site", id)."""
+    poses = {}
+    quat = np.zeros(4)
+    for name, kind, i in entities:
+        if kind == "body":
+            poses[name] = (data.xpos[i].copy(), data.xquat[i].copy())
+        else:
+            mujoco.mju_mat2Quat(quat, data.site_xmat[i])
+            poses[name] = (data.site_xpos[i].copy(), quat.copy())
+    return poses

@@ -1,0 +1,1 @@
+"""The built-in robots' registrations (sim/robot.py loads them by name)."""
