@@ -58,7 +58,8 @@ def _summarise(runs: list[dict]) -> list[dict]:
             "plan_found_rate": len(found) / len(rs),
             "mean_planning_time_s": _mean(r["plan"]["planning_time_s"] for r in rs),
             "mean_plan_cost_s": _mean(r["plan"]["cost"] for r in found),
-            "mean_execution_time_s": _mean(r["execution"]["sim_time_s"] for r in ok),
+            # when the task was done, not how long the run went on settling after it
+            "mean_completion_time_s": _mean(r["execution"]["completion_time_s"] for r in ok),
             "failures": dict(Counter(r["execution"]["failure"] for r in rs
                                      if r["execution"]["failure"])),
         })
@@ -67,8 +68,8 @@ def _summarise(runs: list[dict]) -> list[dict]:
         by_name.setdefault(row["scenario"], {})[row["mode"]] = row
     for modes in by_name.values():
         if "parallel" in modes and "sequential" in modes:
-            par = modes["parallel"]["mean_execution_time_s"]
-            seq = modes["sequential"]["mean_execution_time_s"]
+            par = modes["parallel"]["mean_completion_time_s"]
+            seq = modes["sequential"]["mean_completion_time_s"]
             if par is not None and seq is not None and seq > 0:
                 modes["parallel"]["saving_vs_sequential"] = 1.0 - par / seq
     return rows
@@ -81,14 +82,14 @@ def _mean(values: Iterable[float | None]) -> float | None:
 
 def format_table(table: dict) -> str:
     head = (f"{'scenario':<26} {'mode':<10} {'runs':>4} {'success':>8} {'planned':>8} "
-            f"{'plan s':>7} {'cost s':>7} {'exec s':>7} {'saving':>7}  failures")
+            f"{'plan s':>7} {'cost s':>7} {'done s':>7} {'saving':>7}  failures")
     lines = [head, "-" * len(head)]
     for r in table["rows"]:
         saving = r.get("saving_vs_sequential")
         lines.append(
             f"{r['scenario']:<26} {r['mode']:<10} {r['runs']:>4} {r['success_rate']:>8.0%} "
             f"{r['plan_found_rate']:>8.0%} {_fmt(r['mean_planning_time_s'])} "
-            f"{_fmt(r['mean_plan_cost_s'])} {_fmt(r['mean_execution_time_s'])} "
+            f"{_fmt(r['mean_plan_cost_s'])} {_fmt(r['mean_completion_time_s'])} "
             f"{(f'{saving:>7.0%}' if saving is not None else '      -')}  "
             + (", ".join(f"{k} x{v}" for k, v in sorted(r["failures"].items())) or "-"))
     return "\n".join(lines)

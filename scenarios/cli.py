@@ -14,6 +14,7 @@ from pathlib import Path
 
 from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
+from scenarios import api
 from scenarios.execute import PlanRefused
 from scenarios.schema import MODES, ScenarioError, load_scenario
 
@@ -80,11 +81,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from scenarios.problem import plan_scenario
-
     scenario = load_scenario(args.scenario)
     _check_writable(args.out)
-    plan, result = plan_scenario(scenario, seed=args.seed, mode=args.mode)
+    plan = api.plan(scenario, seed=args.seed, mode=args.mode).plan
     if args.out is not None:
         plan.save(args.out)
     s = plan.summary()
@@ -97,14 +96,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from scenarios.execute import default_rrd_path, run_scenario
+    from scenarios.execute import default_rrd_path
 
     scenario = load_scenario(args.scenario)
     seed = result_seed(scenario, args.seed)
     _check_writable(args.out)
     rrd = None if args.no_rrd else (args.rrd or default_rrd_path(scenario.name, seed))
     _check_writable(rrd)
-    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd)
+    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd).to_dict()
     if args.out is not None:
         _write_json(args.out, result)
     ex = result["execution"]
@@ -120,19 +119,18 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    from scenarios.batch import format_table, run_batch
-
     if args.seeds <= 0:
         raise BadInput("--seeds must be a positive number of seeds")
     if args.workers <= 0:
         raise BadInput("--workers must be positive")
     scenarios = [load_scenario(name) for name in args.scenarios]
     _check_writable(args.out)
-    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode)
-    print(format_table(table))
+    table = api.batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode,
+                      progress=True)
+    print(table.format())
     if args.out is not None:
-        _write_json(args.out, table)
-    return EXIT_OK if all(row["success_rate"] == 1.0 for row in table["rows"]) else EXIT_FAILED
+        _write_json(args.out, table.to_dict())
+    return EXIT_OK if all(row["success_rate"] == 1.0 for row in table.rows) else EXIT_FAILED
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:

@@ -1,11 +1,13 @@
 """One run of a scenario: plan, execute closed-loop in MuJoCo, record, judge.
 
-The result dict is the result file of the design; it is computed from the plan and the
-simulation, never asserted.
+`RunResult.to_dict()` is the result file of the design; it is computed from the plan and
+the simulation, never asserted.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,8 +19,10 @@ from scenarios.schema import Scenario
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
 from sim.robot import PlanRefused, get_robot
+from sim.run_loop import Event
 
-__all__ = ["PlanRefused", "default_rrd_path", "execute_plan", "run_scenario"]
+__all__ = ["PlanRefused", "RunResult", "default_rrd_path", "execute_plan", "run",
+           "run_scenario"]
 
 LOGS = Path("logs")
 BOX_COLOURS = {"floor": (200, 200, 200), "obstacle": (150, 90, 60), "table": (170, 130, 80),
@@ -29,14 +33,43 @@ def default_rrd_path(name: str, seed: int) -> Path:
     return LOGS / f"{name}-{seed}.rrd"
 
 
+@dataclass(frozen=True)
+class RunResult:
+    """One run: the plan, the execution judged from the physics, where it was recorded."""
+
+    scenario: Scenario
+    seed: int
+    plan: Plan
+    execution: ExecutionResult
+    rrd: Path | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.execution.success
+
+    def to_dict(self) -> dict:
+        """The result file (see the shared design's contract)."""
+        return {"scenario": self.scenario.name, "robot": self.scenario.robot,
+                "seed": self.seed, "mode": self.plan.mode, "plan": self.plan.summary(),
+                "execution": self.execution.to_dict(),
+                "rrd": str(self.rrd) if self.rrd is not None else None}
+
+
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
                  rrd: Path | None = None) -> dict:
     """Plan and execute; returns the result file's dict (see shared design)."""
+    return run(scenario, seed=seed, mode=mode, rrd=rrd).to_dict()
+
+
+def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
+        rrd: Path | None = None, events: Sequence[Event] = ()) -> RunResult:
+    """Plan and execute, recording to `rrd` when given; `events` are disturbances the run
+    loop applies at their sim times (sim/disturbances.py)."""
     seed = scenario.planner.seed if seed is None else seed
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     recorder = _open_recorder(rrd, scenario, seed)
     execution: ExecutionResult | None = None
-    result: dict | None = None
+    result: RunResult | None = None
     failure_note = None
     try:
         if recorder is not None:
@@ -45,23 +78,16 @@ def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None =
         if not plan.found:
             execution = ExecutionResult(success=False, failure="no_plan")
         else:
-            execution = execute_plan(scenario, plan, recorder)
-        result = _result(scenario, seed, plan, execution, rrd)
+            execution = execute_plan(scenario, plan, recorder, events=events)
+        result = RunResult(scenario, seed, plan, execution, rrd)
     except BaseException as err:
         failure_note = f"exception: {type(err).__name__}: {err}"
         raise
     finally:
         if recorder is not None:
-            recorder.close(result,
+            recorder.close(result.to_dict() if result is not None else None,
                            failure=failure_note or (execution.failure if execution else None))
     return result
-
-
-def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResult,
-            rrd: Path | None) -> dict:
-    return {"scenario": scenario.name, "robot": scenario.robot, "seed": seed, "mode": plan.mode,
-            "plan": plan.summary(), "execution": execution.to_dict(),
-            "rrd": str(rrd) if rrd is not None else None}
 
 
 def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):

@@ -25,7 +25,7 @@ from planner.plan import Plan
 from sim.execution import simulate
 from sim.metrics import RunMonitor
 from sim.result import ExecutionResult
-from sim.robot import get_robot
+from sim.robots.humanoid import ROBOT
 from sim.run_loop import Recorder
 
 WALL_TIMEOUT = 600.0   # s of wall clock before the run is abandoned as "timeout"
@@ -90,7 +90,7 @@ def simulate_humanoid(scenario: Scenario, plan: Plan, recorder: Recorder | None 
     was made for the scenario's position, the physics has it elsewhere).
     """
     check_walkable(plan, params)
-    sim = simulate(get_robot("humanoid"), scenario, plan, recorder, forces=pushes,
+    sim = simulate(ROBOT, scenario, plan, recorder, forces=pushes,
                    on_control=on_control, wall_timeout=wall_timeout, params=params,
                    closed_loop=closed_loop, feedback=feedback, settle_time=settle_time,
                    arm_settings=arm_settings, object_shift=object_shift)

@@ -17,7 +17,7 @@ from models.scene import Scenario
 from planner.plan import Plan
 from sim.execution import simulate
 from sim.result import ExecutionResult
-from sim.robot import get_robot
+from sim.robots.mobile_manipulator import ROBOT
 from sim.run_loop import Recorder
 
 __all__ = ["CONTROL_RATE", "SETTLE_TIME", "execute", "run_mobile_manipulator"]
@@ -30,8 +30,7 @@ def run_mobile_manipulator(scenario: Scenario, plan: Plan, recorder: Recorder | 
                            control_rate: float = CONTROL_RATE, settle_time: float = SETTLE_TIME,
                            wall_timeout: float = WALL_TIMEOUT) -> ExecutionResult:
     """Execute `plan` in `scenario`'s world and judge the outcome from the physics."""
-    robot = get_robot("mobile_manipulator")
-    model = robot.build_world(scenario).compile()
+    model = ROBOT.build_world(scenario).compile()
     return execute(model, scenario, plan, recorder, params, control_rate=control_rate,
                    settle_time=settle_time, wall_timeout=wall_timeout)
 
@@ -44,6 +43,6 @@ def execute(model: mujoco.MjModel, scenario: Scenario, plan: Plan,
             on_control: Callable[[mujoco.MjData], None] | None = None) -> ExecutionResult:
     """The run on a compiled world model; `on_control` sees data once the controls of a tick
     are set (the speed benchmark logs them to replay the physics alone)."""
-    return simulate(get_robot("mobile_manipulator"), scenario, plan, recorder, model=model,
+    return simulate(ROBOT, scenario, plan, recorder, model=model,
                     on_control=on_control, wall_timeout=wall_timeout, params=params,
                     control_rate=control_rate, settle_time=settle_time).result
