@@ -33,6 +33,7 @@ import mink
 import mujoco
 import numpy as np
 
+from controllers.easing import smoothstep
 from models.mobile_manipulator import (
     ARM_ACTUATORS,
     ARM_JOINTS,
@@ -43,6 +44,7 @@ from models.mobile_manipulator import (
 )
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.world import OBJECT_BODY
+from planner.planar import wrap_angle
 
 HOLD_SETTLED = 0.002  # m: a held carry pose this close to its fixed target keeps its joints
 # Levenberg-Marquardt regulariser of the QP. (A posture task at the commanded joints would
@@ -202,12 +204,12 @@ class ArmIKController:
         yaw0, r0, z0 = self._stow_cyl
         r_in = min(r0, st.tuck_radius)
         z_hi = max(z + st.approach_clearance, self.params.base.height + st.base_clearance)
-        tuck = _smooth(s / 0.4)
+        tuck = smoothstep(s / 0.4)
         turn = min(1.0, max(0.0, (s - 0.15) / 0.55))  # linear: the yaw speed stays low
-        reach = _smooth((s - 0.7) / 0.18)
-        settle = _smooth((s - 0.82) / 0.18)
+        reach = smoothstep((s - 0.7) / 0.18)
+        settle = smoothstep((s - 0.82) / 0.18)
         pitch0 = float(np.sum(self._stow[1:]))
-        point = self._point(yaw0 + turn * _wrap(yaw - yaw0),
+        point = self._point(yaw0 + turn * float(wrap_angle(yaw - yaw0)),
                             r0 + tuck * (r_in - r0) + reach * (r_pre - r_in),
                             z0 + tuck * (z_hi - z0) + settle * (z - z_hi))
         return self._clip(point), (1.0 - tuck) * pitch0, "approach"
@@ -225,12 +227,12 @@ class ArmIKController:
         st, m = self.settings, self.manip
         yaw, r, z = self._cylindrical(self._held_target)
         lifted = z + m.lift_height
-        lift = _smooth(since / st.lift_time)
+        lift = smoothstep(since / st.lift_time)
         point = self._point(yaw, r, z + lift * m.lift_height)
         if lifted > st.carry_height:
             return point
-        rise = _smooth((since - st.lift_time) / st.rise_time)
-        tuck = _smooth((since - st.lift_time - 0.5 * st.rise_time) / st.carry_time)
+        rise = smoothstep((since - st.lift_time) / st.rise_time)
+        tuck = smoothstep((since - st.lift_time - 0.5 * st.rise_time) / st.carry_time)
         return self._point(yaw, r + tuck * (min(r, st.carry_radius) - r),
                            point[2] + rise * (st.carry_height - lifted))
 
@@ -316,13 +318,3 @@ def _has_body(model: mujoco.MjModel, name: str) -> bool:
 
 def _norm(v: np.ndarray) -> float:
     return math.sqrt(float(v @ v))
-
-
-def _smooth(s: float) -> float:
-    s = min(1.0, max(0.0, float(s)))
-    return s * s * (3.0 - 2.0 * s)
-
-
-def _wrap(a: float) -> float:
-    return float((a + np.pi) % (2 * np.pi) - np.pi)
-

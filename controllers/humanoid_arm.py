@@ -47,12 +47,14 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from controllers.easing import smoothstep
 from controllers.humanoid_grasp import WeldGrasp
 from controllers.zmp_walker import ZmpWalker
 from models.g1 import HAND_SITES, PELVIS
 from models.g1_arm import G1_MANIPULATION, G1ManipulationParams
 from models.world import OBJECT_BODY, OBJECT_GEOM
 from planner.plan import Plan
+from planner.planar import yaw_of_matrix
 
 PHASES = ("posture", "approach", "descend", "grasp", "carry", "retract", "aborted")
 
@@ -225,7 +227,7 @@ class HumanoidArm:
             # welded: the object now moves with the hand, so it must not steer the target
             # any more (chasing it would be a runaway); the hand lifts where it grasped
             u = (self.tau - p.close_tau) / (1.0 - p.close_tau)
-            return self._grasp_w + np.array([0.0, 0.0, s.lift_height * _smooth(u)])
+            return self._grasp_w + np.array([0.0, 0.0, s.lift_height * smoothstep(u)])
         obj = self.data.xpos[self._obj]
         top = float(obj[2]) + self._obj_half_z
         touch_z = top + s.hand_depth
@@ -236,8 +238,8 @@ class HumanoidArm:
             u = self.tau / p.engage_tau
             start = self._start_p
             over = self._to_pelvis(np.array([obj[0], obj[1], pre_z]))
-            lift = _smooth(u / 0.6)
-            move = _smooth((u - 0.4) / 0.6)
+            lift = smoothstep(u / 0.6)
+            move = smoothstep((u - 0.4) / 0.6)
             q = start + np.array([move * (over[0] - start[0]), move * (over[1] - start[1]),
                                   lift * (pre_z - start[2])])
             return self._to_world(q)
@@ -248,7 +250,7 @@ class HumanoidArm:
                 and self.grasp.touching(self.data, self.side)):
             self._touch_z = float(hand[2])
         u = min(1.0, (self.tau - p.engage_tau) / (p.close_tau - p.engage_tau))
-        z = pre_z - _smooth(u) * (s.approach_clearance + s.press)
+        z = pre_z - smoothstep(u) * (s.approach_clearance + s.press)
         if self._touch_z is None and (far or off):
             # out of reach, or the hand is not above the object (yet): a hand lowered
             # short of the object would land on its table; a stretched arm sags and
@@ -262,7 +264,7 @@ class HumanoidArm:
         """Hold the lifted object, then draw it in beside the pelvis (pelvis frame)."""
         s = self.s
         g = self._carry_p
-        tuck = _smooth((t - self._carry_t - s.settle_time) / s.carry_time)
+        tuck = smoothstep((t - self._carry_t - s.settle_time) / s.carry_time)
         sign = 1.0 if self.side == "left" else -1.0
         lateral = sign * min(abs(g[1]), s.carry_lateral)
         return self._to_world(np.array([g[0] + tuck * (s.carry_forward - g[0]),
@@ -293,7 +295,7 @@ class HumanoidArm:
         never sweeps across the table's edge."""
         u = (t - self._retract_t) / self.s.retract_time
         a, b = self._retract_p, self._start_p if self._start_p is not None else self._retract_p
-        move, down = _smooth(u / 0.6), _smooth((u - 0.6) / 0.4)
+        move, down = smoothstep(u / 0.6), smoothstep((u - 0.6) / 0.4)
         return self._to_world(np.array([a[0] + move * (b[0] - a[0]),
                                         a[1] + move * (b[1] - a[1]),
                                         a[2] + down * (b[2] - a[2])]))
@@ -308,8 +310,7 @@ class HumanoidArm:
 
     # ------------------------------------------------------------------ frames
     def _pelvis_frame(self) -> tuple[np.ndarray, np.ndarray]:
-        R = self.data.xmat[self._pelvis].reshape(3, 3)
-        yaw = math.atan2(R[1, 0], R[0, 0])
+        yaw = yaw_of_matrix(self.data.xmat[self._pelvis])
         c, s = math.cos(yaw), math.sin(yaw)
         origin = np.array([self.data.xpos[self._pelvis][0], self.data.xpos[self._pelvis][1], 0.0])
         return origin, np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -322,8 +323,3 @@ class HumanoidArm:
     def _to_world(self, q: np.ndarray) -> np.ndarray:
         origin, R = self._pelvis_frame()
         return origin + R @ q
-
-
-def _smooth(s: float) -> float:
-    s = min(1.0, max(0.0, float(s)))
-    return s * s * (3.0 - 2.0 * s)

@@ -22,6 +22,7 @@ from typing import NamedTuple
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, BaseParams, wheel_speeds
 from planner.plan import Plan, Reference
+from planner.planar import to_local, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -64,10 +65,8 @@ class UnicycleTracker:
         ref = self.plan.at(t) if ref is None else ref
         g = self.gains
         x, y, theta = float(pose[0]), float(pose[1]), float(pose[2])
-        dx, dy = ref.x - x, ref.y - y
-        c, s = math.cos(theta), math.sin(theta)
-        along, cross = c * dx + s * dy, -s * dx + c * dy
-        heading = _wrap(ref.theta - theta)
+        along, cross = to_local((x, y, theta), ref.x, ref.y)
+        heading = wrap_angle(ref.theta - theta)
         v = ref.v * math.cos(heading) + g.k_x * along
         omega = (ref.omega + ref.v * (g.k_y * cross + g.k_theta * math.sin(heading))
                  + g.k_turn * math.sin(heading))
@@ -80,10 +79,6 @@ class UnicycleTracker:
             v, omega, left, right = v * scale, omega * scale, left * scale, right * scale
         return TrackingCommand(v, omega, float(left), float(right), float(along), float(cross),
                                float(heading))
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _clamp(value: float, bound: float) -> float:

@@ -166,7 +166,7 @@ def placo_robot(sole: G1SoleParams = G1_SOLE) -> placo.HumanoidRobot:
     """The same URDF as a placo HumanoidRobot (collisions ignored: the IK needs none)."""
     import placo
 
-    # placo needs neither visuals nor collision meshes: without them it loads 10x faster
+    # placo needs neither visuals nor collision meshes, so it is not made to load them
     text = re.sub(r"<(visual|collision)>.*?</\1>", "", urdf_text(sole), flags=re.S)
     return placo.HumanoidRobot(str(URDF_PATH.parent), int(placo.Flags.ignore_collisions), text)
 

@@ -12,12 +12,11 @@ collides with everything. See models/world.py for the world's side of the bitmas
 
 from __future__ import annotations
 
-import math
-
 import mujoco
 import numpy as np
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
+from planner.planar import yaw_of_matrix
 
 # Collision bitmasks shared with models/world.py.
 WORLD_BIT = 1
@@ -188,7 +187,7 @@ class BaseReader:
     def pose(self, data: mujoco.MjData) -> tuple[float, float, float]:
         """Planar base pose (x, y, theta) from the base body's frame."""
         p, rot = data.xpos[self.body], data.xmat[self.body]
-        return float(p[0]), float(p[1]), math.atan2(rot[3], rot[0])
+        return float(p[0]), float(p[1]), yaw_of_matrix(rot)
 
     def twist(self, data: mujoco.MjData) -> tuple[float, float, float]:
         """Planar base velocity (vx, vy, omega) in the world frame."""

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.image_space import TAU, THETA, V, X, Y
+from planner.planar import wrap_angles
 
 
 class GoalRegion(ABC):
@@ -50,7 +51,7 @@ class PoseGoal(GoalRegion):
         ok &= np.abs(s[:, V]) <= self.stop_speed
         ok &= np.abs(s[:, TAU] - self.tau) <= 1e-9
         if self.theta is not None:
-            ok &= np.abs((s[:, THETA] - self.theta + np.pi) % (2 * np.pi) - np.pi) \
+            ok &= np.abs(wrap_angles(s[:, THETA] - self.theta)) \
                 <= self.theta_tolerance
         return ok
 

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import bisect
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+
+from planner.planar import wrap_angle
 
 WAYPOINT_FIELDS = ("t", "x", "y", "theta", "v", "tau")
 
@@ -81,13 +82,13 @@ class Plan:
         i = min(max(bisect.bisect_right(t_, t) - 1, 0), len(t_) - 2)
         dt = t_[i + 1] - t_[i]
         s = 0.0 if dt <= 0 else (t - t_[i]) / dt
-        dtheta = _wrap(th_[i + 1] - th_[i])
+        dtheta = wrap_angle(th_[i + 1] - th_[i])
         ended = time >= t_[-1]
         return Reference(
             t=t,
             x=x_[i] + s * (x_[i + 1] - x_[i]),
             y=y_[i] + s * (y_[i + 1] - y_[i]),
-            theta=_wrap(th_[i] + s * dtheta),
+            theta=wrap_angle(th_[i] + s * dtheta),
             v=0.0 if ended else v_[i] + s * (v_[i + 1] - v_[i]),
             omega=0.0 if ended or dt <= 0 else dtheta / dt,
             tau=tau_[i] + s * (tau_[i + 1] - tau_[i]),
@@ -157,10 +158,6 @@ class Plan:
     @classmethod
     def load(cls, path: Path) -> Plan:
         return cls.from_dict(json.loads(Path(path).read_text()))
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2 * math.pi) - math.pi
 
 
 def _finite_or_none(value: float) -> float | None:

@@ -36,16 +36,17 @@ def yaw_of_quat(quat: np.ndarray) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def to_local(pose: tuple[float, float, float], point: np.ndarray) -> np.ndarray:
-    """A world point (x, y) in the frame of the planar `pose` (x, y, theta)."""
-    x, y, theta = pose
+def to_local(pose: tuple[float, float, float], x: float, y: float) -> tuple[float, float]:
+    """The world point (x, y) in the frame of the planar `pose` (x, y, theta): ahead, left."""
+    px, py, theta = pose
     c, s = math.cos(theta), math.sin(theta)
-    dx, dy = point[0] - x, point[1] - y
-    return np.array([c * dx + s * dy, -s * dx + c * dy])
+    dx, dy = x - px, y - py
+    return c * dx + s * dy, -s * dx + c * dy
 
 
-def to_world(pose: tuple[float, float, float], point: np.ndarray) -> np.ndarray:
-    """A point (x, y) given in the frame of the planar `pose` (x, y, theta), in the world."""
-    x, y, theta = pose
+def to_world(pose: tuple[float, float, float], ahead: float, left: float
+             ) -> tuple[float, float]:
+    """The point `ahead`, `left` of the planar `pose` (x, y, theta), in the world frame."""
+    px, py, theta = pose
     c, s = math.cos(theta), math.sin(theta)
-    return np.array([x + c * point[0] - s * point[1], y + s * point[0] + c * point[1]])
+    return px + c * ahead - s * left, py + s * ahead + c * left

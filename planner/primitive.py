@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.image_space import ImageSpace
+from planner.planar import wrap_angle
 
 
 @dataclass
@@ -121,6 +122,6 @@ class Primitive(ABC):
         """Whether an edge ending in `a` reproduces node `b` closely enough to rewire it
         without invalidating b's children (every dimension, not only the image space)."""
         d = np.abs(a - b)
-        d[2] = abs((a[2] - b[2] + np.pi) % (2 * np.pi) - np.pi)
+        d[2] = abs(wrap_angle(a[2] - b[2]))
         return bool(np.all(d <= np.array([1e-6, 1e-6, 1e-6, 1e-6, 1e-9])))
 

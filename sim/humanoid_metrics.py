@@ -37,6 +37,7 @@ import numpy as np
 from models.g1 import PELVIS
 from models.scene import Scenario
 from models.world import OBJECT_BODY
+from planner.planar import yaw_of_matrix
 from sim.metrics import RunMonitor, verdict
 from sim.result import ExecutionResult
 
@@ -79,8 +80,7 @@ def object_off_start(scenario: Scenario, initial: np.ndarray, final: np.ndarray)
 def pelvis_pose(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     """(x, y, yaw) of the pelvis: the humanoid's base pose."""
     b = model.body(PELVIS).id
-    R = data.xmat[b].reshape(3, 3)
-    return np.array([data.xpos[b][0], data.xpos[b][1], math.atan2(R[1, 0], R[0, 0])])
+    return np.array([data.xpos[b][0], data.xpos[b][1], yaw_of_matrix(data.xmat[b])])
 
 
 def judge_humanoid(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData,

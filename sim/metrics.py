@@ -67,7 +67,7 @@ def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
 
 class _Views(NamedTuple):
     data: mujoco.MjData
-    gate: memoryview | None   # the contact sensors' counts (any() on it costs 60 ns)
+    gate: memoryview | None   # the contact sensors' counts
     qpos: np.ndarray
     qvel: np.ndarray
     qacc: np.ndarray

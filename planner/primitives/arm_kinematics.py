@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.planar import wrap_angles
+
 
 @dataclass(frozen=True)
 class ArmModel:
@@ -48,7 +50,7 @@ class ArmModel:
         q2 = -np.arccos(np.clip(c2, -1.0, 1.0))  # elbow up: the forearm folds down
         q1 = np.arctan2(z, r) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
         q3 = pitch - q1 - q2
-        q = np.stack([yaw, q1, q2, _wrap(q3)], axis=1)
+        q = np.stack([yaw, q1, q2, wrap_angles(q3)], axis=1)
         lo = np.array([lim[0] for lim in self.joint_limits])
         hi = np.array([lim[1] for lim in self.joint_limits])
         ok &= np.all((q >= lo) & (q <= hi), axis=1)
@@ -65,7 +67,3 @@ class ArmModel:
         if abs(z) >= span:
             return 0.0
         return float(np.sqrt(span * span - z * z) + self.hand * np.cos(pitch))
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return (a + np.pi) % (2 * np.pi) - np.pi

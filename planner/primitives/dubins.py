@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.planar import wrap_angle
+
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
@@ -111,7 +113,7 @@ def all_paths(start: np.ndarray, goal: np.ndarray, radius: float) -> list[Dubins
 
 def _lands(path: DubinsPath, goal: np.ndarray) -> bool:
     ex, ey, eth = path.end()
-    err = math.hypot(ex - goal[0], ey - goal[1]) + abs(_wrap(eth - goal[2])) * path.radius
+    err = math.hypot(ex - goal[0], ey - goal[1]) + abs(wrap_angle(eth - goal[2])) * path.radius
     return err < 1e-6 * max(1.0, path.radius)
 
 
@@ -129,10 +131,6 @@ def _candidates(start: np.ndarray, goal: np.ndarray, radius: float) -> list[Dubi
             continue
         out.append(DubinsPath((x0, y0, th0), radius, word, tuple(radius * v for v in tpq)))
     return out
-
-
-def _wrap(a: float) -> float:
-    return (a + np.pi) % TWO_PI - np.pi
 
 
 def _lsl(a: float, b: float, d: float):

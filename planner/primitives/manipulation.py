@@ -18,6 +18,7 @@ import numpy as np
 
 from planner.collision import DiscWorld
 from planner.image_space import TAU, ImageSpace
+from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.arm_kinematics import ArmModel
 
@@ -78,7 +79,7 @@ class ArcEdge(Edge):
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         out = np.empty((t.size, 5))
         out[:, :3] = arc_pose(self.start, self.v, self.curvature, t)
-        out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        out[:, 2] = wrap_angles(out[:, 2])
         out[:, 3] = self.v
         out[:, TAU] = np.minimum(self.start[TAU] + self.tau_rate * t, 1.0)
         return out
@@ -169,7 +170,7 @@ class Manipulation(Primitive):
                 gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
                 if math.cos(past) * gx + math.sin(past) * gy < 0:
                     past += math.pi
-            z[2] = _wrap(past + rng.normal(0, 0.3))
+            z[2] = wrap_angle(past + rng.normal(0, 0.3))
             c, sn = math.cos(z[2]), math.sin(z[2])
             z[0] = self._obj[0] + r * math.cos(a) - (c * mx - sn * my)
             z[1] = self._obj[1] + r * math.sin(a) - (sn * mx + c * my)
@@ -197,7 +198,7 @@ class Manipulation(Primitive):
             return self._edge(z_from, 0.0, 0.0, min(t_tau, self.max_duration), self.task.rate)
         dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
         d = math.hypot(dx, dy)
-        alpha = _wrap(math.atan2(dy, dx) - z_from[2]) if d > 1e-9 else 0.0
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2]) if d > 1e-9 else 0.0
         k = 2.0 * math.sin(alpha) / d if d > 1e-9 else 0.0
         k_max = self._max_curvature(v)
         arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
@@ -222,7 +223,7 @@ class Manipulation(Primitive):
                               end_tau=float(z_to[TAU]))
         if d < 1e-9:
             return None
-        alpha = _wrap(math.atan2(dy, dx) - z_from[2])
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2])
         k = 2.0 * math.sin(alpha) / d
         if abs(k) > self._max_curvature(v):
             return None
@@ -279,7 +280,7 @@ class Manipulation(Primitive):
               end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
         end = np.empty(5)
         end[:3] = arc_pose(z_from, v, k, np.array([duration]))[0]
-        end[2] = _wrap(end[2])
+        end[2] = wrap_angle(end[2])
         end[3] = v
         end[TAU] = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
         if end_xy is not None:
@@ -288,7 +289,3 @@ class Manipulation(Primitive):
         edge.v, edge.curvature, edge.tau_rate = v, k, tau_rate
         edge.max_sagitta = self.max_sagitta
         return edge
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi

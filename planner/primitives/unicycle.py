@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.image_space import TAU, ImageSpace
+from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import DubinsPath, all_paths, shortest_path
 from planner.primitives.speed_profile import SpeedProfile, time_optimal
@@ -51,7 +52,7 @@ class UnicycleEdge(Edge):
         pose = self.path.pose_at(s)
         out = np.empty((pose.shape[0], 5))
         out[:, :3] = pose
-        out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        out[:, 2] = wrap_angles(out[:, 2])
         out[:, 3] = v
         out[:, 4] = self.start[TAU]
         return out
@@ -84,7 +85,7 @@ class PointTurnEdge(Edge):
         end = z_from.copy()
         end[0] += profile.length * math.cos(bearing)
         end[1] += profile.length * math.sin(bearing)
-        end[2] = _wrap(bearing + turn2)
+        end[2] = wrap_angle(bearing + turn2)
         end[3] = profile.end_speed
         duration = t1 + profile.duration + t3
         edge = cls(name, z_from.copy(), end, duration, duration)
@@ -107,7 +108,7 @@ class PointTurnEdge(Edge):
         first = self.start[2] + np.sign(self.turn1) * self.omega * np.minimum(t, t1)
         last = self.bearing + np.sign(self.turn2) * self.omega * np.maximum(t - t2, 0.0)
         out[:, 2] = np.where(t < t1, first, np.where(t <= t2, self.bearing, last))
-        out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        out[:, 2] = wrap_angles(out[:, 2])
         out[:, 3] = np.where((t >= t1) & (t <= t2), v, np.where(t > t2, self.end[3], 0.0))
         out[:, 4] = self.start[TAU]
         return out
@@ -230,11 +231,11 @@ class UnicycleLocomotion(Primitive):
         dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
         d = math.hypot(dx, dy)
         bearing = math.atan2(dy, dx) if d > 1e-9 else float(z_from[2])
-        turn1 = _wrap(bearing - z_from[2])
+        turn1 = wrap_angle(bearing - z_from[2])
         v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
-        if exact and v_end > 0 and abs(_wrap(z_to[2] - bearing)) > 1e-6:
+        if exact and v_end > 0 and abs(wrap_angle(z_to[2] - bearing)) > 1e-6:
             return None  # arriving at speed, the heading must be the bearing
-        turn2 = _wrap(z_to[2] - bearing) if v_end == 0 else 0.0
+        turn2 = wrap_angle(z_to[2] - bearing) if v_end == 0 else 0.0
         profile = time_optimal([d], [lim.max_speed], 0.0, v_end, lim.max_accel)
         if profile is None and not exact:
             profile, turn2 = time_optimal([d], [lim.max_speed], 0.0, None, lim.max_accel), 0.0
@@ -266,7 +267,7 @@ class UnicycleLocomotion(Primitive):
                               _cut(path.lengths, profile.length))
         end = np.empty(5)
         end[:3] = path.end()
-        end[2] = (end[2] + np.pi) % (2 * np.pi) - np.pi
+        end[2] = wrap_angle(end[2])
         end[3] = profile.end_speed
         end[TAU] = z_from[TAU]
         edge = UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration)
@@ -281,7 +282,3 @@ def _cut(lengths: tuple[float, float, float], total: float) -> tuple[float, floa
         out.append(take)
         left -= take
     return tuple(out)
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
