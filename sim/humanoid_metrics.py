@@ -35,7 +35,7 @@ import mujoco
 import numpy as np
 
 from models.g1 import PELVIS
-from models.scene import Scenario
+from models.scene import Box, Scenario
 from models.world import OBJECT_BODY
 from planner.planar import yaw_of_matrix
 from sim.metrics import RunMonitor, verdict
@@ -63,13 +63,12 @@ def object_held(data: mujoco.MjData, grasp: Grasp | None) -> bool:
     return grasp.hand_distance(data, grasp.side) <= HOLD_DISTANCE
 
 
-def object_off_start(scenario: Scenario, initial: np.ndarray, final: np.ndarray) -> bool:
-    """Lifted from its surface, or carried clear of its table."""
+def object_off_start(table: Box | None, initial: np.ndarray, final: np.ndarray) -> bool:
+    """Lifted from its surface, or carried clear of `table` (None: it stood on the floor)."""
     if final[2] >= initial[2] + LIFT_THRESHOLD:
         return True
     if math.hypot(final[0] - initial[0], final[1] - initial[1]) <= CLEAR_DISTANCE:
         return False
-    table = scenario.support
     if table is None:
         return True
     above = (table.min[0] <= final[0] <= table.max[0]) and (table.min[1] <= final[1]
@@ -95,7 +94,7 @@ def judge_humanoid(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjDat
     if object_initial is not None:
         object_final = data.xpos[model.body(OBJECT_BODY).id].copy()
         held = object_held(data, grasp)
-        taken = held and object_off_start(scenario, object_initial, object_final)
-    return verdict(scenario, data, monitor, pose, error, wall_time_s, timed_out=timed_out,
-                   fell=fell, object_missed=manipulate and not taken, held=held,
-                   object_initial=object_initial, object_final=object_final)
+        taken = held and object_off_start(scenario.support, object_initial, object_final)
+    return verdict(scenario.goal.tolerance, data, monitor, pose, error, wall_time_s,
+                   timed_out=timed_out, fell=fell, object_missed=manipulate and not taken,
+                   held=held, object_initial=object_initial, object_final=object_final)

@@ -199,13 +199,13 @@ def judge(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData,
         held = object_held(model, data)
         lifted = bool(object_final[2] >= object_initial[2] + LIFT_THRESHOLD)
 
-    return verdict(scenario, data, monitor, pose, goal_error, wall_time_s,
+    return verdict(scenario.goal.tolerance, data, monitor, pose, goal_error, wall_time_s,
                    timed_out=timed_out, fell=fell,
                    object_missed=manipulate and not (held and lifted), held=held,
                    object_initial=object_initial, object_final=object_final)
 
 
-def verdict(scenario: Scenario, data: mujoco.MjData, monitor: RunMonitor, pose: np.ndarray,
+def verdict(goal_tolerance: float, data: mujoco.MjData, monitor: RunMonitor, pose: np.ndarray,
             goal_error: float, wall_time_s: float, *, timed_out: bool, fell: bool,
             object_missed: bool, held: bool, object_initial: np.ndarray | None,
             object_final: np.ndarray | None) -> ExecutionResult:
@@ -217,7 +217,7 @@ def verdict(scenario: Scenario, data: mujoco.MjData, monitor: RunMonitor, pose: 
         ("fell", fell),
         ("collision", monitor.collisions > 0),
         ("object_dropped", object_missed),
-        ("goal_missed", not goal_error <= scenario.goal.tolerance),
+        ("goal_missed", not goal_error <= goal_tolerance),
     )
     failure = next((name for name, bad in checks if bad), None)
     return ExecutionResult(

@@ -97,6 +97,7 @@ class HumanoidJudge:
                  controller):
         self.scenario, self.model, self.data, self.controller = scenario, model, data, controller
         self._obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+        self._table = scenario.support
 
     def holds(self) -> bool:
         s, data = self.scenario, self.data
@@ -107,7 +108,7 @@ class HumanoidJudge:
             return True
         initial = self.controller.object_initial
         return (object_held(data, self.controller.grasp)
-                and object_off_start(s, initial, data.xpos[self._obj]))
+                and object_off_start(self._table, initial, data.xpos[self._obj]))
 
     def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult:
         c = self.controller
