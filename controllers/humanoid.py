@@ -52,7 +52,6 @@ class HumanoidController:
             adr = model.jnt_qposadr[model.body_jntadr[obj]]
             data.qpos[adr:adr + 3] += np.asarray(object_shift, float)
         mujoco.mj_forward(model, data)
-        self.initial_qpos = data.qpos.copy()
         self.object_initial = data.xpos[obj].copy() if obj >= 0 else None
         self.grasp: WeldGrasp | None = None
         self.arm: HumanoidArm | None = None

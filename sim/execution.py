@@ -56,8 +56,7 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
         model = robot.build_world(scenario).compile()
     data = mujoco.MjData(model)
     controller = robot.controller(model, data, scenario, plan, **controller_options)
-    initial_qpos = getattr(controller, "initial_qpos", None)
-    initial_qpos = data.qpos.copy() if initial_qpos is None else initial_qpos
+    initial_qpos = data.qpos.copy()  # as the controller set it up
     judge = robot.judge(scenario, model, data, controller)
     monitor = RunMonitor(model, root=robot.root_body)
     entities = (robot.recorded_bodies or subtree_bodies(robot.root_body))(model)
