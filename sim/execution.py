@@ -66,6 +66,8 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
                        recorder=recorder, poses=lambda: read_poses(data, entities),
                        events=events, forces=forces, on_control=on_control)
     result = judge.verdict(monitor, outcome)
+    result.completion_time_s = outcome.completion_time_s if result.success else None
+    result.events = outcome.events
     return Simulation(result, model, data, controller, monitor, outcome, initial_qpos)
 
 

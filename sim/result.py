@@ -24,6 +24,8 @@ class ExecutionResult:
     object_held: bool = False
     fell: bool = False
     collisions: int = 0
+    #: each disturbance as the run loop applied it: time, kind, values
+    events: list[dict] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.failure is not None and self.failure not in FAILURES:

@@ -74,7 +74,9 @@ class Judge(Protocol):
         """Every success condition that can be read now holds (goal reached, object
         taken); failures that end or spoil a run (collision, fall) are the verdict's."""
 
-    def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult: ...
+    def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult:
+        """The result block from the final state (the caller adds the completion time
+        and the applied events from `outcome`)."""
 
 
 @dataclass(frozen=True)

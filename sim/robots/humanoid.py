@@ -112,12 +112,10 @@ class HumanoidJudge:
 
     def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult:
         c = self.controller
-        result = judge_humanoid(self.scenario, self.model, self.data, monitor,
-                                outcome.failure == "fell", outcome.timed_out,
-                                outcome.wall_time_s, object_initial=c.object_initial,
-                                grasp=c.grasp)
-        result.completion_time_s = outcome.completion_time_s if result.success else None
-        return result
+        return judge_humanoid(self.scenario, self.model, self.data, monitor,
+                              outcome.failure == "fell", outcome.timed_out,
+                              outcome.wall_time_s, object_initial=c.object_initial,
+                              grasp=c.grasp)
 
 
 def controller(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario, plan: Plan,

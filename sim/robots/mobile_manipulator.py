@@ -74,14 +74,8 @@ class MobileManipulatorJudge:
                     and object_held(self.model, data))
 
     def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult:
-        result = judge(self.scenario, self.model, self.data, monitor, self.object_initial,
-                       outcome.timed_out, outcome.wall_time_s)
-        return _with_completion(result, outcome)
-
-
-def _with_completion(result: ExecutionResult, outcome: LoopOutcome) -> ExecutionResult:
-    result.completion_time_s = outcome.completion_time_s if result.success else None
-    return result
+        return judge(self.scenario, self.model, self.data, monitor, self.object_initial,
+                     outcome.timed_out, outcome.wall_time_s)
 
 
 def _controller(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario, plan: Plan,

@@ -102,12 +102,10 @@ class PuckJudge:
         return self._error() <= self.scenario.goal.tolerance
 
     def verdict(self, monitor: RunMonitor, outcome: LoopOutcome) -> ExecutionResult:
-        result = verdict(self.scenario.goal.tolerance, self.data, monitor, self.pose(),
-                         self._error(), outcome.wall_time_s, timed_out=outcome.timed_out,
-                         fell=False, object_missed=False, held=False, object_initial=None,
-                         object_final=None)
-        result.completion_time_s = outcome.completion_time_s if result.success else None
-        return result
+        return verdict(self.scenario.goal.tolerance, self.data, monitor, self.pose(),
+                       self._error(), outcome.wall_time_s, timed_out=outcome.timed_out,
+                       fell=False, object_missed=False, held=False, object_initial=None,
+                       object_final=None)
 
 
 POINT_MASS = Robot(

@@ -91,6 +91,8 @@ def test_an_impulse_event_changes_the_measured_velocity_by_p_over_m(puck: Path) 
     assert jump > 0.5 * 1.0 / MASS  # the controller has only begun to brake it
     assert quiet.success and pushed.success  # ... and it recovers to the goal
     assert pushed.completion_time_s >= quiet.completion_time_s - 1e-9
+    assert quiet.events == [] and pushed.events == [
+        {"time": pytest.approx(2.0), "kind": "push", "body": ROOT, "impulse": [0.0, 1.0, 0.0]}]
 
 
 def test_the_registry_names_the_known_robots() -> None:
