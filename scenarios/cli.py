@@ -1,14 +1,18 @@
 """The `locoman` command line: plan, run, batch, inspect.
 
 Exit codes: 0 success, 1 task not achieved (no plan, or the execution failed),
-2 bad input (the message names the file, the key and what is wrong).
+2 bad input (the message names the file, the key or flag and what is wrong; nothing is
+written), 3 internal error (a bug: `locoman: internal error: ...` and the traceback),
+130 interrupted. Every output goes through `scenarios.outputs`, checked before any work.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -16,9 +20,13 @@ from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
 from scenarios import api
 from scenarios.execute import PlanRefused
-from scenarios.schema import MODES, ScenarioError, load_scenario
+from scenarios.outputs import Output, OutputError, check_distinct, check_output, write_text
+from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 
-EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+MAX_BATCH_SEEDS = 100_000  # every run is simulated: more is a typo, not a batch
+WORKERS_PER_CPU = 4        # local worker processes beyond this only thrash
+INSPECT_TIMEOUT_S = 120.0  # a recording the reader cannot finish in this is reported as bad
 
 
 class BadInput(Exception):
@@ -30,7 +38,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.handler(args)
-    except (ScenarioError, BadInput, DisconnectedPrimitiveGraph, PlanningError) as err:
+    except (ScenarioError, BadInput, OutputError, DisconnectedPrimitiveGraph,
+            PlanningError) as err:
         print(f"locoman: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except PlanRefused as err:
@@ -39,7 +48,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("locoman: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
+    except Exception as err:  # noqa: BLE001 - a bug: say so, show it, and exit 3 (not 1)
+        print(f"locoman: internal error: {type(err).__name__}: {err}\n"
+              "This is a bug in locoman, not a mistake in the input; please report it "
+              "with the traceback below.", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        return EXIT_INTERNAL
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -49,18 +64,19 @@ def _parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="plan only (no simulator)")
     plan.add_argument("scenario", help="a .toml file or the name of a bundled scenario")
-    plan.add_argument("--seed", type=int, default=None)
+    plan.add_argument("--seed", type=_seed, default=None)
     plan.add_argument("--mode", choices=MODES, default=None)
     plan.add_argument("--out", type=Path, default=None, help="write the plan as JSON")
     plan.set_defaults(handler=_cmd_plan)
 
     run = sub.add_parser("run", help="plan, execute headless in MuJoCo, record, judge")
     run.add_argument("scenario")
-    run.add_argument("--seed", type=int, default=None)
+    run.add_argument("--seed", type=_seed, default=None)
     run.add_argument("--mode", choices=MODES, default=None)
-    run.add_argument("--rrd", type=Path, default=None,
-                     help="recording path (default logs/<scenario>-<seed>.rrd)")
-    run.add_argument("--no-rrd", action="store_true", help="do not record")
+    recording = run.add_mutually_exclusive_group()
+    recording.add_argument("--rrd", type=Path, default=None,
+                           help="recording path (default logs/<scenario>-<seed>.rrd)")
+    recording.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
     run.set_defaults(handler=_cmd_run)
 
@@ -82,10 +98,11 @@ def _parser() -> argparse.ArgumentParser:
 
 def _cmd_plan(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
-    _check_writable(args.out)
+    out = _output(args.out, "--out")
+    check_distinct([out], [Path(scenario.path)])
     plan = api.plan(scenario, seed=args.seed, mode=args.mode).plan
-    if args.out is not None:
-        plan.save(args.out)
+    if out is not None:
+        write_text(out, plan.to_json())
     s = plan.summary()
     status = f"cost {plan.cost:.2f} s" if plan.found else "no plan found"
     print(f"{scenario.name} [{plan.mode}, seed {result_seed(scenario, args.seed)}]: {status}; "
@@ -100,12 +117,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     seed = result_seed(scenario, args.seed)
-    _check_writable(args.out)
-    rrd = None if args.no_rrd else (args.rrd or default_rrd_path(scenario.name, seed))
-    _check_writable(rrd)
+    out = _output(args.out, "--out")
+    rrd = None if args.no_rrd else _output(args.rrd or default_rrd_path(scenario.name, seed),
+                                          "--rrd")
+    check_distinct([out, rrd], [Path(scenario.path)])
     result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd).to_dict()
-    if args.out is not None:
-        _write_json(args.out, result)
+    if out is not None:
+        write_text(out, json.dumps(result, indent=1))
     ex = result["execution"]
     verdict = "SUCCESS" if ex["success"] else f"FAILED ({ex['failure']})"
     plan = result["plan"]
@@ -119,25 +137,34 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_batch(args: argparse.Namespace) -> int:
-    if args.seeds <= 0:
-        raise BadInput("--seeds must be a positive number of seeds")
-    if args.workers <= 0:
-        raise BadInput("--workers must be positive")
+    if not 0 < args.seeds <= MAX_BATCH_SEEDS:
+        raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
+                       f"got {args.seeds}")
+    cpus = os.cpu_count() or 1
+    if not 0 < args.workers <= WORKERS_PER_CPU * cpus:
+        raise BadInput(f"--workers must be in 1..{WORKERS_PER_CPU * cpus} (local processes: "
+                       f"{WORKERS_PER_CPU} per CPU of this machine's {cpus}), got {args.workers}")
     scenarios = [load_scenario(name) for name in args.scenarios]
-    _check_writable(args.out)
+    out = _output(args.out, "--out")
+    check_distinct([out], [Path(s.path) for s in scenarios])
     table = api.batch(scenarios, seeds=range(args.seeds), workers=args.workers, mode=args.mode,
                       progress=True)
     print(table.format())
-    if args.out is not None:
-        _write_json(args.out, table.to_dict())
+    if out is not None:
+        write_text(out, json.dumps(table.to_dict(), indent=1))
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table.rows) else EXIT_FAILED
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:
     from sim.rrd_inspect import RecordingError, format_inspection, inspect_recording
 
+    path = args.file
+    if path.exists() and not path.is_dir() and not path.is_file():
+        raise BadInput(f"{path}: not a regular file (a device or fifo); inspect reads a "
+                       "saved recording")
     try:
-        info = inspect_recording(args.file)
+        # in a child process: the Rust reader can abort the process on a corrupt file
+        info = inspect_recording(path, isolate=True, timeout=INSPECT_TIMEOUT_S)
     except RecordingError as err:
         raise BadInput(str(err)) from None
     print(json.dumps(info, indent=1) if args.json else format_inspection(info))
@@ -148,23 +175,17 @@ def result_seed(scenario, seed: int | None) -> int:
     return scenario.planner.seed if seed is None else seed
 
 
-def _check_writable(path: Path | None) -> None:
-    """Refuse an output path before any work is done, so nothing is lost to a typo."""
-    if path is None:
-        return
-    parent = Path(path).parent
-    if parent.exists() and not parent.is_dir():
-        raise BadInput(f"{path}: the parent {parent} is not a folder")
-    if not parent.exists():
-        try:
-            parent.mkdir(parents=True)
-        except OSError as err:
-            raise BadInput(f"{path}: cannot create folder {parent}: {err.strerror}") from None
-    if Path(path).is_dir():
-        raise BadInput(f"{path}: is a folder, not a file")
+def _seed(text: str) -> int:
+    """argparse type of --seed: an integer the planner's generator accepts."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED}, got {value}")
+    return value
 
 
-def _write_json(path: Path, data: dict) -> None:
-    tmp = Path(str(path) + ".tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    tmp.replace(path)
+def _output(path: Path | None, flag: str) -> Output | None:
+    """An output path checked before any work (see scenarios.outputs); None: not asked."""
+    return None if path is None else check_output(path, flag)
