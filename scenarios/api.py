@@ -27,6 +27,7 @@ from pathlib import Path
 from models.scene import Box, Goal, ObjectSpec, PlannerSettings, Scenario, Start, Workspace
 from planner.plan import Plan
 from planner.psearch import SearchResult
+from scenarios.backends import Backend
 from scenarios.execute import RunResult
 from scenarios.execute import run as _run
 from scenarios.outputs import Output
@@ -100,10 +101,11 @@ def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Success rates per (scenario, mode) and every run's result file."""
+    """Success rates per (scenario, mode) and every run's row (its result file)."""
 
     rows: list[dict]
     runs: list[dict]
+    resumed: int = 0  # runs read back from the run log instead of run again
 
     def format(self) -> str:
         """The table `locoman batch` prints."""
@@ -112,14 +114,19 @@ class BatchResult:
         return format_table(self.to_dict())
 
     def to_dict(self) -> dict:
-        return {"rows": self.rows, "runs": self.runs}
+        """The batch table (`locoman batch --out`)."""
+        return {"rows": self.rows, "runs": self.runs, "resumed": self.resumed}
 
 
 def batch(scenarios: Sequence[Scenario], seeds: Iterable[int], workers: int = 1,
-          mode: str | None = None, progress: bool = False) -> BatchResult:
-    """Every (scenario, mode, seed), in `workers` processes; `mode="both"` runs each
-    scenario in both modes."""
+          mode: str | None = None, progress: bool = False, backend: Backend | None = None,
+          run_log: Path | None = None) -> BatchResult:
+    """Every (scenario, mode, seed), in `workers` local processes or on `backend`
+    (scenarios/backends.py); `mode="both"` runs each scenario in both modes. With a
+    `run_log` (JSON lines), finished runs are appended as they end and the ones already
+    there are not run again."""
     from scenarios.batch import run_batch
 
-    table = run_batch(scenarios, seeds=seeds, workers=workers, mode=mode, progress=progress)
-    return BatchResult(table["rows"], table["runs"])
+    table = run_batch(scenarios, seeds=seeds, workers=workers, mode=mode, progress=progress,
+                      backend=backend, run_log=run_log)
+    return BatchResult(table["rows"], table["runs"], table["resumed"])

@@ -55,7 +55,9 @@ class RunResult:
     def to_dict(self) -> dict:
         """The result file (see the shared design's contract)."""
         return {"scenario": self.scenario.name, "robot": self.scenario.robot,
-                "seed": self.seed, "mode": self.plan.mode, "plan": self.plan.summary(),
+                "seed": self.seed, "mode": self.plan.mode,
+                "plan": {**self.plan.summary(),
+                         "cost_history": [list(r) for r in self.plan.cost_history]},
                 "execution": self.execution.to_dict(),
                 "rrd": str(self.rrd) if self.rrd is not None else None}
 
