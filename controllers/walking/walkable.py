@@ -6,6 +6,7 @@ import numpy as np
 
 from models.g1_params import G1_WALK, G1WalkParams
 from planner.plan import Plan
+from planner.planar import wrap_angles
 
 
 class PlanNotWalkable(ValueError):
@@ -26,7 +27,7 @@ def check_walkable(plan: Plan, params: G1WalkParams = G1_WALK, tolerance: float 
         raise PlanNotWalkable("plan times must increase strictly")
     dist = np.hypot(np.diff(plan.x), np.diff(plan.y))
     speed = dist / dt
-    dtheta = np.abs((np.diff(plan.theta) + np.pi) % (2 * np.pi) - np.pi)
+    dtheta = np.abs(wrap_angles(np.diff(plan.theta)))
     turn = dtheta / dt
     worst_v = float(max(speed.max(), np.abs(plan.v).max()))
     if worst_v > params.max_speed * tolerance:
