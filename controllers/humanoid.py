@@ -41,6 +41,7 @@ class HumanoidController:
                  arm_settings: HumanoidArmSettings = ARM_SETTINGS,
                  object_shift: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         self.model, self.data, self.plan = model, data, plan
+        self.params = params
         self.control_dt = params.control_dt
         self.walker = ZmpWalker(model, data, placo_robot(), params, closed_loop=closed_loop,
                                 feedback=feedback)

@@ -90,13 +90,14 @@ def plan(scenario: Scenario, seed: int | None = None, mode: str | None = None) -
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: str | Path | Output | None = None, events: Sequence[Event] = ()) -> RunResult:
+        rrd: str | Path | Output | None = None, events: Sequence[Event] = (),
+        video: str | Path | Output | None = None) -> RunResult:
     """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given
     (written by the rules of scenarios/outputs.py). `events` are disturbances applied at
-    their sim times (sim/disturbances.py)."""
-    if isinstance(rrd, str):
-        rrd = Path(rrd)
-    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events)
+    their sim times (sim/disturbances.py); `video` (an .mp4, with `rrd`) renders the run
+    headless."""
+    rrd, video = (Path(p) if isinstance(p, str) else p for p in (rrd, video))
+    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, video=video)
 
 
 @dataclass(frozen=True)

@@ -104,6 +104,9 @@ class Robot:
     manipulation: Callable[[Scenario], ManipulationRecipe] | None = None
     check_plan: Callable[[Plan], None] = field(default=lambda plan: None)
     recorded_bodies: Callable[[mujoco.MjModel], list[tuple[str, str, int]]] | None = None
+    #: (recorder, controller) -> an overlay drawn into a RunRecorder, with frame(data) per
+    #: recorded frame and finish() after the run (the G1's footsteps, CoM, ZMP...)
+    recording_overlay: Callable[[Any, Controller], Any] | None = None
     wall_timeout: float = 300.0     # s of wall clock before a run is a "timeout"
     sim_margin: float = float("inf")  # s of sim time beyond the plan before "timeout"
 

@@ -100,13 +100,15 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
              limits: LoopLimits = LoopLimits(), recorder: Recorder | None = None,
              poses: Callable[[], Poses] | None = None, events: Sequence[Event] = (),
              forces: Sequence[HeldForce] = (),
-             on_control: Callable[[mujoco.MjData], None] | None = None) -> LoopOutcome:
+             on_control: Callable[[mujoco.MjData], None] | None = None,
+             after_frame: Callable[[], None] | None = None) -> LoopOutcome:
     """Run `controller` on `data` until it finishes or fails; see the module docstring.
 
     `holds()` reads the judge's success conditions on the current state (goal reached,
     object taken); the outcome's completion time is the sim time of the first tick of
     the last unbroken run of ticks for which it held. `on_control(data)` is called once
-    the controls of a tick are set (the speed benchmark logs them there).
+    the controls of a tick are set (the speed benchmark logs them there); `after_frame()`
+    after each recording frame (the recorder's bodies and a robot's overlays).
     """
     dt = model.opt.timestep
     substeps = max(1, round(controller.control_dt / dt))
@@ -143,6 +145,8 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
             scalars = controller.signals(float(data.time))
             scalars.setdefault("collisions", float(monitor.collisions))
             recorder.frame(float(data.time), poses() if poses is not None else {}, scalars)
+            if after_frame is not None:
+                after_frame()
         tick += 1
         if holds is not None:
             if holds():

@@ -134,6 +134,13 @@ def check_plan(plan: Plan, params=G1_WALK) -> None:
         raise PlanRefused(str(err)) from None
 
 
+def walk_overlay(recorder, controller):
+    """The walk drawn into a recording: footsteps, CoM, ZMP, DCM, support polygon."""
+    from sim.walk_recording import WalkRecording
+
+    return WalkRecording(recorder, controller.walker, controller.params)
+
+
 def recorded_bodies(model: mujoco.MjModel) -> list[tuple[str, str, int]]:
     """(entity name, 'body' or 'site', id) for the bodies a recording shows."""
     out = [("robot/pelvis", "body", model.body(PELVIS).id),
@@ -151,4 +158,5 @@ ROBOT = Robot(
     name="humanoid", root_body=PELVIS, locomotion=locomotion,
     build_world=build_humanoid_world, controller=controller, judge=HumanoidJudge,
     manipulation=manipulation, check_plan=check_plan, recorded_bodies=recorded_bodies,
+    recording_overlay=walk_overlay,
     wall_timeout=WALL_TIMEOUT, sim_margin=SIM_MARGIN)
