@@ -18,6 +18,7 @@ from pathlib import Path
 
 from planner.graph import DisconnectedPrimitiveGraph
 from planner.psearch import PlanningError
+from scenarios import api
 from scenarios.execute import PlanRefused
 from scenarios.outputs import (
     Output,
@@ -115,12 +116,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from scenarios.problem import plan_scenario
-
     scenario = load_scenario(args.scenario)
     out = _output(args.out, "--out")
     check_distinct([out], [Path(scenario.path)])
-    plan, result = plan_scenario(scenario, seed=args.seed, mode=args.mode)
+    plan = api.plan(scenario, seed=args.seed, mode=args.mode).plan
     if out is not None:
         write_text(out, plan.to_json())
     s = plan.summary()
@@ -133,7 +132,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from scenarios.execute import default_rrd_path, run_scenario
+    from scenarios.execute import default_rrd_path
 
     scenario = load_scenario(args.scenario)
     seed = result_seed(scenario, args.seed)
@@ -153,7 +152,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(f"--video: {err}") from None
     video = _output(args.video, "--video")
     check_distinct([out, rrd, video], [Path(scenario.path)])
-    result = run_scenario(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video)
+    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video).to_dict()
     if out is not None:
         write_text(out, json.dumps(result, indent=1))
     ex = result["execution"]
@@ -170,7 +169,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_batch(args: argparse.Namespace) -> int:
     from scenarios.backends import BackendUnavailable, make_backend
-    from scenarios.batch import format_run_errors, format_table, run_batch, run_log_path
+    from scenarios.batch import format_run_errors, run_log_path
 
     if not 0 < args.seeds <= MAX_BATCH_SEEDS:
         raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
@@ -192,9 +191,10 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         backend = make_backend(args.backend, args.workers, args.address)
     except BackendUnavailable as err:
         raise BadInput(str(err)) from None
-    table = run_batch(scenarios, seeds=range(args.seeds), workers=args.workers,
-                      mode=args.mode, backend=backend, run_log=runs)
-    print(format_table(table))
+    result = api.batch(scenarios, seeds=range(args.seeds), workers=args.workers,
+                       mode=args.mode, progress=True, backend=backend, run_log=runs)
+    table = result.to_dict()
+    print(result.format())
     if errors := format_run_errors(table):
         print(errors, file=sys.stderr)
     print(f"runs: {runs}" + (f" ({table['resumed']} resumed)" if table["resumed"] else ""),

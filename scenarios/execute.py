@@ -1,13 +1,14 @@
 """One run of a scenario: plan, execute closed-loop in MuJoCo, record, judge.
 
-The result dict is the result file of the design; it is computed from the plan and the
-simulation, never asserted.
+`RunResult.to_dict()` is the result file of the design; it is computed from the plan and
+the simulation, never asserted.
 """
 
 from __future__ import annotations
 
 import contextlib
-import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,15 +18,17 @@ from planner.psearch import SearchResult
 from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
 from scenarios.schema import NAME_PATTERN, Scenario
+from sim.execution import execute_plan
 from sim.result import ExecutionResult
+from sim.robot import PlanRefused, get_robot
+from sim.run_loop import Event
+
+__all__ = ["PlanRefused", "RunResult", "default_rrd_path", "execute_plan", "run",
+           "run_scenario"]
 
 LOGS = Path("logs")
 BOX_COLOURS = {"floor": (200, 200, 200), "obstacle": (150, 90, 60), "table": (170, 130, 80),
                "object": (220, 40, 40)}
-
-
-class PlanRefused(ValueError):
-    """The robot's controller cannot follow the plan (checked before simulating)."""
 
 
 def default_rrd_path(name: str, seed: int) -> Path:
@@ -36,9 +39,41 @@ def default_rrd_path(name: str, seed: int) -> Path:
     return path
 
 
+@dataclass(frozen=True)
+class RunResult:
+    """One run: the plan, the execution judged from the physics, where it was recorded."""
+
+    scenario: Scenario
+    seed: int
+    plan: Plan
+    execution: ExecutionResult
+    rrd: Path | None = None
+
+    @property
+    def success(self) -> bool:
+        return self.execution.success
+
+    def to_dict(self) -> dict:
+        """The result file (see the shared design's contract)."""
+        return {"scenario": self.scenario.name, "robot": self.scenario.robot,
+                "seed": self.seed, "mode": self.plan.mode,
+                "plan": {**self.plan.summary(),
+                         "cost_history": [list(r) for r in self.plan.cost_history]},
+                "execution": self.execution.to_dict(),
+                "rrd": str(self.rrd) if self.rrd is not None else None}
+
+
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
                  rrd: Path | Output | None = None, video: Path | Output | None = None) -> dict:
-    """Plan and execute; returns the result file's dict (see shared design).
+    """Plan and execute; returns the result file's dict (see shared design)."""
+    return run(scenario, seed=seed, mode=mode, rrd=rrd, video=video).to_dict()
+
+
+def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
+        rrd: Path | Output | None = None, events: Sequence[Event] = (),
+        video: Path | Output | None = None) -> RunResult:
+    """Plan and execute; `events` are disturbances the run loop applies at their sim
+    times (sim/disturbances.py).
 
     `rrd` (a path, or an `Output` the caller checked before its own work) is written by
     the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
@@ -54,19 +89,20 @@ def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None =
         raise ValueError("a video is written with its recording: give an rrd path")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     if rrd is None:
-        return _execute(scenario, seed, plan, search, None, None)
+        return _execute(scenario, seed, plan, search, None, None, events)
     with contextlib.ExitStack() as outputs:
         sink = outputs.enter_context(streamed(rrd, discard_on=(PlanRefused,)))
         video_sink = (None if video is None
                       else outputs.enter_context(streamed(video, discard_on=(PlanRefused,))))
-        return _execute(scenario, seed, plan, search, rrd.path, sink, video_sink)
+        return _execute(scenario, seed, plan, search, rrd.path, sink, events, video_sink)
 
 
 def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
-             rrd: Path | None, sink: Path | None, video_sink: Path | None = None) -> dict:
+             rrd: Path | None, sink: Path | None, events: Sequence[Event],
+             video_sink: Path | None = None) -> RunResult:
     recorder = _open_recorder(sink, scenario, seed, video_sink)
     execution: ExecutionResult | None = None
-    result: dict | None = None
+    result: RunResult | None = None
     failure_note = None
     try:
         if recorder is not None:
@@ -75,44 +111,16 @@ def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
         if not plan.found:
             execution = ExecutionResult(success=False, failure="no_plan")
         else:
-            execution = execute_plan(scenario, plan, recorder)
-        result = _result(scenario, seed, plan, execution, rrd)
+            execution = execute_plan(scenario, plan, recorder, events=events)
+        result = RunResult(scenario, seed, plan, execution, rrd)
     except BaseException as err:
         failure_note = f"exception: {type(err).__name__}: {err}"
         raise
     finally:
         if recorder is not None:
-            recorder.close(result,
+            recorder.close(result.to_dict() if result is not None else None,
                            failure=failure_note or (execution.failure if execution else None))
     return result
-
-
-def execute_plan(scenario: Scenario, plan: Plan, recorder=None) -> ExecutionResult:
-    """Run a plan on the scenario's robot in MuJoCo and judge it from the physics."""
-    start = time.perf_counter()
-    if scenario.robot == "mobile_manipulator":
-        from sim.mobile_manipulator_runner import run_mobile_manipulator
-
-        result = run_mobile_manipulator(scenario, plan, recorder=recorder)
-    else:
-        from controllers.zmp_walker import PlanNotWalkable
-        from sim.humanoid_runner import run_humanoid
-
-        try:
-            result = run_humanoid(scenario, plan, recorder=recorder)
-        except PlanNotWalkable as err:
-            raise PlanRefused(str(err)) from None
-    if not result.wall_time_s:
-        result.wall_time_s = time.perf_counter() - start
-    return result
-
-
-def _result(scenario: Scenario, seed: int, plan: Plan, execution: ExecutionResult,
-            rrd: Path | None) -> dict:
-    return {"scenario": scenario.name, "robot": scenario.robot, "seed": seed, "mode": plan.mode,
-            "plan": {**plan.summary(), "cost_history": [list(r) for r in plan.cost_history]},
-            "execution": execution.to_dict(),
-            "rrd": str(rrd) if rrd is not None else None}
 
 
 def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path | None = None):
@@ -120,7 +128,7 @@ def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path 
         return None
     from sim.recorder import RunRecorder
 
-    base = "robot/base" if scenario.robot == "mobile_manipulator" else "robot/pelvis"
+    base = f"robot/{get_robot(scenario.robot).root_body}"
     return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base, video=video)
 
 

@@ -1,4 +1,4 @@
-"""Scenario files: TOML loaded into frozen dataclasses, every key validated.
+"""Scenario files: TOML loaded into the scene model (models/scene.py), every key validated.
 
 A user's mistake must come back as one clear sentence naming the file, the key and
 what is wrong (ScenarioError), never as a traceback deep inside the planner.
@@ -9,10 +9,26 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from dataclasses import dataclass, field
 from pathlib import Path
 
-ROBOTS = ("mobile_manipulator", "humanoid")
+from models.scene import (
+    SUPPORT_TOLERANCE,
+    Box,
+    Goal,
+    ObjectSpec,
+    PlannerSettings,
+    Scenario,
+    Start,
+    Workspace,
+    support_of,
+)
+from sim.robot import robot_names
+
+# the scene model lives in models/scene.py; these names are re-exported for readers
+__all__ = ["MODES", "SCENARIO_DIR", "Box", "Goal", "ObjectSpec", "PlannerSettings",
+           "Scenario", "ScenarioError", "Start", "Workspace", "load_scenario",
+           "parse_scenario", "resolve_path"]
+
 MODES = ("parallel", "sequential")
 SCENARIO_DIR = Path(__file__).resolve().parent
 
@@ -26,74 +42,6 @@ class ScenarioError(ValueError):
         super().__init__(where + reason)
 
 
-@dataclass(frozen=True)
-class Box:
-    """An axis-aligned box standing on the floor (a table is one too)."""
-
-    min: tuple[float, float]
-    max: tuple[float, float]
-    height: float
-
-
-@dataclass(frozen=True)
-class Workspace:
-    x: tuple[float, float]
-    y: tuple[float, float]
-
-
-@dataclass(frozen=True)
-class Start:
-    x: float
-    y: float
-    theta: float = 0.0
-    v: float = 0.0
-
-
-@dataclass(frozen=True)
-class Goal:
-    x: float
-    y: float
-    theta: float | None = None
-    tau: float = 1.0
-    tolerance: float = 0.10
-
-
-@dataclass(frozen=True)
-class ObjectSpec:
-    position: tuple[float, float, float]
-    size: tuple[float, float, float]
-    mass: float = 0.05
-
-
-@dataclass(frozen=True)
-class PlannerSettings:
-    seed: int = 0
-    time_limit: float = 10.0
-    max_iterations: int = 5000
-    mode: str = "parallel"
-
-
-@dataclass(frozen=True)
-class Scenario:
-    name: str
-    robot: str
-    workspace: Workspace
-    start: Start
-    goal: Goal
-    description: str = ""
-    object: ObjectSpec | None = None
-    obstacles: tuple[Box, ...] = ()
-    planner: PlannerSettings = field(default_factory=PlannerSettings)
-    path: str = ""
-
-    @property
-    def support(self) -> Box | None:
-        """The obstacle the object stands on (None for an object on the floor)."""
-        if self.object is None:
-            return None
-        return _support_of(self.object, self.obstacles)
-
-
 _TOP_KEYS = {"name", "robot", "description", "workspace", "start", "goal", "object",
              "obstacles", "planner"}
 _TABLES = {
@@ -105,7 +53,6 @@ _TABLES = {
     "planner": {"seed", "time_limit", "max_iterations", "mode"},
 }
 _REQUIRED = object()
-SUPPORT_TOLERANCE = 0.01  # metres between an object's bottom and its table's top
 # A scenario's name becomes part of file names in logs/ (recordings): a plain name only.
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]{0,99}")
 MAX_SEED = 2**63 - 1  # numpy's seed sequence takes any int >= 0; keep it to one word
@@ -149,9 +96,10 @@ def parse_scenario(data: dict, file: str | Path = "<scenario>") -> Scenario:
                             f"'_', '-' or '.', not starting with '.' (it names files in logs/), "
                             f"got {_show(name)}")
     robot = r.string(data, "robot")
-    if robot not in ROBOTS:
+    robots = robot_names()
+    if robot not in robots:
         raise ScenarioError(file, "robot",
-                            f"must be one of {', '.join(ROBOTS)}, got {_show(robot)}")
+                            f"must be one of {', '.join(robots)}, got {_show(robot)}")
     description = r.string(data, "description", required=False) or ""
 
     ws = r.table(data, "workspace")
@@ -241,7 +189,7 @@ def _check_geometry(s: Scenario, file: str | Path) -> None:
     if s.object is not None:
         if s.object.size[2] / 2 > s.object.position[2] + SUPPORT_TOLERANCE:
             raise ScenarioError(file, "object.position", "the object sinks below the floor")
-        if not _on_floor(s.object) and _support_of(s.object, s.obstacles) is None:
+        if not _on_floor(s.object) and support_of(s.object, s.obstacles) is None:
             raise ScenarioError(
                 file, "object.position",
                 "an object above the floor must stand on an obstacle (a table): its bottom "
@@ -265,19 +213,6 @@ def _inside(obj: ObjectSpec, box: Box) -> bool:
     return (x + sx / 2 > box.min[0] + tol and x - sx / 2 < box.max[0] - tol
             and y + sy / 2 > box.min[1] + tol and y - sy / 2 < box.max[1] - tol
             and z - sz / 2 < box.height - tol)
-
-
-def _support_of(obj: ObjectSpec, obstacles: tuple[Box, ...]) -> Box | None:
-    """The box the object stands on; None on the floor, or for no box (bad input)."""
-    bottom = obj.position[2] - obj.size[2] / 2
-    if _on_floor(obj):
-        return None
-    for box in obstacles:
-        inside = (box.min[0] <= obj.position[0] <= box.max[0]
-                  and box.min[1] <= obj.position[1] <= box.max[1])
-        if inside and abs(box.height - bottom) <= SUPPORT_TOLERANCE:
-            return box
-    return None
 
 
 def _show(value: object, limit: int = 60) -> str:

@@ -17,17 +17,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, NamedTuple
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 
 from models.mobile_manipulator import BASE_BODY, FINGER_PADS, base_pose
+from models.scene import Scenario
 from models.world import OBJECT_BODY, OBJECT_GEOM, OBSTACLE_PREFIX, contact_sensor_name
 from sim.result import ExecutionResult
-
-if TYPE_CHECKING:  # scenarios depend on sim and models, not the other way
-    from scenarios.schema import Scenario
 
 LIFT_THRESHOLD = 0.02    # m above the object's initial height
 MAX_QACC = 1e5           # beyond this the integration is not physics any more
@@ -69,7 +67,7 @@ def obstacle_geom_mask(model: mujoco.MjModel) -> np.ndarray:
 
 class _Views(NamedTuple):
     data: mujoco.MjData
-    gate: memoryview | None   # the contact sensors' counts (any() on it costs 60 ns)
+    gate: memoryview | None   # the contact sensors' counts
     qpos: np.ndarray
     qvel: np.ndarray
     qacc: np.ndarray
@@ -201,13 +199,13 @@ def judge(scenario: Scenario, model: mujoco.MjModel, data: mujoco.MjData,
         held = object_held(model, data)
         lifted = bool(object_final[2] >= object_initial[2] + LIFT_THRESHOLD)
 
-    return verdict(scenario, data, monitor, pose, goal_error, wall_time_s,
+    return verdict(scenario.goal.tolerance, data, monitor, pose, goal_error, wall_time_s,
                    timed_out=timed_out, fell=fell,
                    object_missed=manipulate and not (held and lifted), held=held,
                    object_initial=object_initial, object_final=object_final)
 
 
-def verdict(scenario: Scenario, data: mujoco.MjData, monitor: RunMonitor, pose: np.ndarray,
+def verdict(goal_tolerance: float, data: mujoco.MjData, monitor: RunMonitor, pose: np.ndarray,
             goal_error: float, wall_time_s: float, *, timed_out: bool, fell: bool,
             object_missed: bool, held: bool, object_initial: np.ndarray | None,
             object_final: np.ndarray | None) -> ExecutionResult:
@@ -219,7 +217,7 @@ def verdict(scenario: Scenario, data: mujoco.MjData, monitor: RunMonitor, pose: 
         ("fell", fell),
         ("collision", monitor.collisions > 0),
         ("object_dropped", object_missed),
-        ("goal_missed", not goal_error <= scenario.goal.tolerance),
+        ("goal_missed", not goal_error <= goal_tolerance),
     )
     failure = next((name for name, bad in checks if bad), None)
     return ExecutionResult(

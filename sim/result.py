@@ -14,6 +14,9 @@ class ExecutionResult:
     failure: str | None
     sim_time_s: float = 0.0
     wall_time_s: float = 0.0
+    #: the first sim time from which every success condition held to the end (None on
+    #: failure); sim_time_s adds the settle time after it
+    completion_time_s: float | None = None
     final_base: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
     goal_error_m: float = float("nan")
     object_initial: list[float] | None = None
@@ -21,6 +24,8 @@ class ExecutionResult:
     object_held: bool = False
     fell: bool = False
     collisions: int = 0
+    #: each disturbance as the run loop applied it: time, kind, values
+    events: list[dict] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.failure is not None and self.failure not in FAILURES:

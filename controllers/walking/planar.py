@@ -10,6 +10,10 @@ import math
 
 import numpy as np
 
+from planner.planar import wrap_angle as wrap  # the house's one definition
+
+__all__ = ["Planar", "flat", "frame", "mean_planar", "planar", "to_local", "wrap", "yaw_of"]
+
 Planar = tuple[float, float, float]
 
 
@@ -35,11 +39,6 @@ def flat(T: np.ndarray) -> np.ndarray:
 def planar(T: np.ndarray) -> Planar:
     """(x, y, yaw) of a 4x4 pose on the floor."""
     return float(T[0, 3]), float(T[1, 3]), math.atan2(T[1, 0], T[0, 0])
-
-
-def wrap(a: float) -> float:
-    """An angle in [-pi, pi)."""
-    return (a + math.pi) % (2 * math.pi) - math.pi
 
 
 def mean_planar(a: Planar, b: Planar) -> Planar:

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from planner.planar import wrap_angle
+
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
@@ -65,9 +67,7 @@ def mod2pi(a: float) -> float:
     return a % TWO_PI
 
 
-@njit(cache=True)
-def _wrap(a: float) -> float:
-    return (a + math.pi) % TWO_PI - math.pi
+_wrap = njit(cache=True)(wrap_angle)  # the one definition, compiled for the kernels
 
 
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)

@@ -18,6 +18,7 @@ import numpy as np
 
 from planner.collision import DiscWorld
 from planner.image_space import TAU, ImageSpace
+from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.arm_kinematics import ArmModel
 
@@ -78,7 +79,7 @@ class ArcEdge(Edge):
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         out = np.empty((t.size, 5))
         out[:, :3] = arc_pose(self.start, self.v, self.curvature, t)
-        out[:, 2] = (out[:, 2] + np.pi) % (2 * np.pi) - np.pi
+        out[:, 2] = wrap_angles(out[:, 2])
         out[:, 3] = self.v
         out[:, TAU] = np.minimum(self.start[TAU] + self.tau_rate * t, 1.0)
         return out
@@ -101,12 +102,14 @@ def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray
 class Manipulation(Primitive):
     filters_candidates = True
     symmetric_candidates = False
-    sampling_share = 0.3
 
     def __init__(self, space: ImageSpace, task: ManipulationTask, max_duration: float = 1.5,
                  name: str = "manipulation", max_sagitta: float = 0.003,
-                 check_step: float = 0.05):
+                 check_step: float = 0.05, *, sampling_share: float = 0.3,
+                 entry_stop_share: float = 0.2,
+                 toward: tuple[float, float] | None = None):
         self.name = name
+        self.sampling_share = sampling_share
         self.space = space
         self.task = task
         self.max_duration = max_duration
@@ -114,10 +117,10 @@ class Manipulation(Primitive):
         self.check_step = check_step
         self._obj = np.asarray(task.object_position, dtype=float)
         #: where the robot heads after the manipulation (the goal), for entry samples
-        self.toward: tuple[float, float] | None = None
+        self.toward = toward
         #: share of entry samples standing still (the rest split between the fastest
         #: trim speed and any speed below it)
-        self.entry_stop_share = 0.2
+        self.entry_stop_share = entry_stop_share
         self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
                                     task.arm_radius)
 
@@ -187,7 +190,7 @@ class Manipulation(Primitive):
                 if math.cos(heading) * gx + math.sin(heading) * gy < 0:
                     heading += math.pi
             skew = rng.normal(0, skew_sd)
-            z[2] = _wrap(heading + skew)
+            z[2] = wrap_angle(heading + skew)
             # at distance r from the object halfway through the run, the yaw axis is at
             # most sqrt(r^2 + d^2 + 2 r d |sin skew|) from it at the run's ends, d = v
             # duration / 2 away: keep that within reach
@@ -233,7 +236,7 @@ class Manipulation(Primitive):
             return self._edge(z_from, 0.0, 0.0, min(t_tau, self.max_duration), self.task.rate)
         dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
         d = math.hypot(dx, dy)
-        alpha = _wrap(math.atan2(dy, dx) - z_from[2]) if d > 1e-9 else 0.0
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2]) if d > 1e-9 else 0.0
         k = 2.0 * math.sin(alpha) / d if d > 1e-9 else 0.0
         k_max = self._max_curvature(v)
         arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
@@ -258,7 +261,7 @@ class Manipulation(Primitive):
                               end_tau=float(z_to[TAU]))
         if d < 1e-9:
             return None
-        alpha = _wrap(math.atan2(dy, dx) - z_from[2])
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2])
         k = 2.0 * math.sin(alpha) / d
         if abs(k) > self._max_curvature(v):
             return None
@@ -335,7 +338,7 @@ class Manipulation(Primitive):
               end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
         end = np.empty(5)
         end[:3] = arc_pose(z_from, v, k, np.array([duration]))[0]
-        end[2] = _wrap(end[2])
+        end[2] = wrap_angle(end[2])
         end[3] = v
         end[TAU] = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
         if end_xy is not None:
@@ -344,7 +347,3 @@ class Manipulation(Primitive):
         edge.v, edge.curvature, edge.tau_rate = v, k, tau_rate
         edge.max_sagitta = self.max_sagitta
         return edge
-
-
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2 * math.pi) - math.pi
