@@ -18,7 +18,13 @@ import mujoco
 
 from models.g1 import HANDS, PELVIS, mujoco_spec
 from models.scene import Scenario
-from models.world import OBJECT_BODY, add_contact_sensors, add_object, add_obstacles
+from models.world import (
+    OBJECT_BODY,
+    add_contact_sensors,
+    add_event_boxes,
+    add_object,
+    add_obstacles,
+)
 
 GRASP_WELDS = {side: f"{side}_grasp_weld" for side in HANDS}
 
@@ -28,7 +34,8 @@ def build_humanoid_world(scenario: Scenario) -> mujoco.MjSpec:
     spec = mujoco_spec(floor=True)
     spec.modelname = scenario.name
     spec.worldbody.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1])
-    add_contact_sensors(spec, PELVIS, add_obstacles(spec, scenario.obstacles))
+    add_contact_sensors(spec, PELVIS, add_obstacles(spec, scenario.obstacles)
+                        + add_event_boxes(spec, scenario.events))
     if scenario.object is not None:
         add_object(spec, scenario.object)
         for side, link in HANDS.items():

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from models.events import ScenarioEvent
+
 SUPPORT_TOLERANCE = 0.01  # metres between an object's bottom and its table's top
 
 
@@ -89,6 +91,7 @@ class Scenario:
     obstacles: tuple[Box, ...] = ()
     planner: PlannerSettings = field(default_factory=PlannerSettings)
     path: str = ""
+    events: tuple[ScenarioEvent, ...] = ()  # disturbances (models/events.py)
 
     @property
     def support(self) -> Box | None:

@@ -13,6 +13,7 @@ from collections.abc import Iterable
 
 import mujoco
 
+from models.events import AddObstacle
 from models.mobile_manipulator import BASE_BODY, ROBOT_BIT, WORLD_BIT, add_mobile_manipulator
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.scene import Box, ObjectSpec, Scenario
@@ -23,6 +24,9 @@ OBJECT_BODY = "object"
 OBJECT_GEOM = "object_box"
 TIMESTEP = 0.002
 CONTACT_SENSOR_PREFIX = "contact_"
+EVENT_BOX_PREFIX = f"{OBSTACLE_PREFIX}event_"
+EVENT_BODY_PREFIX = "event_box_"
+PARKED_Z = -5.0  # m: where an event's box waits, below the floor, until it appears
 
 
 def new_world_spec(name: str = "world", timestep: float = TIMESTEP) -> mujoco.MjSpec:
@@ -55,6 +59,25 @@ def add_obstacles(spec: mujoco.MjSpec, boxes: Iterable[Box]) -> list[mujoco.MjsG
             name=f"{OBSTACLE_PREFIX}{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, pos=centre,
             friction=[0.8, 0.005, 1e-4], contype=WORLD_BIT, conaffinity=ROBOT_BIT,
             rgba=[0.55, 0.4, 0.3, 1]))
+    return geoms
+
+
+def add_event_boxes(spec: mujoco.MjSpec, events: Iterable[object]) -> list[mujoco.MjsGeom]:
+    """One box per `add_obstacle` event, allocated at build time because a compiled model
+    cannot grow: a mocap body `event_box_<i>` (so it can move without a joint) holding the
+    geom obstacle_event_<i> (so the run monitor counts a robot touching it as a collision),
+    parked below the floor, colliding with nothing and invisible until
+    sim/disturbances.py moves it into place and sets its collision bits."""
+    geoms = []
+    for i, event in enumerate(e for e in events if isinstance(e, AddObstacle)):
+        half = [(event.max[0] - event.min[0]) / 2, (event.max[1] - event.min[1]) / 2,
+                event.height / 2]
+        body = spec.worldbody.add_body(name=f"{EVENT_BODY_PREFIX}{i}", mocap=True,
+                                       pos=[0.0, 0.0, PARKED_Z])
+        geoms.append(body.add_geom(
+            name=f"{EVENT_BOX_PREFIX}{i}", type=mujoco.mjtGeom.mjGEOM_BOX, size=half,
+            friction=[0.8, 0.005, 1e-4], contype=0, conaffinity=0,
+            rgba=[0.8, 0.3, 0.3, 0.0]))
     return geoms
 
 
@@ -94,7 +117,8 @@ def build_world(scenario: Scenario, params: MobileManipulatorParams = MOBILE_MAN
     """The mobile manipulator's world for `scenario`; call .compile() for the MjModel."""
     spec = new_world_spec(scenario.name)
     add_floor(spec)
-    add_contact_sensors(spec, BASE_BODY, add_obstacles(spec, scenario.obstacles))
+    add_contact_sensors(spec, BASE_BODY, add_obstacles(spec, scenario.obstacles)
+                        + add_event_boxes(spec, scenario.events))
     if scenario.object is not None:
         add_object(spec, scenario.object)
     start = scenario.start

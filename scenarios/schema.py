@@ -42,7 +42,7 @@ class ScenarioError(ValueError):
 
 
 _TOP_KEYS = {"name", "robot", "description", "workspace", "start", "goal", "object",
-             "obstacles", "planner"}
+             "obstacles", "planner", "events"}
 _TABLES = {
     "workspace": {"x", "y"},
     "start": {"x", "y", "theta", "v"},
@@ -154,11 +154,21 @@ def parse_scenario(data: dict, file: str | Path = "<scenario>") -> Scenario:
         if settings.max_iterations <= 0:
             raise ScenarioError(file, "planner.max_iterations", "must be > 0")
 
+    events = _events(data, r, has_object=obj is not None)
     scenario = Scenario(name=name, robot=robot, description=description, workspace=workspace,
                         start=start, goal=goal, object=obj, obstacles=tuple(obstacles),
-                        planner=settings, path=str(file))
+                        planner=settings, path=str(file), events=events)
     _check_geometry(scenario, file)
     return scenario
+
+
+def _events(data: dict, r: _Reader, has_object: bool) -> tuple:
+    """The optional `[[events]]` (scenarios/event_schema.py)."""
+    if "events" not in data:
+        return ()
+    from scenarios.event_schema import parse_events
+
+    return parse_events(data["events"], r, has_object)
 
 
 def _check_geometry(s: Scenario, file: str | Path) -> None:

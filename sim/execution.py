@@ -15,6 +15,8 @@ import numpy as np
 from models.scene import Scenario
 from models.world import OBJECT_BODY
 from planner.plan import Plan
+from sim.disturbances import scenario_disturbances
+from sim.event_recording import record_event
 from sim.metrics import RunMonitor, robot_geom_mask
 from sim.result import ExecutionResult
 from sim.robot import Robot, get_robot
@@ -49,7 +51,10 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
              on_control: Callable[[mujoco.MjData], None] | None = None,
              wall_timeout: float | None = None, **controller_options) -> Simulation:
     """Build the world (unless a compiled `model` is given), start the robot's controller
-    with `controller_options`, run the loop and judge."""
+    with `controller_options`, run the loop and judge.
+
+    The scenario's declared `[[events]]` are applied with `events` (sim/disturbances.py);
+    each applied one goes into the result and the recording."""
     if not len(plan):
         raise ValueError("cannot execute an empty plan")
     if model is None:
@@ -61,12 +66,21 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
     judge = robot.judge(scenario, model, data, controller)
     monitor = RunMonitor(model, root=robot.root_body)
     entities = (robot.recorded_bodies or subtree_bodies(robot.root_body))(model)
+    events = [*events, *scenario_disturbances(scenario.events, model, robot.root_body,
+                                              robot.hands)]
+
+    def on_event(record: dict) -> None:
+        if recorder is not None:
+            record_event(recorder, record)
+
     limits = LoopLimits(sim_time=plan.duration + robot.sim_margin,
                         wall_time=robot.wall_timeout if wall_timeout is None else wall_timeout)
     outcome = run_loop(model, data, controller, monitor, holds=judge.holds, limits=limits,
                        recorder=recorder, poses=lambda: read_poses(data, entities),
-                       events=events, forces=forces, on_control=on_control)
+                       events=events, forces=forces, on_control=on_control,
+                       on_event=on_event)
     result = judge.verdict(monitor, outcome)
+    result.events = list(outcome.events)
     return Simulation(result, model, data, controller, monitor, outcome, initial_qpos)
 
 

@@ -29,6 +29,8 @@ Entity paths (relative to the recording root; timelines in brackets):
   segment's primitive) plus Points3D (the waypoints), static.
 - ``signals/<name>``: Scalars [sim_time]; one per key of ``frame(scalars=...)``.
 - ``planner/cost``: Scalars [planner_time (wall seconds), planner_iteration]; best cost.
+- ``events``, ``replans``, ``world/event_box_<i>``, ``replan/<k>/...``: logged once each
+  with `log_at` by sim/event_recording.py (what happened, at its sim time).
 - ``result``: TextLog [sim_time = last frame time]; level INFO on success, ERROR on
   failure; first line ``OK`` or ``FAILED: <reason>``, then the result dict as JSON.
 
@@ -376,6 +378,13 @@ class RunRecorder:
         """Send the buffered frames as columns and push them to the file."""
         self._send_block()
         self._rec.flush()
+
+    def log_at(self, t: float, entity: str, archetype: Any) -> None:
+        """One Rerun archetype at sim time `t`: for what happens once (a disturbance, a
+        replan), which the per-frame columns do not carry."""
+        self._check_open()
+        self._rec.set_time(SIM_TIME, duration=float(t))
+        self._rec.log(entity.strip("/"), archetype)
 
     # --- end ---------------------------------------------------------------------------
 

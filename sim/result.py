@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field
 
 FAILURES = ("no_plan", "fell", "collision", "object_dropped", "goal_missed", "diverged",
-            "timeout")
+            "timeout", "replan_failed")
 
 
 @dataclass
@@ -24,6 +24,10 @@ class ExecutionResult:
     object_held: bool = False
     fell: bool = False
     collisions: int = 0
+    #: each disturbance as applied (kind, time, values), each replan (time, reason,
+    #: planning wall time, found, new cost)
+    events: list[dict] = field(default_factory=list)
+    replans: list[dict] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.failure is not None and self.failure not in FAILURES:

@@ -91,6 +91,10 @@ class Robot:
     - `check_plan(plan)`: raises PlanRefused for a plan the controller cannot follow.
     - `recorded_bodies(model)`: (entity, "body" or "site", id) shown in recordings;
       by default every body below the root body, and the object.
+    - `hands`: the bodies that hold the object (an `object_slip` event is expressed in
+      the frame of the one nearest to it).
+    - `replanner(model, data, scenario, plan, controller, **options)`: an online
+      replanner wrapping the controller (sim/replanning.py), or None if the robot has none.
     """
 
     name: str
@@ -104,6 +108,8 @@ class Robot:
     recorded_bodies: Callable[[mujoco.MjModel], list[tuple[str, str, int]]] | None = None
     wall_timeout: float = 300.0     # s of wall clock before a run is a "timeout"
     sim_margin: float = float("inf")  # s of sim time beyond the plan before "timeout"
+    hands: tuple[str, ...] = ()
+    replanner: Callable[..., Controller] | None = None
 
 
 _REGISTRY: dict[str, Robot] = {}

@@ -9,8 +9,10 @@ it reports a failure (a fall), on divergence, or on a simulated or wall-clock li
 ("timeout").
 
 Disturbances plug in here and nowhere else: `events` are applied once, at the first tick
-whose simulated time has reached theirs (the robot learns of them only by measuring);
-`forces` are held on a body over an interval, checked on every physics step.
+whose simulated time has reached theirs, or (an event with a `due(model, data)` method
+and an infinite `at_time`) at the first tick `due` holds; the robot learns of them only
+by measuring. Each applied event's record goes to `on_event`. `forces` are held on a
+body over an interval, checked on every physics step.
 """
 
 from __future__ import annotations
@@ -100,7 +102,8 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
              limits: LoopLimits = LoopLimits(), recorder: Recorder | None = None,
              poses: Callable[[], Poses] | None = None, events: Sequence[Event] = (),
              forces: Sequence[HeldForce] = (),
-             on_control: Callable[[mujoco.MjData], None] | None = None) -> LoopOutcome:
+             on_control: Callable[[mujoco.MjData], None] | None = None,
+             on_event: Callable[[dict], None] | None = None) -> LoopOutcome:
     """Run `controller` on `data` until it finishes or fails; see the module docstring.
 
     `holds()` reads the judge's success conditions on the current state (goal reached,
@@ -111,7 +114,8 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
     dt = model.opt.timestep
     substeps = max(1, round(controller.control_dt / dt))
     record_every = max(1, round(1.0 / (RECORD_RATE * substeps * dt)))
-    pending = sorted(events, key=lambda e: e.at_time)
+    pending = sorted((e for e in events if math.isfinite(e.at_time)), key=lambda e: e.at_time)
+    watched = [e for e in events if not math.isfinite(e.at_time) and hasattr(e, "due")]
     force_bodies = [model.body(f.body).id for f in forces]
     outcome = LoopOutcome()
     held_since: float | None = None
@@ -125,9 +129,16 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
         if t > limits.sim_time or time.perf_counter() - start > limits.wall_time:
             outcome.timed_out = True
             break
+        due = []
         while pending and pending[0].at_time <= t + 1e-9:
-            event = pending.pop(0)
+            due.append(pending.pop(0))
+        if watched:
+            due += [e for e in watched if e.due(model, data)]
+            watched = [e for e in watched if e not in due]
+        for event in due:
             outcome.events.append({"time": t, **event.apply(model, data)})
+            if on_event is not None:
+                on_event(outcome.events[-1])
         controller.tick(t)
         if on_control is not None:
             on_control(data)

@@ -12,7 +12,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
-from models.g1 import FEET, HAND_SITES, PELVIS, TORSO
+from models.g1 import FEET, HAND_SITES, HANDS, PELVIS, TORSO
 from models.g1_params import G1_WALK
 from models.g1_world import build_humanoid_world
 from models.scene import Scenario, UnsupportedScene
@@ -153,4 +153,4 @@ ROBOT = Robot(
     name="humanoid", root_body=PELVIS, locomotion=locomotion,
     build_world=build_humanoid_world, controller=controller, judge=HumanoidJudge,
     manipulation=manipulation, check_plan=check_plan, recorded_bodies=recorded_bodies,
-    wall_timeout=WALL_TIMEOUT, sim_margin=SIM_MARGIN)
+    wall_timeout=WALL_TIMEOUT, sim_margin=SIM_MARGIN, hands=tuple(HANDS.values()))

@@ -92,4 +92,4 @@ def _controller(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario, 
 ROBOT = Robot(
     name="mobile_manipulator", root_body=BASE_BODY, locomotion=locomotion,
     build_world=build_world, controller=_controller, judge=MobileManipulatorJudge,
-    manipulation=manipulation)
+    manipulation=manipulation, hands=("hand",))
