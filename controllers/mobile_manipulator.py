@@ -43,6 +43,7 @@ class MobileManipulatorController:
         self.base = BaseReader(model)
         self._wheel_act = [model.actuator(a).id for a in WHEEL_ACTUATORS]
         self._wheel_dof = [model.joint(j).dofadr[0] for j in WHEEL_JOINTS]
+        self._settle = settle_time
         self._t0_plan = float(plan.t[0])
         self._end_time = plan.duration + settle_time
         self._ref = plan.at(self._t0_plan)
@@ -59,6 +60,14 @@ class MobileManipulatorController:
         data.ctrl[self._wheel_act[1]] = base_cmd.wheel_right
         self._arm_cmd = self.arm.command(t, ref.tau, data)
         self._finger_target = self.gripper.apply(data, self._arm_cmd.tau)
+
+    def switch_plan(self, plan: Plan, t_start: float) -> None:
+        """Track `plan` from sim time `t_start` on (its first waypoint is held before then);
+        the run ends its settle time after the new plan does. A replan's plan starts at the
+        measured state, so the references do not jump."""
+        self.plan = self.tracker.plan = plan
+        self._t0_plan = float(plan.t[0]) - t_start
+        self._end_time = t_start + plan.duration + self._settle
 
     def after_physics(self) -> None:
         pass

@@ -88,11 +88,13 @@ def plan(scenario: Scenario, seed: int | None = None, mode: str | None = None) -
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: str | Path | None = None, events: Sequence[Event] = ()) -> RunResult:
+        rrd: str | Path | None = None, events: Sequence[Event] = (), replan: bool = True
+        ) -> RunResult:
     """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given.
-    `events` are disturbances applied at their sim times (sim/disturbances.py)."""
+    `events` are disturbances applied at their sim times (sim/disturbances.py);
+    `replan`: replan online on a deviation (sim/replanning.py)."""
     return _run(scenario, seed=seed, mode=mode, rrd=Path(rrd) if rrd is not None else None,
-                events=events)
+                events=events, replan=replan)
 
 
 @dataclass(frozen=True)

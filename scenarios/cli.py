@@ -62,6 +62,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="recording path (default logs/<scenario>-<seed>.rrd)")
     run.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
+    run.add_argument("--replan", action=argparse.BooleanOptionalAction, default=True,
+                     help="replan online when the world departs from the plan (default on)")
     run.set_defaults(handler=_cmd_run)
 
     batch = sub.add_parser("batch", help="run many seeds and report success rates")
@@ -103,7 +105,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     _check_writable(args.out)
     rrd = None if args.no_rrd else (args.rrd or default_rrd_path(scenario.name, seed))
     _check_writable(rrd)
-    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd).to_dict()
+    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd,
+                     replan=args.replan).to_dict()
     if args.out is not None:
         _write_json(args.out, result)
     ex = result["execution"]
@@ -114,6 +117,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"in {plan['planning_time_s']:.2f} s; executed {ex['sim_time_s']:.2f} s sim "
           f"in {ex['wall_time_s']:.2f} s wall; goal error "
           + (f"{ex['goal_error_m']:.3f} m" if ex["goal_error_m"] is not None else "n/a")
+          + (f"; {len(ex['replans'])} replans" if ex["replans"] else "")
           + (f"; recording {result['rrd']}" if result.get("rrd") else ""))
     return EXIT_OK if ex["success"] else EXIT_FAILED
 

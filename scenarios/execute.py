@@ -15,6 +15,7 @@ import numpy as np
 from planner.plan import Plan
 from planner.psearch import SearchResult
 from scenarios.problem import plan_scenario
+from scenarios.replan_planner import replan_function
 from scenarios.schema import Scenario
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
@@ -56,15 +57,17 @@ class RunResult:
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | None = None) -> dict:
+                 rrd: Path | None = None, replan: bool = True) -> dict:
     """Plan and execute; returns the result file's dict (see shared design)."""
-    return run(scenario, seed=seed, mode=mode, rrd=rrd).to_dict()
+    return run(scenario, seed=seed, mode=mode, rrd=rrd, replan=replan).to_dict()
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: Path | None = None, events: Sequence[Event] = ()) -> RunResult:
+        rrd: Path | None = None, events: Sequence[Event] = (), replan: bool = True
+        ) -> RunResult:
     """Plan and execute, recording to `rrd` when given; `events` are disturbances the run
-    loop applies at their sim times (sim/disturbances.py)."""
+    loop applies at their sim times (sim/disturbances.py), besides the scenario's own.
+    `replan`: replan online when the world departs from the plan (sim/replanning.py)."""
     seed = scenario.planner.seed if seed is None else seed
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     recorder = _open_recorder(rrd, scenario, seed)
@@ -78,7 +81,9 @@ def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
         if not plan.found:
             execution = ExecutionResult(success=False, failure="no_plan")
         else:
-            execution = execute_plan(scenario, plan, recorder, events=events)
+            replanner = replan_function(seed) if replan else None
+            execution = execute_plan(scenario, plan, recorder, events=events,
+                                     replan=replanner)
         result = RunResult(scenario, seed, plan, execution, rrd)
     except BaseException as err:
         failure_note = f"exception: {type(err).__name__}: {err}"

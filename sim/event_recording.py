@@ -18,6 +18,7 @@ from planner.plan import Plan
 EVENT_BOX_RGB = (200, 60, 60)
 REPLAN_PATH_Z = 0.015  # between the planned (0.01) and the executed (0.02) base paths
 REPLAN_RGB = (0, 200, 255)
+TREE_RGB = (120, 160, 200)
 
 
 def record_event(recorder: object, record: dict) -> None:
@@ -36,8 +37,11 @@ def record_event(recorder: object, record: dict) -> None:
             fill_mode="solid"))
 
 
-def record_replan(recorder: object, index: int, record: dict, plan: Plan | None) -> None:
-    """A replan: its reason, latency and outcome as a line, and the new plan's base path."""
+def record_replan(recorder: object, index: int, record: dict, plan: Plan | None,
+                  tree_states: np.ndarray | None = None,
+                  tree_parents: np.ndarray | None = None) -> None:
+    """A replan: its reason, latency and outcome as a line, the new plan's base path, and
+    the new search tree's edges on the floor."""
     log = getattr(recorder, "log_at", None)
     if log is None:
         return
@@ -52,3 +56,10 @@ def record_replan(recorder: object, index: int, record: dict, plan: Plan | None)
         floor = np.column_stack([plan.x, plan.y, np.full(len(plan), REPLAN_PATH_Z)])
         log(t, f"replan/{index}/base_path",
             rr.LineStrips3D([floor], colors=[REPLAN_RGB], radii=[0.008]))
+    if tree_states is not None and tree_parents is not None and len(tree_states) > 1:
+        child = np.flatnonzero(tree_parents >= 0)
+        xyz = np.column_stack([tree_states[:, 0], tree_states[:, 1],
+                               np.full(len(tree_states), REPLAN_PATH_Z)])
+        log(t, f"replan/{index}/tree", rr.LineStrips3D(
+            np.stack([xyz[tree_parents[child]], xyz[child]], axis=1),
+            colors=[TREE_RGB], radii=[0.002]))

@@ -6,6 +6,7 @@ registration (sim/robot.py).
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -18,6 +19,7 @@ from planner.plan import Plan
 from sim.disturbances import scenario_disturbances
 from sim.event_recording import record_event
 from sim.metrics import RunMonitor, robot_geom_mask
+from sim.replanning import PlanFunction
 from sim.result import ExecutionResult
 from sim.robot import Robot, get_robot
 from sim.run_loop import Controller, Event, HeldForce, LoopLimits, LoopOutcome, Recorder, run_loop
@@ -37,24 +39,29 @@ class Simulation:
 
 
 def execute_plan(scenario: Scenario, plan: Plan, recorder: Recorder | None = None, *,
-                 events: Sequence[Event] = ()) -> ExecutionResult:
+                 events: Sequence[Event] = (), replan: PlanFunction | None = None
+                 ) -> ExecutionResult:
     """Run a plan on the scenario's robot in MuJoCo and judge it from the physics; raises
-    PlanRefused before simulating a plan the robot's controller cannot follow."""
+    PlanRefused before simulating a plan the robot's controller cannot follow. With
+    `replan`, a robot that has a replanner replans online (sim/replanning.py)."""
     robot = get_robot(scenario.robot)
     robot.check_plan(plan)
-    return simulate(robot, scenario, plan, recorder, events=events).result
+    return simulate(robot, scenario, plan, recorder, events=events, replan=replan).result
 
 
 def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | None = None,
              *, model: mujoco.MjModel | None = None, events: Sequence[Event] = (),
              forces: Sequence[HeldForce] = (),
              on_control: Callable[[mujoco.MjData], None] | None = None,
-             wall_timeout: float | None = None, **controller_options) -> Simulation:
+             wall_timeout: float | None = None, replan: PlanFunction | None = None,
+             **controller_options) -> Simulation:
     """Build the world (unless a compiled `model` is given), start the robot's controller
     with `controller_options`, run the loop and judge.
 
     The scenario's declared `[[events]]` are applied with `events` (sim/disturbances.py);
-    each applied one goes into the result and the recording."""
+    each applied one goes into the result and the recording. With `replan` (and a robot
+    that has a replanner) the controller is wrapped by it; each replan goes into the
+    result's `replans`, and a failed one fails the run with `replan_failed`."""
     if not len(plan):
         raise ValueError("cannot execute an empty plan")
     if model is None:
@@ -67,10 +74,16 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
     entities = (robot.recorded_bodies or subtree_bodies(robot.root_body))(model)
     events = [*events, *scenario_disturbances(scenario.events, model, robot.root_body,
                                               robot.hands)]
+    inner = controller
+    if replan is not None and robot.replanner is not None:
+        controller = robot.replanner(model, data, scenario, plan, inner, replan, recorder)
+    listener = getattr(controller, "on_event", None)
 
     def on_event(record: dict) -> None:
         if recorder is not None:
             record_event(recorder, record)
+        if listener is not None:
+            listener(record)
 
     limits = LoopLimits(sim_time=plan.duration + robot.sim_margin,
                         wall_time=robot.wall_timeout if wall_timeout is None else wall_timeout)
@@ -80,7 +93,12 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
                        on_event=on_event)
     result = judge.verdict(monitor, outcome)
     result.events = list(outcome.events)
-    return Simulation(result, model, data, controller, monitor, outcome, initial_qpos)
+    result.replans = list(getattr(controller, "replans", []))
+    if outcome.failure == "replan_failed" and result.failure in (None, "object_dropped",
+                                                                  "goal_missed"):
+        result = dataclasses.replace(result, success=False, failure="replan_failed",
+                                     completion_time_s=None)
+    return Simulation(result, model, data, inner, monitor, outcome, initial_qpos)
 
 
 def subtree_bodies(root: str) -> Callable[[mujoco.MjModel], list[tuple[str, str, int]]]:

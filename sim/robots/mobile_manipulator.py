@@ -21,6 +21,7 @@ from planner.primitives.unicycle import UnicycleLimits
 from sim.metrics import LIFT_THRESHOLD, RunMonitor, judge, object_held
 from sim.result import ExecutionResult
 from sim.robot import Locomotion, ManipulationRecipe, Robot
+from sim.robots.mobile_manipulator_replan import mobile_manipulator_replanner
 from sim.run_loop import LoopOutcome
 
 MAX_OBJECT_MASS = 0.5  # kg the arm lifts
@@ -92,4 +93,4 @@ def _controller(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario, 
 ROBOT = Robot(
     name="mobile_manipulator", root_body=BASE_BODY, locomotion=locomotion,
     build_world=build_world, controller=_controller, judge=MobileManipulatorJudge,
-    manipulation=manipulation, hands=("hand",))
+    manipulation=manipulation, hands=("hand",), replanner=mobile_manipulator_replanner)

@@ -1,0 +1,252 @@
+"""Online replanning: watch the measured world for what invalidates the plan, and plan again.
+
+A `Replanner` wraps a robot's run-loop controller. Every tick, before the controller acts,
+it compares the measured world with what the current plan assumed:
+
+- `object_moved`: before the fingers close on it, the measured object is more than
+  `object_threshold` (in the plane, or below its planned height) from where it was
+  planned;
+- `tracking_error`: the measured base is more than `tracking_bound` from the reference;
+- `obstacle_on_path`: a box appeared (an `add_obstacle` event, which the robot learns of
+  when it happens) and the disc of the robot's footprint swept along the rest of the plan
+  hits it (planner/collision.DiscWorld);
+- `grasp_failed`: the hand finished the grasp (tau = 1) `grasp_check_delay` ago but the
+  object is not held (from the contacts), or the plan's tau has been 1 that long while
+  the hand never got there; the retry is a replan with the object where it now is.
+
+On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
+`stop_speed` (or `max_brake_time` passed), then the planner runs from the **measured**
+state (x, y, theta, v, and the task's tau: 1 once the object is held, else 0, the arm
+starting over), with the measured object and every obstacle seen so far. **Latency is
+counted in simulated time**: the robot holds still for the planner's wall time, and the
+new plan starts that much later (its first waypoint is the state it was planned from, so
+the references do not jump). A replan that finds no plan leaves the robot standing and
+ends the run with `replan_failed`. At most `max_replans` are made.
+
+The planner comes in as a function (scenarios/ passes one with a small budget), because
+sim/ does not know how a scenario becomes a planning problem.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from models.events import AddObstacle
+from models.scene import Box, Scenario, Start
+from planner.collision import DiscWorld
+from planner.plan import Plan
+from sim.event_recording import record_replan
+
+
+class Replanned(NamedTuple):
+    """What a replan function returns: the plan, and the tree's states (N, 5) and parents
+    for the recording (empty when there is none)."""
+
+    plan: Plan
+    tree_states: np.ndarray
+    tree_parents: np.ndarray
+
+
+#: (scenario to plan, replan index) -> Replanned; the index varies the planner's seed
+PlanFunction = Callable[[Scenario, int], Replanned]
+
+
+@dataclass(frozen=True)
+class ReplanSettings:
+    object_threshold: float = 0.02   # m between the measured and the planned object
+    tracking_bound: float = 0.30     # m between the measured base and its reference
+    grasp_check_delay: float = 0.6   # s after tau = 1 before an unheld object is a failure
+    stop_speed: float = 0.02         # m/s: braked enough to plan
+    max_brake_time: float = 2.0      # s of braking at most
+    max_replans: int = 4
+
+
+class ReplanTarget(Protocol):
+    """What the replanner needs of a robot's controller: measured state and a plan switch."""
+
+    footprint_radius: float  # m, with the planner's clearance
+
+    def base_state(self) -> tuple[float, float, float, float]:
+        """Measured (x, y, theta, v)."""
+
+    def reference_xy(self, t: float) -> tuple[float, float]:
+        """The current plan's base reference at sim time t."""
+
+    def plan_time(self, t: float) -> float:
+        """The current plan's own time at sim time t."""
+
+    def achieved_tau(self) -> float: ...
+
+    def planned_tau(self, t: float) -> float:
+        """The current plan's tau at sim time t."""
+
+    def closing(self) -> bool:
+        """The fingers have begun to close on the object."""
+
+    def object_position(self) -> np.ndarray | None: ...
+
+    def holding(self) -> bool:
+        """The object is held (judged from contacts)."""
+
+    def restart_grasp(self) -> None:
+        """Open the hand and start the manipulation over (tau back to 0)."""
+
+    def switch_plan(self, plan: Plan, t_start: float) -> None: ...
+
+    def hold(self, t: float) -> None:
+        """Brake and stand at the measured pose from sim time t."""
+
+
+class Replanner:
+    """A run-loop controller that wraps `inner` and replans; see the module docstring."""
+
+    def __init__(self, inner, target: ReplanTarget, scenario: Scenario, plan: Plan,
+                 plan_function: PlanFunction, settings: ReplanSettings = ReplanSettings(),
+                 recorder: object | None = None):
+        self.inner, self.target, self.settings = inner, target, settings
+        self.control_dt = inner.control_dt
+        self.scenario, self.plan, self.plan_function = scenario, plan, plan_function
+        self.recorder = recorder
+        obj = scenario.object
+        self._planned_object = None if obj is None else np.array(obj.position, dtype=float)
+        self._obstacles: list[Box] = list(scenario.obstacles)
+        self._new_boxes: list[Box] = []
+        self.replans: list[dict] = []
+        self._braking: dict | None = None   # the pending replan while the robot brakes
+        self._failed = False
+        self._tau_done_at: float | None = None
+
+    # -- the run loop's controller ---------------------------------------------------
+    def tick(self, t: float) -> None:
+        if self._braking is not None:
+            self._continue_braking(t)
+        elif not self._failed and len(self.replans) < self.settings.max_replans:
+            reason = self._deviation(t)
+            if reason is not None:
+                self._braking = {"time": t, "reason": reason}
+                self.target.hold(t)
+        self.inner.tick(t)
+
+    def after_physics(self) -> None:
+        self.inner.after_physics()
+
+    def finished(self, t: float) -> bool:
+        return self._braking is None and self.inner.finished(t)
+
+    def failure(self) -> str | None:
+        return "replan_failed" if self._failed else self.inner.failure()
+
+    def signals(self, t: float) -> dict[str, float]:
+        scalars = self.inner.signals(t)
+        scalars["replan/count"] = float(len(self.replans))
+        scalars["replan/braking"] = float(self._braking is not None)
+        return scalars
+
+    def on_event(self, record: dict) -> None:
+        """The robot learns of an appeared box when it appears."""
+        if record.get("kind") == "add_obstacle":
+            self._new_boxes.append(Box(tuple(record["min"]), tuple(record["max"]),
+                                       float(record["height"])))
+
+    # -- watching ----------------------------------------------------------------------
+    def _deviation(self, t: float) -> str | None:
+        target, s = self.target, self.settings
+        if self._new_boxes:
+            boxes, self._new_boxes = self._new_boxes, []
+            self._obstacles += boxes
+            if self._blocks_remaining_path(boxes, t):
+                return "obstacle_on_path"
+        tau = target.achieved_tau()
+        obj = target.object_position()
+        if obj is not None and self._planned_object is not None and not target.closing():
+            planned = self._planned_object
+            off = math.hypot(*(obj[:2] - planned[:2]))
+            if off > s.object_threshold or obj[2] < planned[2] - s.object_threshold:
+                return "object_moved"
+        if self._planned_object is not None and (tau >= 1.0 or target.planned_tau(t) >= 1.0):
+            if self._tau_done_at is None:
+                self._tau_done_at = t
+            elif t - self._tau_done_at >= s.grasp_check_delay and not target.holding():
+                return "grasp_failed"
+        x, y, _, _ = target.base_state()
+        rx, ry = target.reference_xy(t)
+        if math.hypot(x - rx, y - ry) > s.tracking_bound:
+            return "tracking_error"
+        return None
+
+    def _blocks_remaining_path(self, boxes: list[Box], t: float) -> bool:
+        plan = self.plan
+        rest = plan.t >= self.target.plan_time(t) - 1e-9
+        x, y, _, _ = self.target.base_state()
+        xy = np.concatenate([[[x, y]], np.column_stack([plan.x[rest], plan.y[rest]])])
+        rows = np.array([(*b.min, *b.max) for b in boxes], dtype=float)
+        world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), rows,
+                          self.target.footprint_radius)
+        if len(xy) < 2:
+            return not bool(world.points_free(xy).all())
+        return not bool(world.segments_free(xy[:-1], xy[1:]).all())
+
+    # -- replanning --------------------------------------------------------------------
+    def _continue_braking(self, t: float) -> None:
+        pending, target, s = self._braking, self.target, self.settings
+        x, y, theta, v = target.base_state()
+        if abs(v) > s.stop_speed and t - pending["time"] < s.max_brake_time:
+            return
+        self._braking = None
+        held = target.holding()
+        if pending["reason"] == "grasp_failed" or (not held and target.achieved_tau() > 0.0):
+            target.restart_grasp()
+            self._tau_done_at = None
+        tau = 1.0 if held else 0.0
+        scenario = self._measured_scenario((x, y, theta, max(v, 0.0)), held)
+        wall = time.perf_counter()
+        replanned = self.plan_function(scenario, len(self.replans))
+        latency = time.perf_counter() - wall
+        plan = replanned.plan
+        if plan.found and held:
+            plan.tau = np.ones_like(plan.tau)  # the task stays done: the object is held
+        record = {"time": pending["time"], "reason": pending["reason"],
+                  "brake_time_s": t - pending["time"], "planning_time_s": latency,
+                  "found": plan.found, "cost": plan.cost if plan.found else None,
+                  "start": [x, y, theta, v, tau], "resume_time": t + latency,
+                  "iterations": plan.iterations}
+        self.replans.append(record)
+        if self.recorder is not None:
+            record_replan(self.recorder, len(self.replans) - 1, record, plan,
+                          replanned.tree_states, replanned.tree_parents)
+        if not plan.found:
+            self._failed = True  # the robot stands where it braked
+            return
+        self.plan, self.scenario = plan, scenario
+        obj = target.object_position()
+        if obj is not None and not held:
+            self._planned_object = obj.copy()
+        elif held:
+            self._planned_object = None  # nothing left to watch on the object
+        target.switch_plan(plan, t + latency)
+
+    def _measured_scenario(self, state: tuple[float, float, float, float],
+                           held: bool) -> Scenario:
+        """The scenario as measured now: start at the robot, the object where it is, every
+        obstacle seen; once the object is held, only the drive to the goal is left."""
+        s = self.scenario
+        start = Start(*state)
+        obstacles = tuple(self._obstacles)
+        if held or s.object is None:
+            return dataclasses.replace(s, start=start, obstacles=obstacles, object=None,
+                                       goal=dataclasses.replace(s.goal, tau=0.0), events=())
+        obj = dataclasses.replace(s.object, position=tuple(
+            float(v) for v in self.target.object_position()))
+        return dataclasses.replace(s, start=start, obstacles=obstacles, object=obj, events=())
+
+
+def added_boxes(scenario: Scenario) -> list[Box]:
+    """The boxes the scenario's add_obstacle events put up (for tests and campaigns)."""
+    return [Box(e.min, e.max, e.height) for e in scenario.events if isinstance(e, AddObstacle)]

@@ -1,0 +1,83 @@
+"""The mobile manipulator's side of online replanning (sim/replanning.py): its measured
+state, the object held or not, a grasp started over, and a plan switch."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from controllers.mobile_manipulator import MobileManipulatorController
+from models.mobile_manipulator_params import MOBILE_MANIPULATOR
+from models.scene import Scenario
+from models.world import OBJECT_BODY
+from planner.plan import Plan
+from sim.metrics import object_held
+from sim.replanning import PlanFunction, Replanner, ReplanSettings
+
+CLEARANCE = 0.03  # m around the footprint when checking the rest of a plan (the planner's)
+
+
+class MobileManipulatorReplanTarget:
+    """sim/replanning.ReplanTarget for MobileManipulatorController."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData,
+                 controller: MobileManipulatorController):
+        self.model, self.data, self.controller = model, data, controller
+        self.footprint_radius = MOBILE_MANIPULATOR.base.radius + CLEARANCE
+        obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
+        self._obj = obj if obj >= 0 else None
+        self._close_tau = MOBILE_MANIPULATOR.manipulation.close_tau
+
+    def base_state(self) -> tuple[float, float, float, float]:
+        c = self.controller
+        x, y, theta = c.base.pose(self.data)
+        vx, vy, _ = c.base.twist(self.data)
+        return x, y, theta, vx * math.cos(theta) + vy * math.sin(theta)
+
+    def plan_time(self, t: float) -> float:
+        return self.controller._t0_plan + t
+
+    def reference_xy(self, t: float) -> tuple[float, float]:
+        ref = self.controller.plan.at(self.plan_time(t))
+        return ref.x, ref.y
+
+    def planned_tau(self, t: float) -> float:
+        return self.controller.plan.at(self.plan_time(t)).tau
+
+    def achieved_tau(self) -> float:
+        return float(self.controller.arm.tau)
+
+    def closing(self) -> bool:
+        return self.controller.arm.tau > self._close_tau
+
+    def object_position(self) -> np.ndarray | None:
+        return None if self._obj is None else self.data.xpos[self._obj].copy()
+
+    def holding(self) -> bool:
+        return self._obj is not None and object_held(self.model, self.data)
+
+    def restart_grasp(self) -> None:
+        self.controller.arm.reset(self.data)
+        self.controller.arm.tau = 0.0
+
+    def switch_plan(self, plan: Plan, t_start: float) -> None:
+        self.controller.switch_plan(plan, t_start)
+
+    def hold(self, t: float) -> None:
+        x, y, theta, _ = self.base_state()
+        tau = np.array([self.controller.plan.at(self.plan_time(t)).tau])
+        one = np.array([0.0])
+        self.controller.switch_plan(Plan(t=one, x=one + x, y=one + y, theta=one + theta,
+                                         v=one.copy(), tau=tau, primitive=["hold"]), t)
+
+
+def mobile_manipulator_replanner(model: mujoco.MjModel, data: mujoco.MjData,
+                                 scenario: Scenario, plan: Plan,
+                                 controller: MobileManipulatorController,
+                                 plan_function: PlanFunction, recorder: object | None = None,
+                                 settings: ReplanSettings | None = None) -> Replanner:
+    target = MobileManipulatorReplanTarget(model, data, controller)
+    return Replanner(controller, target, scenario, plan, plan_function,
+                     settings or ReplanSettings(), recorder)
