@@ -1,4 +1,4 @@
-"""The `locoman` command line: plan, run, batch, inspect.
+"""The `locoman` command line: plan, run, batch, campaign, inspect.
 
 Exit codes: 0 success, 1 task not achieved (no plan, or the execution failed),
 2 bad input (the message names the file, the key and what is wrong).
@@ -75,6 +75,20 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
     batch.set_defaults(handler=_cmd_batch)
 
+    campaign = sub.add_parser("campaign", help="one disturbance swept over magnitudes and "
+                              "seeds, with and without replanning (exit 0 once the table "
+                              "is made, whatever its rates)")
+    campaign.add_argument("scenario")
+    campaign.add_argument("--disturb", required=True, help="move_object, add_obstacle, push "
+                          "or object_slip")
+    campaign.add_argument("--magnitudes", required=True, help="comma-separated: m, or N s "
+                          "for push, e.g. 0.05,0.1")
+    campaign.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1")
+    campaign.add_argument("--replan", choices=("on", "off", "both"), default="both")
+    campaign.add_argument("--workers", type=int, default=1)
+    campaign.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
+    campaign.set_defaults(handler=_cmd_campaign)
+
     inspect = sub.add_parser("inspect", help="what a recording holds")
     inspect.add_argument("file", type=Path)
     inspect.add_argument("--json", action="store_true", help="machine-readable output")
@@ -135,6 +149,35 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if args.out is not None:
         _write_json(args.out, table.to_dict())
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table.rows) else EXIT_FAILED
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from scenarios.campaign import KINDS, CampaignError, format_campaign, run_campaign
+
+    if args.disturb not in KINDS:
+        raise BadInput(f"--disturb must be one of {', '.join(KINDS)}, got {args.disturb!r}")
+    try:
+        magnitudes = [float(m) for m in args.magnitudes.split(",")]
+    except ValueError:
+        raise BadInput(f"--magnitudes must be comma-separated numbers, got "
+                       f"{args.magnitudes!r}") from None
+    if not magnitudes or not all(m > 0 and m < float("inf") for m in magnitudes):
+        raise BadInput("--magnitudes must be positive finite numbers")
+    if args.seeds <= 0:
+        raise BadInput("--seeds must be a positive number of seeds")
+    if args.workers <= 0:
+        raise BadInput("--workers must be positive")
+    scenario = load_scenario(args.scenario)
+    _check_writable(args.out)
+    try:
+        table = run_campaign(scenario, args.disturb, magnitudes, range(args.seeds),
+                             replan=args.replan, workers=args.workers)
+    except CampaignError as err:
+        raise BadInput(str(err)) from None
+    print(format_campaign(table))
+    if args.out is not None:
+        _write_json(args.out, table)
+    return EXIT_OK
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:

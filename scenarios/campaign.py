@@ -1,0 +1,273 @@
+"""Disturbance campaigns: one kind of disturbance swept over magnitudes and seeds, with
+and without online replanning, summarised as success rates with Wilson intervals.
+
+Each seed is planned once (the plan does not depend on the disturbance, which happens
+after planning) and that plan is executed under every (magnitude, replan) pair, so the
+rows differ only in what they say they differ in. Where the disturbance goes is drawn
+from the seed by `campaign_events`, from the scenario and the plan:
+
+- `move_object` by `magnitude` m: at t = 0 (the plan was made on stale perception), in a
+  direction drawn among those that keep the object's footprint on its table (a move
+  that cannot stay on the table is refused as bad input);
+- `add_obstacle` of side `magnitude` m: a square box, 0.4 m high, centred on the plan's
+  path `LEAD` m (plus half its side) ahead of where the plan has the robot when it
+  appears, at a time drawn in the middle of the plan, never over the object, its table,
+  the goal or the robot;
+- `push` of `magnitude` N s: lateral to the planned heading, its side drawn, at the
+  middle of the manipulation (tau = 0.5, so during the grasp);
+- `object_slip` of `magnitude` m: downwards in the hand, 1.5 s after the grasp closes.
+
+Every run goes through `run_campaign_job`, one picklable job in, one result file out, so
+any backend that maps a function over jobs can run a campaign (a spawn process pool
+with one task per child here, as scenarios/batch.py does).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import multiprocessing as mp
+import sys
+import zlib
+from collections import Counter
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from tqdm import tqdm
+
+from models.events import AddObstacle, MoveObject, ObjectSlip, Push, ScenarioEvent, Trigger
+from models.scene import Scenario
+from planner.plan import Plan
+from scenarios.execute import RunResult
+from scenarios.problem import plan_scenario
+from scenarios.replan_planner import replan_function
+from sim.execution import execute_plan
+from sim.result import ExecutionResult
+from sim.robot import get_robot
+
+KINDS = ("move_object", "add_obstacle", "push", "object_slip")
+REPLAN_CHOICES = {"on": (True,), "off": (False,), "both": (True, False)}
+Z_95 = 1.959963984540054
+LEAD = 0.6            # m of path between the robot's planned position and the box's near side
+BOX_HEIGHT = 0.4      # m
+TABLE_MARGIN = 0.005  # m the moved object's footprint keeps inside its table's top
+SLIP_DELAY = 1.5      # s after tau = 1
+
+
+class CampaignError(ValueError):
+    """A campaign that cannot be set up as asked (a move that leaves the table...)."""
+
+
+@dataclass(frozen=True)
+class CampaignJob:
+    """One run of a campaign: the scenario, the seed's plan (as a dict), what to do to it."""
+
+    scenario: Scenario
+    seed: int
+    kind: str
+    magnitude: float
+    replan: bool
+    plan: dict
+
+
+def wilson_interval(successes: int, runs: int, z: float = Z_95) -> tuple[float, float]:
+    """The Wilson score interval of a success rate (95 % by default)."""
+    if runs == 0:
+        return (0.0, 1.0)
+    p, n = successes / runs, runs
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def campaign_events(scenario: Scenario, plan: Plan, kind: str, magnitude: float, seed: int
+                    ) -> tuple[ScenarioEvent, ...]:
+    """The disturbance of one run, drawn from (kind, magnitude, seed); see the module."""
+    rng = np.random.default_rng([seed, zlib.crc32(kind.encode()), round(magnitude * 1e6)])
+    if kind == "move_object":
+        return (_move_object(scenario, magnitude, rng),)
+    if kind == "add_obstacle":
+        return (_add_obstacle(scenario, plan, magnitude, rng),)
+    if kind == "push":
+        t = _tau_time(scenario, plan, 0.5)
+        i = min(int(np.searchsorted(plan.t, t)), len(plan) - 1)
+        side = 1.0 if rng.random() < 0.5 else -1.0
+        th = float(plan.theta[i]) + side * math.pi / 2
+        return (Push(Trigger(at_time=t), impulse=(magnitude * math.cos(th),
+                                                  magnitude * math.sin(th), 0.0)),)
+    if kind == "object_slip":
+        return (ObjectSlip(Trigger(at_time=_tau_time(scenario, plan, 1.0) + SLIP_DELAY),
+                           dx=0.0, dy=0.0, dz=-magnitude),)
+    raise CampaignError(f"--disturb must be one of {', '.join(KINDS)}, got {kind!r}")
+
+
+def _tau_time(scenario: Scenario, plan: Plan, tau: float) -> float:
+    if not scenario.manipulates or not (plan.tau >= tau).any():
+        raise CampaignError(f"{scenario.name}: the plan has no manipulation to disturb")
+    return float(plan.t[int(np.argmax(plan.tau >= tau))])
+
+
+def _move_object(scenario: Scenario, magnitude: float, rng: np.random.Generator) -> MoveObject:
+    obj = scenario.object
+    if obj is None:
+        raise CampaignError(f"{scenario.name}: move_object needs an object")
+    angles = np.linspace(-math.pi, math.pi, 720, endpoint=False)
+    dx, dy = magnitude * np.cos(angles), magnitude * np.sin(angles)
+    table = scenario.support
+    if table is None:
+        ok = np.ones(angles.size, dtype=bool)
+    else:
+        hx, hy = obj.size[0] / 2 + TABLE_MARGIN, obj.size[1] / 2 + TABLE_MARGIN
+        x, y = obj.position[0] + dx, obj.position[1] + dy
+        ok = ((x - hx >= table.min[0]) & (x + hx <= table.max[0])
+              & (y - hy >= table.min[1]) & (y + hy <= table.max[1]))
+    if not ok.any():
+        raise CampaignError(f"{scenario.name}: a move of {magnitude} m in any direction takes "
+                            "the object off its table")
+    a = float(rng.choice(angles[ok]))
+    return MoveObject(Trigger(at_time=0.0), dx=magnitude * math.cos(a),
+                      dy=magnitude * math.sin(a))
+
+
+def _add_obstacle(scenario: Scenario, plan: Plan, side: float, rng: np.random.Generator
+                  ) -> AddObstacle:
+    footprint = get_robot(scenario.robot).locomotion().footprint_radius
+    xy = np.column_stack([plan.x, plan.y])
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    half = side / 2
+    keep_out = [(b.min, b.max) for b in (scenario.support,) if b is not None]
+    if scenario.object is not None:
+        (ox, oy, _), (sx, sy, _) = scenario.object.position, scenario.object.size
+        keep_out.append(((ox - sx, oy - sy), (ox + sx, oy + sy)))
+    goal = scenario.goal
+    candidates = []
+    for i in np.flatnonzero((plan.t >= 0.2 * plan.duration) & (plan.t <= 0.8 * plan.duration)):
+        j = int(np.searchsorted(s, s[i] + LEAD + half))
+        if j >= len(plan):
+            continue
+        c = xy[j]
+        lo, hi = c - half, c + half
+        clear_goal = _box_distance(lo, hi, (goal.x, goal.y)) > footprint + goal.tolerance + 0.05
+        clear_robot = _box_distance(lo, hi, xy[i]) > footprint + 0.1
+        clear_rest = all(hi[0] < a[0] or lo[0] > b[0] or hi[1] < a[1] or lo[1] > b[1]
+                         for a, b in keep_out)
+        if clear_goal and clear_robot and clear_rest:
+            candidates.append((float(plan.t[i]), lo, hi))
+    if not candidates:
+        raise CampaignError(f"{scenario.name}: no place on the plan's path fits a {side} m box")
+    t, lo, hi = candidates[int(rng.integers(len(candidates)))]
+    return AddObstacle(Trigger(at_time=t), min=(float(lo[0]), float(lo[1])),
+                       max=(float(hi[0]), float(hi[1])), height=BOX_HEIGHT)
+
+
+def _box_distance(lo: np.ndarray, hi: np.ndarray, p: Sequence[float]) -> float:
+    d = np.maximum(np.maximum(lo - np.asarray(p), np.asarray(p) - hi), 0.0)
+    return float(np.hypot(*d))
+
+
+def plan_seed(scenario: Scenario, seed: int) -> dict:
+    """The plan of one seed, as a dict (what a job carries to its worker)."""
+    plan, _ = plan_scenario(scenario, seed=seed)
+    return plan.to_dict()
+
+
+def run_campaign_job(job: CampaignJob) -> dict:
+    """One campaign run: the seed's plan executed under its disturbance; the result file
+    (scenarios/execute.RunResult) plus what was done to it."""
+    plan = Plan.from_dict(job.plan)
+    events = campaign_events(job.scenario, plan, job.kind, job.magnitude, job.seed)
+    scenario = dataclasses.replace(job.scenario, events=(*job.scenario.events, *events))
+    if not plan.found:
+        execution = ExecutionResult(success=False, failure="no_plan")
+    else:
+        execution = execute_plan(scenario, plan,
+                                 replan=replan_function(job.seed) if job.replan else None)
+    result = RunResult(scenario, job.seed, plan, execution).to_dict()
+    return {"seed": job.seed, "magnitude": job.magnitude,
+            "replan": "on" if job.replan else "off", "result": result}
+
+
+def run_campaign(scenario: Scenario, kind: str, magnitudes: Sequence[float], seeds: Iterable[int],
+                 replan: str = "both", workers: int = 1, progress: bool = True,
+                 run_job: Callable[[CampaignJob], dict] = run_campaign_job) -> dict:
+    """The campaign table (the shared design's schema): rows per (magnitude, replan), and
+    every run. Every disturbance is drawn (and refused if impossible) before any run."""
+    if kind not in KINDS:
+        raise CampaignError(f"--disturb must be one of {', '.join(KINDS)}, got {kind!r}")
+    seeds = list(seeds)
+    if kind == "move_object":  # refused before any planning: it needs no plan
+        for m in magnitudes:
+            _move_object(scenario, m, np.random.default_rng(0))
+    plans = _map(plan_seed, [(scenario, s) for s in seeds], workers, progress, "plans")
+    for seed, plan in zip(seeds, plans, strict=True):
+        if plan["found"]:
+            for m in magnitudes:
+                campaign_events(scenario, Plan.from_dict(plan), kind, m, seed)
+    jobs = [CampaignJob(scenario, seed, kind, float(m), on, plan)
+            for m in magnitudes for on in REPLAN_CHOICES[replan]
+            for seed, plan in zip(seeds, plans, strict=True)]
+    runs = _map(run_job, [(job,) for job in jobs], workers, progress, "runs")
+    return {"scenario": scenario.name, "disturbance": kind, "rows": summarise(kind, runs),
+            "runs": runs}
+
+
+def _map(function: Callable, args: list[tuple], workers: int, progress: bool, desc: str
+         ) -> list:
+    """`function(*a)` for each a, in order; `function` must be picklable (module level)."""
+    bar = tqdm(total=len(args), desc=desc, unit="run", disable=not progress, file=sys.stderr)
+    out = []
+    if workers == 1:
+        for a in args:
+            out.append(function(*a))
+            bar.update()
+    else:
+        # one task per child: each run starts from a fresh process (MuJoCo, Rerun state)
+        with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool:
+            for r in pool.starmap(function, args):
+                out.append(r)
+                bar.update()
+    bar.close()
+    return out
+
+
+def summarise(kind: str, runs: list[dict]) -> list[dict]:
+    """One row per (magnitude, replan): success rate and its Wilson interval, failure
+    reasons, mean completion time of the successes, replans and their latency."""
+    groups: dict[tuple[float, str], list[dict]] = {}
+    for r in runs:
+        groups.setdefault((r["magnitude"], r["replan"]), []).append(r)
+    rows = []
+    for (magnitude, replan), rs in sorted(groups.items(), key=lambda kv: (kv[0][0],
+                                                                          kv[0][1] == "off")):
+        ex = [r["result"]["execution"] for r in rs]
+        ok = [e for e in ex if e["success"]]
+        latencies = [p["planning_time_s"] for e in ex for p in e["replans"]]
+        times = [e["completion_time_s"] for e in ok if e["completion_time_s"] is not None]
+        rows.append({
+            "kind": kind, "magnitude": magnitude, "replan": replan, "runs": len(rs),
+            "success_rate": len(ok) / len(rs),
+            "success_ci": list(wilson_interval(len(ok), len(rs))),
+            "failures": dict(Counter(e["failure"] for e in ex if e["failure"])),
+            "mean_completion_time_s": float(np.mean(times)) if times else None,
+            "replans": len(latencies),
+            "median_replan_latency_s": float(np.median(latencies)) if latencies else None,
+        })
+    return rows
+
+
+def format_campaign(table: dict) -> str:
+    head = (f"{'disturbance':<13} {'size':>6} {'replan':>6} {'runs':>4} {'success':>8} "
+            f"{'95% CI':>11} {'done s':>7} {'replans':>7} {'latency':>7}  failures")
+    lines = [f"{table['scenario']}: {table['disturbance']}", head, "-" * len(head)]
+    for r in table["rows"]:
+        lo, hi = r["success_ci"]
+        lat = r["median_replan_latency_s"]
+        done = r["mean_completion_time_s"]
+        lines.append(
+            f"{r['kind']:<13} {r['magnitude']:>6.3g} {r['replan']:>6} {r['runs']:>4} "
+            f"{r['success_rate']:>8.0%} {f'{lo:.2f}-{hi:.2f}':>11} "
+            f"{(f'{done:7.2f}' if done is not None else '      -')} {r['replans']:>7} "
+            f"{(f'{lat:7.2f}' if lat is not None else '      -')}  "
+            + (", ".join(f"{k} x{v}" for k, v in sorted(r["failures"].items())) or "-"))
+    return "\n".join(lines)
