@@ -92,6 +92,7 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
                        events=events, forces=forces, on_control=on_control,
                        on_event=on_event)
     result = judge.verdict(monitor, outcome)
+    result.completion_time_s = outcome.completion_time_s if result.success else None
     result.events = list(outcome.events)
     result.replans = list(getattr(controller, "replans", []))
     if outcome.failure == "replan_failed" and result.failure in (None, "object_dropped",
