@@ -140,3 +140,24 @@ def test_each_deviation_is_named() -> None:
     assert w._deviation(2.7) == "grasp_failed"
     target.held = True
     assert w._deviation(2.8) is None
+
+
+def test_the_recording_shows_the_event_and_the_replan(tmp_path) -> None:
+    from test_recorder import read_entity
+
+    from sim.recorder import RunRecorder
+    from sim.rrd_inspect import inspect_recording
+
+    rrd = tmp_path / "replan.rrd"
+    with RunRecorder(rrd, "replan") as recorder:
+        sim = simulate(ROBOT, scenario_with(BOX), PLAN, recorder,
+                       replan=replan_function(0, iterations=300, attempts=2))
+    assert sim.result.success, sim.result
+    entities = inspect_recording(rrd)["entities"]
+    for path in ("/events", "/replans", "/world/obstacle_event_0", "/replan/0/base_path",
+                 "/replan/0/tree", "/signals/replan/count"):
+        assert path in entities, path
+    times, text = read_entity(rrd, "replans")["TextLog:text"]
+    line = str(np.ravel(text[0])[0])
+    assert "obstacle_on_path" in line and "planning" in line
+    assert float(times[0]) == pytest.approx(sim.result.replans[0]["time"], abs=1e-6)
