@@ -1,5 +1,6 @@
 """The regression suite file (scenarios/regression.toml): which scenarios, modes and
-seeds to run, and the success-rate floor each must keep."""
+seeds to run, and the success-rate floor each must keep; and which disturbance
+campaigns (scenarios/campaign.py), with the floor their replanning rows must keep."""
 
 from __future__ import annotations
 
@@ -43,4 +44,48 @@ def load_checks(path: Path = REGRESSION_FILE) -> list[Check]:
         checks.append(check)
     if not checks:
         raise ScenarioError(path, "check", "the suite names no [[check]]")
+    return checks
+
+
+@dataclass(frozen=True)
+class CampaignCheck:
+    scenario: str
+    disturb: str
+    magnitude: float
+    replan: str
+    seeds: int
+    min_success_rate: float
+
+
+_CAMPAIGN_KEYS = {"scenario", "disturb", "magnitude", "replan", "seeds", "min_success_rate"}
+
+
+def load_campaign_checks(path: Path = REGRESSION_FILE) -> list[CampaignCheck]:
+    """The suite's `[[campaign]]` checks (none is fine)."""
+    from scenarios.campaign import KINDS
+
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    checks = []
+    for i, row in enumerate(data.get("campaign", [])):
+        key = f"campaign[{i}]"
+        unknown = set(row) - _CAMPAIGN_KEYS
+        if unknown:
+            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
+        try:
+            check = CampaignCheck(str(row["scenario"]), str(row["disturb"]),
+                                  float(row["magnitude"]), str(row.get("replan", "on")),
+                                  int(row["seeds"]), float(row["min_success_rate"]))
+        except KeyError as err:
+            raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
+        if check.disturb not in KINDS:
+            raise ScenarioError(path, f"{key}.disturb", f"must be one of {', '.join(KINDS)}")
+        if check.replan not in ("on", "off"):
+            raise ScenarioError(path, f"{key}.replan", "must be on or off")
+        if check.seeds <= 0 or check.magnitude <= 0 or not 0.0 < check.min_success_rate <= 1.0:
+            raise ScenarioError(path, key, "seeds and magnitude must be > 0 and the floor in "
+                                "(0, 1]")
+        checks.append(check)
     return checks

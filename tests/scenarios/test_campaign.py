@@ -118,3 +118,15 @@ def test_the_bundled_table_fits_the_smaller_moves() -> None:
     scenario = load_scenario("mm_table_grasp")
     for m in (0.05, 0.10):
         campaign_events(scenario, PLAN, "move_object", m, 0)
+
+
+def test_a_bad_campaign_check_names_its_key(tmp_path) -> None:
+    from scenarios.regression import load_campaign_checks
+    from scenarios.schema import ScenarioError
+
+    path = tmp_path / "regression.toml"
+    path.write_text('[[campaign]]\nscenario = "mm_table_grasp"\ndisturb = "flood"\n'
+                    'magnitude = 0.1\nseeds = 2\nmin_success_rate = 0.5\n')
+    with pytest.raises(ScenarioError) as err:
+        load_campaign_checks(path)
+    assert err.value.key == "campaign[0].disturb"

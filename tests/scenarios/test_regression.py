@@ -8,10 +8,12 @@ import os
 import pytest
 
 from scenarios.batch import format_table, run_batch
-from scenarios.regression import load_checks
+from scenarios.campaign import format_campaign, run_campaign
+from scenarios.regression import load_campaign_checks, load_checks
 from scenarios.schema import load_scenario
 
 CHECKS = load_checks()
+CAMPAIGNS = load_campaign_checks()
 
 
 def test_suite_file_is_valid():
@@ -29,3 +31,23 @@ def test_success_rate_keeps_its_floor(check):
     assert row["success_rate"] >= check.min_success_rate, (
         f"{check.scenario} [{check.mode}]: success {row['success_rate']:.0%} fell below "
         f"the floor {check.min_success_rate:.0%}; failures {row['failures']}")
+
+
+def test_campaign_checks_are_valid():
+    assert all(c.min_success_rate > 0 and c.seeds > 0 for c in CAMPAIGNS)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("check", CAMPAIGNS,
+                         ids=lambda c: f"{c.scenario}-{c.disturb}-{c.magnitude}-{c.replan}")
+def test_campaign_keeps_its_floor(check):
+    workers = max(1, min(2, os.cpu_count() or 1))
+    table = run_campaign(load_scenario(check.scenario), check.disturb, [check.magnitude],
+                         range(check.seeds), replan=check.replan, workers=workers,
+                         progress=False)
+    print(format_campaign(table))
+    (row,) = table["rows"]
+    assert row["success_rate"] >= check.min_success_rate, (
+        f"{check.scenario} {check.disturb} {check.magnitude} [replan {check.replan}]: "
+        f"success {row['success_rate']:.0%} fell below the floor "
+        f"{check.min_success_rate:.0%}; failures {row['failures']}")
