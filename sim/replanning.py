@@ -3,7 +3,7 @@
 A `Replanner` wraps a robot's run-loop controller. Every tick, before the controller acts,
 it compares the measured world with what the current plan assumed:
 
-- `object_moved`: before the fingers close on it, the measured object is more than
+- `object_moved`: before the hand reaches in for it, the measured object is more than
   `object_threshold` (in the plane, or below its planned height) from where it was
   planned;
 - `tracking_error`: the measured base is more than `tracking_bound` from the reference;
@@ -11,8 +11,9 @@ it compares the measured world with what the current plan assumed:
   when it happens) and the disc of the robot's footprint swept along the rest of the plan
   hits it (planner/collision.DiscWorld);
 - `grasp_failed`: the hand finished the grasp (tau = 1) `grasp_check_delay` ago but the
-  object is not held (from the contacts), or the plan's tau has been 1 that long while
-  the hand never got there; the retry is a replan with the object where it now is.
+  object is not held (from the contacts), or the plan's tau has been 1 for
+  `grasp_overdue` while the hand never got there; the retry is a replan with the object
+  where it now is.
 
 On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
 `stop_speed` (or `max_brake_time` passed), then the planner runs from the **measured**
@@ -63,6 +64,7 @@ class ReplanSettings:
     object_threshold: float = 0.02   # m between the measured and the planned object
     tracking_bound: float = 0.30     # m between the measured base and its reference
     grasp_check_delay: float = 0.6   # s after tau = 1 before an unheld object is a failure
+    grasp_overdue: float = 3.0       # s after the plan's tau = 1 with the hand not there
     stop_speed: float = 0.02         # m/s: braked enough to plan
     max_brake_time: float = 2.0      # s of braking at most
     max_replans: int = 4
@@ -87,8 +89,8 @@ class ReplanTarget(Protocol):
     def planned_tau(self, t: float) -> float:
         """The current plan's tau at sim time t."""
 
-    def closing(self) -> bool:
-        """The fingers have begun to close on the object."""
+    def reaching(self) -> bool:
+        """The hand has begun to reach in for the object (it may touch it from now on)."""
 
     def object_position(self) -> np.ndarray | None: ...
 
@@ -121,7 +123,8 @@ class Replanner:
         self.replans: list[dict] = []
         self._braking: dict | None = None   # the pending replan while the robot brakes
         self._failed = False
-        self._tau_done_at: float | None = None
+        self._tau_done_at: float | None = None    # sim time the hand reached tau = 1
+        self._plan_done_at: float | None = None   # ... and the plan did
 
     # -- the run loop's controller ---------------------------------------------------
     def tick(self, t: float) -> None:
@@ -165,21 +168,32 @@ class Replanner:
                 return "obstacle_on_path"
         tau = target.achieved_tau()
         obj = target.object_position()
-        if obj is not None and self._planned_object is not None and not target.closing():
+        if obj is not None and self._planned_object is not None and not target.reaching():
             planned = self._planned_object
             off = math.hypot(*(obj[:2] - planned[:2]))
             if off > s.object_threshold or obj[2] < planned[2] - s.object_threshold:
                 return "object_moved"
-        if self._planned_object is not None and (tau >= 1.0 or target.planned_tau(t) >= 1.0):
-            if self._tau_done_at is None:
-                self._tau_done_at = t
-            elif t - self._tau_done_at >= s.grasp_check_delay and not target.holding():
-                return "grasp_failed"
+        if self._planned_object is not None and self._grasp_failed(t, tau):
+            return "grasp_failed"
         x, y, _, _ = target.base_state()
         rx, ry = target.reference_xy(t)
         if math.hypot(x - rx, y - ry) > s.tracking_bound:
             return "tracking_error"
         return None
+
+    def _grasp_failed(self, t: float, tau: float) -> bool:
+        """The hand closed (tau = 1) a while ago and holds nothing, or the plan's grasp
+        ended long ago and the hand never got there."""
+        s = self.settings
+        if tau >= 1.0:
+            if self._tau_done_at is None:
+                self._tau_done_at = t
+            return t - self._tau_done_at >= s.grasp_check_delay and not self.target.holding()
+        if self.target.planned_tau(t) >= 1.0:
+            if self._plan_done_at is None:
+                self._plan_done_at = t
+            return t - self._plan_done_at >= s.grasp_overdue
+        return False
 
     def _blocks_remaining_path(self, boxes: list[Box], t: float) -> bool:
         plan = self.plan
@@ -203,7 +217,7 @@ class Replanner:
         held = target.holding()
         if pending["reason"] == "grasp_failed" or (not held and target.achieved_tau() > 0.0):
             target.restart_grasp()
-            self._tau_done_at = None
+        self._tau_done_at = self._plan_done_at = None
         tau = 1.0 if held else 0.0
         scenario = self._measured_scenario((x, y, theta, max(v, 0.0)), held)
         wall = time.perf_counter()

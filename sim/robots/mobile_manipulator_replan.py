@@ -28,7 +28,7 @@ class MobileManipulatorReplanTarget:
         self.footprint_radius = MOBILE_MANIPULATOR.base.radius + CLEARANCE
         obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         self._obj = obj if obj >= 0 else None
-        self._close_tau = MOBILE_MANIPULATOR.manipulation.close_tau
+        self._engage_tau = MOBILE_MANIPULATOR.manipulation.engage_tau
 
     def base_state(self) -> tuple[float, float, float, float]:
         c = self.controller
@@ -49,8 +49,8 @@ class MobileManipulatorReplanTarget:
     def achieved_tau(self) -> float:
         return float(self.controller.arm.tau)
 
-    def closing(self) -> bool:
-        return self.controller.arm.tau > self._close_tau
+    def reaching(self) -> bool:
+        return self.controller.arm.tau >= self._engage_tau
 
     def object_position(self) -> np.ndarray | None:
         return None if self._obj is None else self.data.xpos[self._obj].copy()

@@ -89,7 +89,7 @@ class FakeTarget:
 
     def __init__(self):
         self.base, self.ref, self.tau, self.plan_tau = (0.0, 0.0, 0.0, 0.1), (0.0, 0.0), 0.0, 0.0
-        self.object, self.held, self.closing_ = np.array([1.0, 0.5, 0.3]), False, False
+        self.object, self.held, self.reaching_ = np.array([1.0, 0.5, 0.3]), False, False
 
     def base_state(self):
         return self.base
@@ -106,8 +106,8 @@ class FakeTarget:
     def achieved_tau(self):
         return self.tau
 
-    def closing(self):
-        return self.closing_
+    def reaching(self):
+        return self.reaching_
 
     def object_position(self):
         return self.object
@@ -131,7 +131,7 @@ def test_each_deviation_is_named() -> None:
     assert w._deviation(1.0) is None
     target.object = np.array([1.0, 0.53, 0.3])
     assert w._deviation(1.0) == "object_moved"
-    target.closing_ = True  # the fingers close: the object is the hand's business now
+    target.reaching_ = True  # the hand reaches in: the object is the hand's business now
     assert w._deviation(1.0) is None
     target.ref = (0.5, 0.0)
     assert w._deviation(1.0) == "tracking_error"
@@ -140,6 +140,11 @@ def test_each_deviation_is_named() -> None:
     assert w._deviation(2.7) == "grasp_failed"
     target.held = True
     assert w._deviation(2.8) is None
+    # the plan's grasp ended and the hand never got there
+    late = watcher(FakeTarget())
+    late.target.plan_tau = 1.0
+    assert late._deviation(5.0) is None and late._deviation(7.9) is None
+    assert late._deviation(8.0) == "grasp_failed"
 
 
 def test_the_recording_shows_the_event_and_the_replan(tmp_path) -> None:
