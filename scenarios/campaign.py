@@ -11,8 +11,9 @@ from the seed by `campaign_events`, from the scenario and the plan:
   that cannot stay on the table is refused as bad input);
 - `add_obstacle` of side `magnitude` m: a square box, 0.4 m high, centred on the plan's
   path `LEAD` m (plus half its side) ahead of where the plan has the robot when it
-  appears, at a time drawn in the middle of the plan, never over the object, its table,
-  the goal or the robot;
+  appears, at a time drawn after the grasp (the remaining path is the drive to the
+  goal; anywhere in the middle of a plan without one), never over the object, its
+  table, the goal or the robot;
 - `push` of `magnitude` N s: lateral to the planned heading, its side drawn, at the
   middle of the manipulation (tau = 0.5, so during the grasp);
 - `object_slip` of `magnitude` m: downwards in the hand, 1.5 s after the grasp closes.
@@ -142,7 +143,11 @@ def _add_obstacle(scenario: Scenario, plan: Plan, side: float, rng: np.random.Ge
         keep_out.append(((ox - sx, oy - sy), (ox + sx, oy + sy)))
     goal = scenario.goal
     candidates = []
-    for i in np.flatnonzero((plan.t >= 0.2 * plan.duration) & (plan.t <= 0.8 * plan.duration)):
+    if scenario.manipulates and (plan.tau >= 1.0).any():
+        window = plan.tau >= 1.0
+    else:
+        window = (plan.t >= 0.2 * plan.duration) & (plan.t <= 0.8 * plan.duration)
+    for i in np.flatnonzero(window):
         j = int(np.searchsorted(s, s[i] + LEAD + half))
         if j >= len(plan):
             continue

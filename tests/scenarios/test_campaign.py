@@ -62,6 +62,7 @@ def test_an_added_box_lies_on_the_remaining_path(seed: int) -> None:
     assert on_path.any()
     i = int(np.searchsorted(PLAN.t, t))
     assert box.min[0] - PLAN.x[i] > 0.3  # it appears ahead of the robot, not on it
+    assert PLAN.tau[i] == 1.0  # after the grasp: the remaining path is the drive on
 
 
 def test_a_push_is_lateral_and_during_the_grasp() -> None:
