@@ -107,3 +107,24 @@ def test_the_cli_exits_2_on_a_bad_event(tmp_path: Path, capsys) -> None:
     path.write_text(GOOD + '\n[[events]]\nkind = "push"\nat_time = 1.0\n')
     assert main(["run", str(path), "--no-rrd"]) == 2
     assert "events[0].impulse" in capsys.readouterr().err
+
+
+def test_replanning_is_on_by_default_and_can_be_switched_off() -> None:
+    from scenarios.cli import _parser
+
+    assert _parser().parse_args(["run", "mm_table_grasp"]).replan is True
+    assert _parser().parse_args(["run", "mm_table_grasp", "--no-replan"]).replan is False
+
+
+def test_the_humanoid_world_parks_an_event_box_too(tmp_path: Path) -> None:
+    import dataclasses
+
+    from models.g1_world import build_humanoid_world
+    from models.world import EVENT_BOX_PREFIX, PARKED_Z
+
+    scenario = load_scenario(SCENARIO_DIR / "humanoid_remove_object.toml")
+    box = AddObstacle(Trigger(at_time=1.0), (1.0, -0.2), (1.2, 0.2), 0.5)
+    model = build_humanoid_world(dataclasses.replace(scenario, events=(box,))).compile()
+    geom = model.geom(f"{EVENT_BOX_PREFIX}0")
+    assert model.geom_contype[geom.id] == 0 and model.geom_conaffinity[geom.id] == 0
+    assert model.body_pos[geom.bodyid[0]][2] == PARKED_Z
