@@ -50,7 +50,7 @@ from sim.robot import get_robot
 KINDS = ("move_object", "add_obstacle", "push", "object_slip")
 REPLAN_CHOICES = {"on": (True,), "off": (False,), "both": (True, False)}
 Z_95 = 1.959963984540054
-LEAD = 0.6            # m of path between the robot's planned position and the box's near side
+LEAD = 0.45           # m of path between the robot's planned position and the box's near side
 BOX_HEIGHT = 0.4      # m
 TABLE_MARGIN = 0.005  # m the moved object's footprint keeps inside its table's top
 SLIP_DELAY = 1.5      # s after tau = 1
@@ -153,7 +153,7 @@ def _add_obstacle(scenario: Scenario, plan: Plan, side: float, rng: np.random.Ge
             continue
         c = xy[j]
         lo, hi = c - half, c + half
-        clear_goal = _box_distance(lo, hi, (goal.x, goal.y)) > footprint + goal.tolerance + 0.05
+        clear_goal = _box_distance(lo, hi, (goal.x, goal.y)) > footprint + goal.tolerance
         clear_robot = _box_distance(lo, hi, xy[i]) > footprint + 0.1
         clear_rest = all(hi[0] < a[0] or lo[0] > b[0] or hi[1] < a[1] or lo[1] > b[1]
                          for a, b in keep_out)
