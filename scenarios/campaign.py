@@ -229,11 +229,16 @@ def _map(function: Callable, args: list[tuple], workers: int, progress: bool, de
     else:
         # one task per child: each run starts from a fresh process (MuJoCo, Rerun state)
         with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool:
-            for r in pool.starmap(function, args):
+            for r in pool.imap(_call, [(function, a) for a in args]):
                 out.append(r)
                 bar.update()
     bar.close()
     return out
+
+
+def _call(packed: tuple[Callable, tuple]) -> object:
+    function, args = packed
+    return function(*args)
 
 
 def summarise(kind: str, runs: list[dict]) -> list[dict]:
