@@ -29,6 +29,7 @@ from planner.plan import Plan
 from planner.psearch import SearchResult
 from scenarios.execute import RunResult
 from scenarios.execute import run as _run
+from scenarios.outputs import Output
 from scenarios.schema import ScenarioError, load_scenario, parse_scenario
 from sim.run_loop import Event
 
@@ -88,13 +89,15 @@ def plan(scenario: Scenario, seed: int | None = None, mode: str | None = None) -
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: str | Path | None = None, events: Sequence[Event] = (), replan: bool = True
-        ) -> RunResult:
-    """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given.
-    `events` are disturbances applied at their sim times (sim/disturbances.py);
-    `replan`: replan online on a deviation (sim/replanning.py)."""
-    return _run(scenario, seed=seed, mode=mode, rrd=Path(rrd) if rrd is not None else None,
-                events=events, replan=replan)
+        rrd: str | Path | Output | None = None, events: Sequence[Event] = (),
+        replan: bool = True) -> RunResult:
+    """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given
+    (written by the rules of scenarios/outputs.py). `events` are disturbances applied at
+    their sim times (sim/disturbances.py); `replan`: replan online on a deviation
+    (sim/replanning.py)."""
+    if isinstance(rrd, str):
+        rrd = Path(rrd)
+    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, replan=replan)
 
 
 @dataclass(frozen=True)

@@ -14,9 +14,10 @@ import numpy as np
 
 from planner.plan import Plan
 from planner.psearch import SearchResult
+from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
 from scenarios.replan_planner import replan_function
-from scenarios.schema import Scenario
+from scenarios.schema import NAME_PATTERN, Scenario
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
 from sim.robot import PlanRefused, get_robot
@@ -31,7 +32,11 @@ BOX_COLOURS = {"floor": (200, 200, 200), "obstacle": (150, 90, 60), "table": (17
 
 
 def default_rrd_path(name: str, seed: int) -> Path:
-    return LOGS / f"{name}-{seed}.rrd"
+    """logs/<name>-<seed>.rrd; always inside logs/ (names are validated by the schema)."""
+    path = LOGS / f"{name}-{seed}.rrd"
+    if path.parent != LOGS or not NAME_PATTERN.fullmatch(name) or seed < 0:
+        raise ValueError(f"scenario name {name!r} / seed {seed} would leave {LOGS}/")
+    return path
 
 
 @dataclass(frozen=True)
@@ -57,20 +62,35 @@ class RunResult:
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | None = None, replan: bool = True) -> dict:
+                 rrd: Path | Output | None = None, replan: bool = True) -> dict:
     """Plan and execute; returns the result file's dict (see shared design)."""
     return run(scenario, seed=seed, mode=mode, rrd=rrd, replan=replan).to_dict()
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: Path | None = None, events: Sequence[Event] = (), replan: bool = True
+        rrd: Path | Output | None = None, events: Sequence[Event] = (), replan: bool = True
         ) -> RunResult:
-    """Plan and execute, recording to `rrd` when given; `events` are disturbances the run
-    loop applies at their sim times (sim/disturbances.py), besides the scenario's own.
-    `replan`: replan online when the world departs from the plan (sim/replanning.py)."""
+    """Plan and execute; `events` are disturbances the run loop applies at their sim
+    times (sim/disturbances.py), besides the scenario's own. `replan`: replan online
+    when the world departs from the plan (sim/replanning.py).
+
+    `rrd` (a path, or an `Output` the caller checked before its own work) is written by
+    the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
+    """
     seed = scenario.planner.seed if seed is None else seed
+    if rrd is not None and not isinstance(rrd, Output):
+        rrd = check_output(rrd, "rrd")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
-    recorder = _open_recorder(rrd, scenario, seed)
+    if rrd is None:
+        return _execute(scenario, seed, plan, search, None, None, events, replan)
+    with streamed(rrd, discard_on=(PlanRefused,)) as sink:
+        return _execute(scenario, seed, plan, search, rrd.path, sink, events, replan)
+
+
+def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
+             rrd: Path | None, sink: Path | None, events: Sequence[Event],
+             replan: bool = True) -> RunResult:
+    recorder = _open_recorder(sink, scenario, seed)
     execution: ExecutionResult | None = None
     result: RunResult | None = None
     failure_note = None
@@ -100,7 +120,6 @@ def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
         return None
     from sim.recorder import RunRecorder
 
-    Path(rrd).parent.mkdir(parents=True, exist_ok=True)
     base = f"robot/{get_robot(scenario.robot).root_body}"
     return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
 
