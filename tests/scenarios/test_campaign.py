@@ -131,3 +131,21 @@ def test_a_bad_campaign_check_names_its_key(tmp_path) -> None:
     with pytest.raises(ScenarioError) as err:
         load_campaign_checks(path)
     assert err.value.key == "campaign[0].disturb"
+
+
+def test_a_whole_campaign_in_process_plans_each_seed_once_and_fills_the_table() -> None:
+    import dataclasses
+
+    from models.scene import PlannerSettings
+    from scenarios.campaign import run_campaign
+
+    scene = dataclasses.replace(SCENE, planner=PlannerSettings(max_iterations=60))
+    table = run_campaign(scene, "move_object", [0.02, 0.03], [0], replan="off",
+                         progress=False)
+    assert table["disturbance"] == "move_object" and len(table["runs"]) == 2
+    assert [r["magnitude"] for r in table["rows"]] == [0.02, 0.03]
+    plans = {str(r["result"]["plan"]) for r in table["runs"]}
+    assert len(plans) == 1  # one plan for the seed, run under each magnitude
+    for run in table["runs"]:
+        ex = run["result"]["execution"]
+        assert ex["failure"] == "no_plan" or ex["events"][0]["kind"] == "move_object"
