@@ -181,11 +181,12 @@ def run_campaign_job(job: CampaignJob) -> dict:
     """One campaign run: the seed's plan executed under its disturbance; the result file
     (scenarios/execute.RunResult) plus what was done to it."""
     plan = Plan.from_dict(job.plan)
-    events = campaign_events(job.scenario, plan, job.kind, job.magnitude, job.seed)
-    scenario = dataclasses.replace(job.scenario, events=(*job.scenario.events, *events))
-    if not plan.found:
+    scenario = job.scenario
+    if not plan.found:  # nothing to disturb
         execution = ExecutionResult(success=False, failure="no_plan")
     else:
+        events = campaign_events(scenario, plan, job.kind, job.magnitude, job.seed)
+        scenario = dataclasses.replace(scenario, events=(*scenario.events, *events))
         execution = execute_plan(scenario, plan,
                                  replan=replan_function(job.seed) if job.replan else None)
     result = RunResult(scenario, job.seed, plan, execution).to_dict()
