@@ -230,7 +230,10 @@ class Replanner:
                   "brake_time_s": t - pending["time"], "planning_time_s": latency,
                   "found": plan.found, "cost": plan.cost if plan.found else None,
                   "start": [x, y, theta, v, tau], "resume_time": t + latency,
-                  "iterations": plan.iterations}
+                  "iterations": plan.iterations,
+                  "first_solution_time_s": (plan.first_solution_time_s if plan.found
+                                            and math.isfinite(plan.first_solution_time_s)
+                                            else None)}
         self.replans.append(record)
         if self.recorder is not None:
             record_replan(self.recorder, len(self.replans) - 1, record, plan,
