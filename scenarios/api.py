@@ -27,6 +27,7 @@ from pathlib import Path
 from models.scene import Box, Goal, ObjectSpec, PlannerSettings, Scenario, Start, Workspace
 from planner.plan import Plan
 from planner.psearch import SearchResult
+from scenarios.backends import Backend
 from scenarios.execute import RunResult
 from scenarios.execute import run as _run
 from scenarios.outputs import Output
@@ -90,22 +91,23 @@ def plan(scenario: Scenario, seed: int | None = None, mode: str | None = None) -
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
         rrd: str | Path | Output | None = None, events: Sequence[Event] = (),
-        replan: bool = True) -> RunResult:
+        video: str | Path | Output | None = None, replan: bool = True) -> RunResult:
     """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given
     (written by the rules of scenarios/outputs.py). `events` are disturbances applied at
-    their sim times (sim/disturbances.py); `replan`: replan online on a deviation
-    (sim/replanning.py)."""
-    if isinstance(rrd, str):
-        rrd = Path(rrd)
-    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, replan=replan)
+    their sim times (sim/disturbances.py); `video` (an .mp4, with `rrd`) renders the run
+    headless; `replan`: replan online on a deviation (sim/replanning.py)."""
+    rrd, video = (Path(p) if isinstance(p, str) else p for p in (rrd, video))
+    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, video=video,
+                replan=replan)
 
 
 @dataclass(frozen=True)
 class BatchResult:
-    """Success rates per (scenario, mode) and every run's result file."""
+    """Success rates per (scenario, mode) and every run's row (its result file)."""
 
     rows: list[dict]
     runs: list[dict]
+    resumed: int = 0  # runs read back from the run log instead of run again
 
     def format(self) -> str:
         """The table `locoman batch` prints."""
@@ -114,14 +116,19 @@ class BatchResult:
         return format_table(self.to_dict())
 
     def to_dict(self) -> dict:
-        return {"rows": self.rows, "runs": self.runs}
+        """The batch table (`locoman batch --out`)."""
+        return {"rows": self.rows, "runs": self.runs, "resumed": self.resumed}
 
 
 def batch(scenarios: Sequence[Scenario], seeds: Iterable[int], workers: int = 1,
-          mode: str | None = None, progress: bool = False) -> BatchResult:
-    """Every (scenario, mode, seed), in `workers` processes; `mode="both"` runs each
-    scenario in both modes."""
+          mode: str | None = None, progress: bool = False, backend: Backend | None = None,
+          run_log: Path | None = None) -> BatchResult:
+    """Every (scenario, mode, seed), in `workers` local processes or on `backend`
+    (scenarios/backends.py); `mode="both"` runs each scenario in both modes. With a
+    `run_log` (JSON lines), finished runs are appended as they end and the ones already
+    there are not run again."""
     from scenarios.batch import run_batch
 
-    table = run_batch(scenarios, seeds=seeds, workers=workers, mode=mode, progress=progress)
-    return BatchResult(table["rows"], table["runs"])
+    table = run_batch(scenarios, seeds=seeds, workers=workers, mode=mode, progress=progress,
+                      backend=backend, run_log=run_log)
+    return BatchResult(table["rows"], table["runs"], table["resumed"])

@@ -6,6 +6,7 @@ the simulation, never asserted.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -56,41 +57,54 @@ class RunResult:
     def to_dict(self) -> dict:
         """The result file (see the shared design's contract)."""
         return {"scenario": self.scenario.name, "robot": self.scenario.robot,
-                "seed": self.seed, "mode": self.plan.mode, "plan": self.plan.summary(),
+                "seed": self.seed, "mode": self.plan.mode,
+                "plan": {**self.plan.summary(),
+                         "cost_history": [list(r) for r in self.plan.cost_history]},
                 "execution": self.execution.to_dict(),
                 "rrd": str(self.rrd) if self.rrd is not None else None}
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | Output | None = None, replan: bool = True) -> dict:
+                 rrd: Path | Output | None = None, video: Path | Output | None = None,
+                 replan: bool = True) -> dict:
     """Plan and execute; returns the result file's dict (see shared design)."""
-    return run(scenario, seed=seed, mode=mode, rrd=rrd, replan=replan).to_dict()
+    return run(scenario, seed=seed, mode=mode, rrd=rrd, video=video, replan=replan).to_dict()
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-        rrd: Path | Output | None = None, events: Sequence[Event] = (), replan: bool = True
-        ) -> RunResult:
+        rrd: Path | Output | None = None, events: Sequence[Event] = (),
+        video: Path | Output | None = None, replan: bool = True) -> RunResult:
     """Plan and execute; `events` are disturbances the run loop applies at their sim
     times (sim/disturbances.py), besides the scenario's own. `replan`: replan online
     when the world departs from the plan (sim/replanning.py).
 
     `rrd` (a path, or an `Output` the caller checked before its own work) is written by
     the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
+    `video` (an .mp4, same rules; needs `rrd`) renders the run headless into that file and
+    into the recording.
     """
     seed = scenario.planner.seed if seed is None else seed
     if rrd is not None and not isinstance(rrd, Output):
         rrd = check_output(rrd, "rrd")
+    if video is not None and not isinstance(video, Output):
+        video = check_output(video, "video")
+    if video is not None and rrd is None:
+        raise ValueError("a video is written with its recording: give an rrd path")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     if rrd is None:
-        return _execute(scenario, seed, plan, search, None, None, events, replan)
-    with streamed(rrd, discard_on=(PlanRefused,)) as sink:
-        return _execute(scenario, seed, plan, search, rrd.path, sink, events, replan)
+        return _execute(scenario, seed, plan, search, None, None, events, replan=replan)
+    with contextlib.ExitStack() as outputs:
+        sink = outputs.enter_context(streamed(rrd, discard_on=(PlanRefused,)))
+        video_sink = (None if video is None
+                      else outputs.enter_context(streamed(video, discard_on=(PlanRefused,))))
+        return _execute(scenario, seed, plan, search, rrd.path, sink, events, video_sink,
+                        replan=replan)
 
 
 def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
              rrd: Path | None, sink: Path | None, events: Sequence[Event],
-             replan: bool = True) -> RunResult:
-    recorder = _open_recorder(sink, scenario, seed)
+             video_sink: Path | None = None, replan: bool = True) -> RunResult:
+    recorder = _open_recorder(sink, scenario, seed, video_sink)
     execution: ExecutionResult | None = None
     result: RunResult | None = None
     failure_note = None
@@ -115,13 +129,13 @@ def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
     return result
 
 
-def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int):
+def _open_recorder(rrd: Path | None, scenario: Scenario, seed: int, video: Path | None = None):
     if rrd is None:
         return None
     from sim.recorder import RunRecorder
 
     base = f"robot/{get_robot(scenario.robot).root_body}"
-    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base)
+    return RunRecorder(rrd, f"{scenario.name}-{seed}", base_entity=base, video=video)
 
 
 def _record_world(recorder, scenario: Scenario) -> None:
@@ -152,5 +166,7 @@ def _record_plan(recorder, plan: Plan, search: SearchResult) -> None:
         path_prim = np.array([index.get(p, 0) for p in plan.primitive])
     else:
         path, path_prim = np.zeros((0, 5)), np.zeros(0, dtype=int)
-    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim)
+    times = plan.t - plan.t[0] if plan.found else None
+    recorder.planner_tree(tree.states[:n], tree.parent[:n], origin, names, path, path_prim,
+                          path_times=times)
     recorder.cost_history(plan.cost_history)

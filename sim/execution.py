@@ -87,10 +87,13 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
 
     limits = LoopLimits(sim_time=plan.duration + robot.sim_margin,
                         wall_time=robot.wall_timeout if wall_timeout is None else wall_timeout)
+    overlay, after_frame = _drawing(robot, recorder, model, data, inner)
     outcome = run_loop(model, data, controller, monitor, holds=judge.holds, limits=limits,
                        recorder=recorder, poses=lambda: read_poses(data, entities),
                        events=events, forces=forces, on_control=on_control,
-                       on_event=on_event)
+                       on_event=on_event, after_frame=after_frame)
+    if overlay is not None:
+        overlay.finish()
     result = judge.verdict(monitor, outcome)
     result.completion_time_s = outcome.completion_time_s if result.success else None
     result.events = list(outcome.events)
@@ -100,6 +103,28 @@ def simulate(robot: Robot, scenario: Scenario, plan: Plan, recorder: Recorder | 
         result = dataclasses.replace(result, success=False, failure="replan_failed",
                                      completion_time_s=None)
     return Simulation(result, model, data, inner, monitor, outcome, initial_qpos)
+
+
+def _drawing(robot: Robot, recorder: Recorder | None, model: mujoco.MjModel,
+             data: mujoco.MjData, controller: Controller):
+    """A RunRecorder draws the robot's bodies (and the robot's overlay) on every frame; a
+    recorder of frames only (a test's probe) draws nothing. -> (overlay, after_frame)."""
+    if recorder is None:
+        return None, None
+    from sim.recorder import RunRecorder
+
+    if not isinstance(recorder, RunRecorder):
+        return None, None
+    overlay = (robot.recording_overlay(recorder, controller)
+               if robot.recording_overlay is not None else None)
+    recorder.model(model, robot.root_body)
+
+    def after_frame() -> None:
+        recorder.bodies(data)
+        if overlay is not None:
+            overlay.frame(data)
+
+    return overlay, after_frame
 
 
 def subtree_bodies(root: str) -> Callable[[mujoco.MjModel], list[tuple[str, str, int]]]:
