@@ -43,13 +43,13 @@ from planner.plan import Plan
 from scenarios.execute import RunResult
 from scenarios.problem import plan_scenario
 from scenarios.replan_planner import replan_function
+from scenarios.stats import wilson_interval
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
 from sim.robot import get_robot
 
 KINDS = ("move_object", "add_obstacle", "push", "object_slip")
 REPLAN_CHOICES = {"on": (True,), "off": (False,), "both": (True, False)}
-Z_95 = 1.959963984540054
 LEAD = 0.45           # m of path between the robot's planned position and the box's near side
 BOX_HEIGHT = 0.4      # m
 TABLE_MARGIN = 0.005  # m the moved object's footprint keeps inside its table's top
@@ -70,16 +70,6 @@ class CampaignJob:
     magnitude: float
     replan: bool
     plan: dict
-
-
-def wilson_interval(successes: int, runs: int, z: float = Z_95) -> tuple[float, float]:
-    """The Wilson score interval of a success rate (95 % by default)."""
-    if runs == 0:
-        return (0.0, 1.0)
-    p, n = successes / runs, runs
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
 
 
 def campaign_events(scenario: Scenario, plan: Plan, kind: str, magnitude: float, seed: int

@@ -17,20 +17,14 @@ from scenarios.campaign import (
     format_campaign,
     run_campaign_job,
     summarise,
-    wilson_interval,
 )
 from scenarios.cli import main
 from scenarios.schema import load_scenario
+from scenarios.stats import wilson_interval
 from sim.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
 
 PLAN = straight_grasp_plan(speed=0.08, goal_x=2.6)
 SCENE = table_scenario(goal_x=2.6)
-
-
-def test_wilson_interval_matches_the_formula() -> None:
-    lo, hi = wilson_interval(19, 20)
-    assert lo == pytest.approx(0.7639, abs=1e-4) and hi == pytest.approx(0.9911, abs=1e-4)
-    assert wilson_interval(0, 5)[0] == 0.0 and wilson_interval(5, 5)[1] == 1.0
 
 
 @pytest.mark.parametrize("seed", range(5))
