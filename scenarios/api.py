@@ -91,13 +91,14 @@ def plan(scenario: Scenario, seed: int | None = None, mode: str | None = None) -
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
         rrd: str | Path | Output | None = None, events: Sequence[Event] = (),
-        video: str | Path | Output | None = None) -> RunResult:
+        video: str | Path | Output | None = None, replan: bool = True) -> RunResult:
     """Plan, execute closed-loop in MuJoCo (headless), judge; record to `rrd` if given
     (written by the rules of scenarios/outputs.py). `events` are disturbances applied at
     their sim times (sim/disturbances.py); `video` (an .mp4, with `rrd`) renders the run
-    headless."""
+    headless; `replan`: replan online on a deviation (sim/replanning.py)."""
     rrd, video = (Path(p) if isinstance(p, str) else p for p in (rrd, video))
-    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, video=video)
+    return _run(scenario, seed=seed, mode=mode, rrd=rrd, events=events, video=video,
+                replan=replan)
 
 
 @dataclass(frozen=True)

@@ -1,4 +1,4 @@
-"""The `locoman` command line: plan, run, batch, inspect.
+"""The `locoman` command line: plan, run, batch, campaign, inspect.
 
 Exit codes: 0 success, 1 task not achieved (no plan, or the execution failed),
 2 bad input (the message names the file, the key or flag and what is wrong; nothing is
@@ -85,6 +85,8 @@ def _parser() -> argparse.ArgumentParser:
                            help="recording path (default logs/<scenario>-<seed>.rrd)")
     recording.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
+    run.add_argument("--replan", action=argparse.BooleanOptionalAction, default=True,
+                     help="replan online when the world departs from the plan (default on)")
     run.add_argument("--video", type=Path, default=None, metavar="FILE.mp4",
                      help="render the run headless (tracking camera) into FILE.mp4 and the "
                           "recording")
@@ -107,6 +109,20 @@ def _parser() -> argparse.ArgumentParser:
     batch.add_argument("--plot", type=Path, default=None,
                        help="also plot success rates and completion times (PNG)")
     batch.set_defaults(handler=_cmd_batch)
+
+    campaign = sub.add_parser("campaign", help="one disturbance swept over magnitudes and "
+                              "seeds, with and without replanning (exit 0 once the table "
+                              "is made, whatever its rates)")
+    campaign.add_argument("scenario")
+    campaign.add_argument("--disturb", required=True, help="move_object, add_obstacle, push "
+                          "or object_slip")
+    campaign.add_argument("--magnitudes", required=True, help="comma-separated: m, or N s "
+                          "for push, e.g. 0.05,0.1")
+    campaign.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1")
+    campaign.add_argument("--replan", choices=("on", "off", "both"), default="both")
+    campaign.add_argument("--workers", type=int, default=1)
+    campaign.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
+    campaign.set_defaults(handler=_cmd_campaign)
 
     inspect = sub.add_parser("inspect", help="what a recording holds")
     inspect.add_argument("file", type=Path)
@@ -152,7 +168,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             raise BadInput(f"--video: {err}") from None
     video = _output(args.video, "--video")
     check_distinct([out, rrd, video], [Path(scenario.path)])
-    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video).to_dict()
+    result = api.run(scenario, seed=seed, mode=args.mode, rrd=rrd, video=video,
+                     replan=args.replan).to_dict()
     if out is not None:
         write_text(out, json.dumps(result, indent=1))
     ex = result["execution"]
@@ -163,6 +180,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
           f"in {plan['planning_time_s']:.2f} s; executed {ex['sim_time_s']:.2f} s sim "
           f"in {ex['wall_time_s']:.2f} s wall; goal error "
           + (f"{ex['goal_error_m']:.3f} m" if ex["goal_error_m"] is not None else "n/a")
+          + (f"; {len(ex['replans'])} replans" if ex["replans"] else "")
           + (f"; recording {result['rrd']}" if result.get("rrd") else ""))
     return EXIT_OK if ex["success"] else EXIT_FAILED
 
@@ -212,6 +230,36 @@ def _cmd_batch(args: argparse.Namespace) -> int:
         with streamed(plot) as path:
             write_batch_plot(path, table)
     return EXIT_OK if all(row["success_rate"] == 1.0 for row in table["rows"]) else EXIT_FAILED
+
+
+def _cmd_campaign(args: argparse.Namespace) -> int:
+    from scenarios.campaign import KINDS, CampaignError, format_campaign, run_campaign
+
+    if args.disturb not in KINDS:
+        raise BadInput(f"--disturb must be one of {', '.join(KINDS)}, got {args.disturb!r}")
+    try:
+        magnitudes = [float(m) for m in args.magnitudes.split(",")]
+    except ValueError:
+        raise BadInput(f"--magnitudes must be comma-separated numbers, got "
+                       f"{args.magnitudes!r}") from None
+    if not magnitudes or not all(m > 0 and m < float("inf") for m in magnitudes):
+        raise BadInput("--magnitudes must be positive finite numbers")
+    if args.seeds <= 0:
+        raise BadInput("--seeds must be a positive number of seeds")
+    if args.workers <= 0:
+        raise BadInput("--workers must be positive")
+    scenario = load_scenario(args.scenario)
+    out = _output(args.out, "--out")
+    check_distinct([out], [Path(scenario.path)])
+    try:
+        table = run_campaign(scenario, args.disturb, magnitudes, range(args.seeds),
+                             replan=args.replan, workers=args.workers)
+    except CampaignError as err:
+        raise BadInput(str(err)) from None
+    print(format_campaign(table))
+    if out is not None:
+        write_text(out, json.dumps(table, indent=1))
+    return EXIT_OK
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:

@@ -17,6 +17,7 @@ from planner.plan import Plan
 from planner.psearch import SearchResult
 from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
+from scenarios.replan_planner import replan_function
 from scenarios.schema import NAME_PATTERN, Scenario
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
@@ -64,16 +65,18 @@ class RunResult:
 
 
 def run_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                 rrd: Path | Output | None = None, video: Path | Output | None = None) -> dict:
+                 rrd: Path | Output | None = None, video: Path | Output | None = None,
+                 replan: bool = True) -> dict:
     """Plan and execute; returns the result file's dict (see shared design)."""
-    return run(scenario, seed=seed, mode=mode, rrd=rrd, video=video).to_dict()
+    return run(scenario, seed=seed, mode=mode, rrd=rrd, video=video, replan=replan).to_dict()
 
 
 def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
         rrd: Path | Output | None = None, events: Sequence[Event] = (),
-        video: Path | Output | None = None) -> RunResult:
+        video: Path | Output | None = None, replan: bool = True) -> RunResult:
     """Plan and execute; `events` are disturbances the run loop applies at their sim
-    times (sim/disturbances.py).
+    times (sim/disturbances.py), besides the scenario's own. `replan`: replan online
+    when the world departs from the plan (sim/replanning.py).
 
     `rrd` (a path, or an `Output` the caller checked before its own work) is written by
     the rules of `scenarios.outputs`; a plan refused before simulation leaves no recording.
@@ -89,17 +92,18 @@ def run(scenario: Scenario, seed: int | None = None, mode: str | None = None,
         raise ValueError("a video is written with its recording: give an rrd path")
     plan, search = plan_scenario(scenario, seed=seed, mode=mode)
     if rrd is None:
-        return _execute(scenario, seed, plan, search, None, None, events)
+        return _execute(scenario, seed, plan, search, None, None, events, replan=replan)
     with contextlib.ExitStack() as outputs:
         sink = outputs.enter_context(streamed(rrd, discard_on=(PlanRefused,)))
         video_sink = (None if video is None
                       else outputs.enter_context(streamed(video, discard_on=(PlanRefused,))))
-        return _execute(scenario, seed, plan, search, rrd.path, sink, events, video_sink)
+        return _execute(scenario, seed, plan, search, rrd.path, sink, events, video_sink,
+                        replan=replan)
 
 
 def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
              rrd: Path | None, sink: Path | None, events: Sequence[Event],
-             video_sink: Path | None = None) -> RunResult:
+             video_sink: Path | None = None, replan: bool = True) -> RunResult:
     recorder = _open_recorder(sink, scenario, seed, video_sink)
     execution: ExecutionResult | None = None
     result: RunResult | None = None
@@ -111,7 +115,9 @@ def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
         if not plan.found:
             execution = ExecutionResult(success=False, failure="no_plan")
         else:
-            execution = execute_plan(scenario, plan, recorder, events=events)
+            replanner = replan_function(seed) if replan else None
+            execution = execute_plan(scenario, plan, recorder, events=events,
+                                     replan=replanner)
         result = RunResult(scenario, seed, plan, execution, rrd)
     except BaseException as err:
         failure_note = f"exception: {type(err).__name__}: {err}"

@@ -41,6 +41,8 @@ Entity paths (relative to the recording root; timelines in brackets):
 - ``planner/cost``: Scalars [planner_time (wall seconds), planner_iteration]; best cost.
   ``planner/cost_curve``: the same as a static BarChart over planner time, so it is shown
   whatever timeline the viewer has selected (a view cannot pick its own timeline in 0.41).
+- ``events``, ``replans``, ``world/event_box_<i>``, ``replan/<k>/...``: logged once each
+  with `log_at` by sim/event_recording.py (what happened, at its sim time).
 - ``result``: TextLog [sim_time = last frame time]; level INFO on success, ERROR on
   failure; first line ``OK`` or ``FAILED: <reason>``, then the result dict as JSON.
   ``result_summary``: the same as a static markdown TextDocument, one line per key.
@@ -569,6 +571,13 @@ class RunRecorder:
         self._send_bodies()
         self._send_markers()
         self._rec.flush()
+
+    def log_at(self, t: float, entity: str, archetype: Any) -> None:
+        """One Rerun archetype at sim time `t`: for what happens once (a disturbance, a
+        replan), which the per-frame columns do not carry."""
+        self._check_open()
+        self._rec.set_time(SIM_TIME, duration=float(t))
+        self._rec.log(entity.strip("/"), archetype)
 
     # --- end ---------------------------------------------------------------------------
 
