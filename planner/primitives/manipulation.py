@@ -166,17 +166,31 @@ class Manipulation(Primitive):
         speed keeps the object within reach from the trigger to the end. Candidates
         are drawn until that straight run is free and within the arm's reach."""
         task = self.task
-        mx, my = task.arm.mount_xy
         stop = self.entry_stop_share
-        z = np.zeros(5)
         # the trigger wants the object in reach at the start and the hand needs it to the
-        # end: a straight run of v duration metres past it, so no faster than this
+        # end: a straight run of v duration metres past it, so no faster than leaves a
+        # band of closest approaches (a tenth of the reach) to draw from
         r_min = task.reach * math.sqrt(0.3)
+        r_band = r_min + 0.1 * task.reach
         fastest = min(self._speed_cap(),
-                      2.0 * math.sqrt(task.reach ** 2 - r_min ** 2) / task.duration)
+                      2.0 * math.sqrt(task.reach ** 2 - r_band ** 2) / task.duration)
         u = rng.random()  # stopped, at the fastest trim speed, or in between, drawn once
         v = fastest * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
                        else rng.random())  # (so rejections cannot skew the mix)
+        # where no straight pass at this speed fits, try half of it, then a stop
+        for speed in (v, v / 2.0, 0.0) if v > 0.0 else (0.0,):
+            z, completes = self._place_entry(rng, speed, r_min, tries)
+            if completes:
+                break
+        return z
+
+    def _place_entry(self, rng: np.random.Generator, v: float, r_min: float,
+                     tries: int) -> tuple[np.ndarray, bool]:
+        """An entry at speed v and whether the straight completion from it is free and in
+        reach (else the last of `tries` candidates; at v = 0 every try draws one)."""
+        task = self.task
+        mx, my = task.arm.mount_xy
+        z = np.zeros(5)
         # the heading's skew off the tangent drifts the run sideways by up to
         # v duration sin(skew): a few centimetres, or the straight run leaves the
         # narrow band between the reach and the obstacle the object stands on
@@ -207,8 +221,8 @@ class Manipulation(Primitive):
             z[3] = v
             z[TAU] = 0.0
             if self._completes(z):
-                break
-        return z
+                return z, True
+        return z, False
 
     def _completes(self, z: np.ndarray) -> bool:
         """Whether the whole task straight on from z is free and within the arm's reach
