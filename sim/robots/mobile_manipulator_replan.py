@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from controllers.mobile_manipulator import MobileManipulatorController
+from models.mobile_manipulator import BASE_BODY
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR
 from models.scene import Scenario
 from models.world import OBJECT_BODY
@@ -29,6 +30,12 @@ class MobileManipulatorReplanTarget:
         obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         self._obj = obj if obj >= 0 else None
         self._engage_tau = MOBILE_MANIPULATOR.manipulation.engage_tau
+        base = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, BASE_BODY)
+        robot_bodies = np.flatnonzero(model.body_rootid == model.body_rootid[base])
+        self._robot_geoms = set(np.flatnonzero(np.isin(model.geom_bodyid, robot_bodies)).tolist())
+        self._object_geoms = set() if self._obj is None else set(
+            np.flatnonzero(model.geom_bodyid == self._obj).tolist())
+        self._touched = False  # the robot has touched the object since the grasp began
 
     def base_state(self) -> tuple[float, float, float, float]:
         c = self.controller
@@ -50,7 +57,19 @@ class MobileManipulatorReplanTarget:
         return float(self.controller.arm.tau)
 
     def reaching(self) -> bool:
-        return self.controller.arm.tau >= self._engage_tau
+        """Engaged, or the robot has touched the object already (a hand reaching in at
+        speed may nudge it before engaging: its own doing, not a stale perception)."""
+        if not self._touched and self._obj is not None:
+            self._touched = self._touching_object()
+        return self._touched or self.controller.arm.tau >= self._engage_tau
+
+    def _touching_object(self) -> bool:
+        contact, robot, obj = self.data.contact, self._robot_geoms, self._object_geoms
+        for i in range(self.data.ncon):
+            g1, g2 = int(contact.geom[i, 0]), int(contact.geom[i, 1])
+            if (g1 in obj and g2 in robot) or (g2 in obj and g1 in robot):
+                return True
+        return False
 
     def object_position(self) -> np.ndarray | None:
         return None if self._obj is None else self.data.xpos[self._obj].copy()
@@ -59,6 +78,7 @@ class MobileManipulatorReplanTarget:
         return self._obj is not None and object_held(self.model, self.data)
 
     def restart_grasp(self) -> None:
+        self._touched = False
         self.controller.arm.reset(self.data)
         self.controller.arm.tau = 0.0
 

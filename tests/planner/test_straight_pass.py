@@ -7,7 +7,8 @@ from dataclasses import replace
 
 import pytest
 
-import scenarios.problem as problem_module
+import sim.robot as robot_registry
+import sim.robots.mobile_manipulator as mobile_manipulator
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR
 from scenarios.problem import GOAL_SHARE, build_problem, plan_scenario
 from scenarios.schema import parse_scenario
@@ -62,7 +63,9 @@ def slow_trim(monkeypatch):
     closed form), whatever the robot's tuned cap is."""
     params = replace(MOBILE_MANIPULATOR, manipulation=replace(
         MOBILE_MANIPULATOR.manipulation, max_base_speed=TRIM))
-    monkeypatch.setattr(problem_module, "MOBILE_MANIPULATOR", params)
+    robot = robot_registry.get_robot("mobile_manipulator")
+    slow = replace(robot, manipulation=lambda s: mobile_manipulator.manipulation(s, params))
+    monkeypatch.setitem(robot_registry._REGISTRY, robot.name, slow)
     return params
 
 

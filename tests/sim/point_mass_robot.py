@@ -81,7 +81,8 @@ class PuckController:
 
     def signals(self, t: float) -> dict[str, float]:
         return {"puck/tracking_error": self._error,
-                "puck/speed": float(np.hypot(*self.data.qvel[:2]))}
+                "puck/speed": float(np.hypot(*self.data.qvel[:2])),
+                "puck/vy": float(self.data.qvel[1])}
 
 
 class PuckJudge:

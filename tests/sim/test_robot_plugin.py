@@ -79,7 +79,7 @@ def test_an_impulse_event_changes_the_measured_velocity_by_p_over_m(puck: Path) 
 
     class Probe:
         def frame(self, t, poses, scalars):
-            speeds.append((t, scalars["puck/speed"]))
+            speeds.append((t, scalars["puck/vy"]))
 
     quiet = execute_plan(scenario, plan, Probe())
     quiet_speeds = dict(speeds)
@@ -87,6 +87,7 @@ def test_an_impulse_event_changes_the_measured_velocity_by_p_over_m(puck: Path) 
     push = Impulse(at_time=2.0, body=ROOT, impulse=(0.0, 1.0, 0.0))  # 0.5 m/s sideways
     pushed = execute_plan(scenario, plan, Probe(), events=[push])
     first_after = min(t for t, _ in speeds if t > 2.0)
+    # the velocity along the impulse (the speed alone depends on where the puck heads)
     jump = dict(speeds)[first_after] - quiet_speeds[first_after]
     assert jump > 0.5 * 1.0 / MASS  # the controller has only begun to brake it
     assert quiet.success and pushed.success  # ... and it recovers to the goal
