@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo screenshots test test-slow lint bench clean
+.PHONY: venv system-deps demo screenshots test test-slow lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +13,16 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+# System libraries for MuJoCo's offscreen renderer (--video and its tests): EGL (Mesa, no
+# GPU needed), OSMesa as fallback. Installed with apt-get where they are missing (root).
+# (grep -c reads all of ldconfig's output: grep -q would stop early and, under pipefail,
+# report the SIGPIPE of ldconfig as a failure)
+system-deps:
+	@if command -v apt-get >/dev/null && ! (ldconfig -p | grep -c 'libEGL_mesa\|libOSMesa' >/dev/null); then \
+		apt-get update -qq && \
+		apt-get install -y -qq --no-install-recommends libegl1 libegl-mesa0 libgl1 libosmesa6; \
+	fi
 
 # The parallel run also leaves a video (MuJoCo offscreen rendering: libegl1 or libosmesa6).
 DEMO_RRDS := logs/mm_table_grasp-0.rrd logs/mm_table_grasp-0-sequential.rrd
@@ -46,6 +56,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 bench: $(STAMP)
+	$(PY) benchmarks/planner_speed.py
 	$(PY) benchmarks/planner_vs_ompl.py
 	$(PY) benchmarks/sim_speed.py
 
