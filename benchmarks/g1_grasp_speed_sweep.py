@@ -1,7 +1,7 @@
 """The G1's grasp while walking past the table, over walking speed: success rate per speed.
 
 Episodes are hand-built straight passes of scenarios/humanoid_remove_object.toml
-(`sim.hand_plans.manipulation_walk_plan`, the shape of the planner's parallel plans): the
+(`sim.episodes.hand_plans.manipulation_walk_plan`, the shape of the planner's parallel plans): the
 walk slows to the tested speed, tau rises over the manipulation's duration while it walks
 on, then the walk goes on to the goal. Per episode the moment tau starts rising is timed
 so that the pelvis passes the box at close_tau, jittered by +-`--jitter` m (the planner's
@@ -21,7 +21,7 @@ import numpy as np
 from models.g1_arm import G1_MANIPULATION
 from models.g1_params import G1_WALK
 from scenarios.schema import Scenario, load_scenario
-from sim.hand_plans import manipulation_walk_plan
+from sim.episodes.hand_plans import manipulation_walk_plan
 from sim.humanoid_runner import simulate_humanoid
 
 SCENARIO = "humanoid_remove_object"

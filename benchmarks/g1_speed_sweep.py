@@ -17,7 +17,7 @@ import math
 
 from models.g1_params import G1_WALK, G1WalkParams
 from scenarios.schema import Goal, Scenario, Start, Workspace
-from sim.hand_plans import unicycle_plan
+from sim.episodes.hand_plans import unicycle_plan
 from sim.humanoid_runner import simulate_humanoid
 
 TOLERANCE = 0.15   # m, the scenarios' goal tolerance

@@ -1,6 +1,6 @@
 """Grasp-while-driving capability of the mobile manipulator: base speed -> success, grasp time.
 
-Per base speed, `--runs` passes of sim/grasp_pass.py (the object jittered +-2 cm off the
+Per base speed, `--runs` passes of sim/episodes/grasp_pass.py (the object jittered +-2 cm off the
 position the plan was timed for, the path's lateral distance to it drawn from 0.25-0.30 m;
 run i uses seed i at every speed, so the speeds see the same geometry). Success is judged
 from MuJoCo state. The table goes to logs/grasp_speed_sweep.{csv,json} and stdout; the
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sim.grasp_pass import JITTER, MASS, PassCase, PassOutcome, run_pass
+from sim.episodes.grasp_pass import JITTER, MASS, PassCase, PassOutcome, run_pass
 
 SPEEDS = (0.05, 0.10, 0.15, 0.20, 0.25, 0.30)
 REQUIRED_RATE = 0.95

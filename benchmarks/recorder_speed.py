@@ -159,7 +159,7 @@ def g1_walk(draw: bool, out: Path) -> tuple[float, int]:
     """Wall seconds of a real 1.5 m G1 walk (the closed loop, recording included) and the
     file's size; `draw` records the robot's geometry, poses and walk overlays too."""
     from scenarios.schema import Goal, Scenario, Start, Workspace
-    from sim.hand_plans import unicycle_plan
+    from sim.episodes.hand_plans import unicycle_plan
     from sim.humanoid_runner import run_humanoid
 
     plan = unicycle_plan([("line", 1.5)], 0.15, 0.3, 0.4)

@@ -26,7 +26,7 @@ import numpy as np
 
 from models.mobile_manipulator import stow_qpos
 from models.world import build_world
-from sim.mm_hand_cases import straight_grasp_plan, table_scenario
+from sim.episodes.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import CONTROL_RATE, execute
 
 TARGET = 2.0  # loop/physics
@@ -137,7 +137,7 @@ def _humanoid_case(case: str, scenario, plan, repeat: int) -> SpeedRow:
 def humanoid_benchmark(repeat: int = 1) -> list[SpeedRow]:
     """The G1 walking 2 m straight, and around the box of scenarios/humanoid_walk.toml."""
     from scenarios.schema import Goal, Scenario, Start, Workspace, load_scenario
-    from sim.hand_plans import humanoid_walk_plan, unicycle_plan
+    from sim.episodes.hand_plans import humanoid_walk_plan, unicycle_plan
 
     line = unicycle_plan([("line", 2.0)], 0.15, 0.3, 0.4)
     open_floor = Scenario(name="g1_straight", robot="humanoid",

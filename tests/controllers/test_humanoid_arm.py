@@ -18,7 +18,7 @@ from models.g1_arm import ARM_POSTURE
 from models.g1_world import GRASP_WELDS, build_humanoid_world
 from models.world import OBJECT_BODY
 from scenarios.schema import load_scenario
-from sim.hand_plans import manipulation_walk_plan
+from sim.episodes.hand_plans import manipulation_walk_plan
 
 
 @pytest.fixture(scope="module")

@@ -47,7 +47,7 @@ def test_reach_grid_solutions_put_the_hand_on_the_grid_points():
 
 def test_pelvis_height_is_the_walkers():
     from scenarios.schema import parse_scenario
-    from sim.hand_plans import unicycle_plan
+    from sim.episodes.hand_plans import unicycle_plan
     from sim.humanoid_runner import simulate_humanoid
 
     scenario = parse_scenario({"name": "walk", "robot": "humanoid",

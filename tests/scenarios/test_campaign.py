@@ -21,7 +21,7 @@ from scenarios.campaign import (
 from scenarios.cli import main
 from scenarios.schema import load_scenario
 from scenarios.stats import wilson_interval
-from sim.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
+from sim.episodes.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
 
 PLAN = straight_grasp_plan(speed=0.08, goal_x=2.6)
 SCENE = table_scenario(goal_x=2.6)

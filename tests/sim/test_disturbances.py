@@ -12,8 +12,8 @@ import pytest
 from models.events import AddObstacle, MoveObject, ObjectSlip, Push, Trigger
 from models.world import EVENT_BOX_PREFIX, PARKED_Z
 from sim.disturbances import scenario_disturbances
+from sim.episodes.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.execution import simulate
-from sim.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.robots.mobile_manipulator import ROBOT
 
 PLAN = straight_grasp_plan(speed=0.08)

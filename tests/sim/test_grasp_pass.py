@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR as P
-from sim.grasp_pass import JITTER, WIDTH_RANGE, PassCase, pass_episode, run_pass
+from sim.episodes.grasp_pass import JITTER, WIDTH_RANGE, PassCase, pass_episode, run_pass
 
 LIMIT = P.manipulation.max_base_speed
 SWEEP = Path(__file__).resolve().parents[2] / "benchmarks" / "grasp_speed_sweep.py"

@@ -13,7 +13,7 @@ import pytest
 
 from models.g1_arm import G1_MANIPULATION
 from scenarios.schema import Box, load_scenario
-from sim.hand_plans import manipulation_walk_plan
+from sim.episodes.hand_plans import manipulation_walk_plan
 from sim.humanoid_metrics import LIFT_THRESHOLD
 from sim.humanoid_runner import simulate_humanoid
 

@@ -13,7 +13,7 @@ import pytest
 
 from controllers.zmp_walker import PlanNotWalkable
 from scenarios.schema import Box, Goal, Scenario, Start, Workspace, load_scenario
-from sim.hand_plans import humanoid_walk_plan, unicycle_plan
+from sim.episodes.hand_plans import humanoid_walk_plan, unicycle_plan
 from sim.humanoid_runner import Push, run_humanoid, simulate_humanoid
 
 SPEED, ACCEL, TURN_RATE = 0.15, 0.3, 0.4     # radius 0.375 m on arcs

@@ -12,8 +12,8 @@ from models.g1_world import build_humanoid_world
 from models.mobile_manipulator import BASE_BODY, WHEEL_ACTUATORS, stow_qpos
 from models.world import CONTACT_SENSOR_PREFIX, build_world
 from scenarios.schema import Box
+from sim.episodes.mm_hand_cases import table_scenario
 from sim.metrics import RunMonitor
-from sim.mm_hand_cases import table_scenario
 
 
 def _contact_sensors(model: mujoco.MjModel) -> list[str]:

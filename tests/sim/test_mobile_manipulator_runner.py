@@ -10,8 +10,8 @@ import pytest
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR as P
 from models.world import build_world
 from scenarios.schema import Box
+from sim.episodes.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.metrics import RunMonitor, judge
-from sim.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import run_mobile_manipulator
 
 

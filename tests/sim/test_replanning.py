@@ -12,8 +12,8 @@ import pytest
 from models.events import AddObstacle, MoveObject, Trigger
 from planner.plan import Plan
 from scenarios.replan_planner import replan_function
+from sim.episodes.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.execution import simulate
-from sim.mm_hand_cases import straight_grasp_plan, table_scenario
 from sim.replanning import Replanned, Replanner, ReplanSettings
 from sim.robots.mobile_manipulator import ROBOT
 

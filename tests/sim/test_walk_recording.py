@@ -8,7 +8,7 @@ import pytest
 from test_humanoid_runner import ACCEL, SPEED, TURN_RATE, _scenario
 from test_recorder import read_entity
 
-from sim.hand_plans import unicycle_plan
+from sim.episodes.hand_plans import unicycle_plan
 from sim.humanoid_runner import run_humanoid
 from sim.recorder import RunRecorder
 from sim.rrd_inspect import inspect_recording

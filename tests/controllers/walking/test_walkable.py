@@ -12,7 +12,7 @@ from walking_plans import constant_speed_plan
 from controllers.walking.walkable import PlanNotWalkable, check_walkable
 from models.g1_params import G1_WALK
 from planner.plan import Plan
-from sim.hand_plans import unicycle_plan
+from sim.episodes.hand_plans import unicycle_plan
 
 
 def test_nominal_plans_are_walkable():

@@ -1,6 +1,6 @@
 """One grasp-while-driving pass, measured: the capability table's episode.
 
-The base drives a straight line past an object on a table (sim/mm_hand_cases.py) at a given
+The base drives a straight line past an object on a table (sim/episodes/mm_hand_cases.py) at a given
 cruise speed, grasping as it passes. The plan is timed for the object's nominal position;
 the object actually stands up to `jitter` metres off it (what perception or the plan's map
 gets wrong), the path's lateral distance to the object varies per episode, and so do the
@@ -27,8 +27,8 @@ from models.mobile_manipulator import FINGER_ACTUATORS, FINGER_PADS, GRIP_SITE
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR, MobileManipulatorParams
 from models.world import OBJECT_BODY, OBJECT_GEOM, build_world
 from planner.primitives.arm_kinematics import ArmModel
+from sim.episodes.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
 from sim.metrics import LIFT_THRESHOLD
-from sim.mm_hand_cases import TABLE, straight_grasp_plan, table_scenario
 from sim.mobile_manipulator_runner import execute
 
 if TYPE_CHECKING:  # scenarios depend on sim, not the other way
