@@ -1,6 +1,7 @@
 """The regression suite file (scenarios/regression.toml): which scenarios, modes and
-seeds to run, and the success-rate floor each must keep; and which disturbance
-campaigns (scenarios/campaign.py), with the floor their replanning rows must keep."""
+seeds to run, and the success-rate floor each must keep; which disturbance campaigns
+(scenarios/campaign.py), with the floor their replanning rows must keep; and the saving
+of grasping on the move (parallel over sequential completion time) a scenario must keep."""
 
 from __future__ import annotations
 
@@ -87,5 +88,38 @@ def load_campaign_checks(path: Path = REGRESSION_FILE) -> list[CampaignCheck]:
         if check.seeds <= 0 or check.magnitude <= 0 or not 0.0 < check.min_success_rate <= 1.0:
             raise ScenarioError(path, key, "seeds and magnitude must be > 0 and the floor in "
                                 "(0, 1]")
+        checks.append(check)
+    return checks
+
+
+@dataclass(frozen=True)
+class SavingCheck:
+    """Mean completion time over the seeds, parallel against sequential: parallel must be
+    at least `min_saving` (a fraction) faster, and both modes must succeed every seed."""
+
+    scenario: str
+    seeds: int
+    min_saving: float
+
+
+def load_saving_checks(path: Path = REGRESSION_FILE) -> list[SavingCheck]:
+    """The suite's `[[saving]]` checks (none is fine)."""
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    checks = []
+    for i, row in enumerate(data.get("saving", [])):
+        key = f"saving[{i}]"
+        unknown = set(row) - {"scenario", "seeds", "min_saving"}
+        if unknown:
+            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
+        try:
+            check = SavingCheck(str(row["scenario"]), int(row["seeds"]),
+                                float(row["min_saving"]))
+        except KeyError as err:
+            raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
+        if check.seeds <= 0 or not 0.0 < check.min_saving < 1.0:
+            raise ScenarioError(path, key, "seeds must be > 0 and the saving in (0, 1)")
         checks.append(check)
     return checks
