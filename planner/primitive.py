@@ -114,10 +114,12 @@ class Primitive(ABC):
         (rewiring must reproduce each node's full state) never improves."""
         return None
 
-    def connect_costs(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    def connect_costs(self, starts: np.ndarray, ends: np.ndarray,
+                      budgets: np.ndarray | None = None) -> np.ndarray:
         """Lower bounds on the cost of every exact connection from starts to ends, as
         tight as the primitive can afford for a whole Near set at once (inf: none
-        exists). ChooseParent and Rewire steer only candidates whose bound can win."""
+        exists). ChooseParent and Rewire steer only candidates whose bound can win:
+        where a pair's bound reaches its `budget`, any value >= the budget may return."""
         return self.cost_many(starts, ends)
 
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:

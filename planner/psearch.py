@@ -289,7 +289,8 @@ class PSearch:
         best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
         if near.size == 0:
             return best_parent, best_edge
-        bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :])
+        bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :],
+                                                  best_cost - tree.cost[near])
         order = np.argsort(bound, kind="stable")
         order = order[bound[order] < best_cost - EPS]
         if p.straight_edges and order.size:
@@ -343,7 +344,8 @@ class PSearch:
             if near.size == 0:
                 continue
             c_new = tree.cost[new]
-            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near])
+            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near],
+                                            tree.cost[near] - c_new)
             improving = near[bound < tree.cost[near] - EPS]
             if q.straight_edges and improving.size:
                 # exact costs and straight segments: one vectorised sweep checks them all

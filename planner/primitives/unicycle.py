@@ -177,15 +177,20 @@ class UnicycleLocomotion(Primitive):
         run = min_run_time(d, starts[:, 3], ends[:, 3], lim.max_speed, lim.max_accel)
         return np.maximum(run, turn / lim.max_turn_rate)
 
-    def connect_costs(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    def connect_costs(self, starts: np.ndarray, ends: np.ndarray,
+                      budgets: np.ndarray | None = None) -> np.ndarray:
         """The cheapest exact connection's cost for each pair, inf where none exists, in
         one compiled call (every Dubins word and radius with its speed profile). A turn
-        on the spot is not computed here: from a standstill its analytic bound stands in."""
+        on the spot is not computed here: from a standstill its analytic bound stands in.
+        Pairs that cannot beat their budget come back with some value >= it."""
         lim = self.limits
         starts, ends = np.broadcast_arrays(starts, ends)
+        n = starts.shape[0]
+        budgets = np.full(n, np.inf) if budgets is None \
+            else np.array(np.broadcast_to(budgets, (n,)), dtype=float)
         costs = fastest_words(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
                               np.array(lim.radii()), lim.max_speed, lim.max_turn_rate,
-                              lim.max_accel)
+                              lim.max_accel, budgets)
         if self.turn_in_place:
             standing = starts[:, 3] <= 1e-12
             costs[standing] = np.minimum(costs[standing],
@@ -355,22 +360,26 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
     return lengths, durations
 
 
-@njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64)",
-      cache=True)
+@njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64,"
+      " float64[:])", cache=True)
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
-                  max_turn_rate: float, accel: float) -> np.ndarray:
+                  max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
-    exactly onto ends[i] (inf where none lands with a feasible profile)."""
+    exactly onto ends[i] (inf where none lands with a feasible profile). Where that
+    least duration is at least budgets[i], the pair may stop early with inf: no word
+    is timed that cannot beat the budget at the top speed."""
     out = np.full(starts.shape[0], np.inf)
     limits = np.empty(3)
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
+        if not math.hypot(b[0] - a[0], b[1] - a[1]) / max_speed < budgets[i]:
+            continue  # every path is at least the straight line
         for r in range(radii.size):
             rows = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radii[r])
             totals = rows.sum(axis=1)
             arc_speed = min(max_speed, max_turn_rate * radii[r])
             for w in np.argsort(totals):  # NaN (no word) last
-                if not totals[w] / max_speed < out[i]:
+                if not totals[w] / max_speed < min(out[i], budgets[i]):
                     break  # no longer word can be faster at the top speed
                 out[i] = min(out[i], _word_duration(rows[w], w, arc_speed, max_speed, a[3],
                                                     b[3], accel, False, limits))

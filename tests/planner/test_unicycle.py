@@ -131,3 +131,18 @@ def test_batched_connection_costs_are_the_fastest_option(locomotion, open_world,
             assert bound <= min(options) + 1e-9
             if primitive is locomotion:
                 assert bound == pytest.approx(min(options), abs=1e-9)
+
+
+def test_connection_cost_budgets_keep_every_cost_that_can_win(locomotion):
+    """With a budget per pair, costs below it are the exact ones; the rest reach it."""
+    rng = np.random.default_rng(11)
+    starts = np.c_[rng.uniform(-1, 1, (80, 2)), rng.uniform(-3, 3, 80),
+                   rng.uniform(0, 0.3, 80), np.zeros(80)]
+    end = np.array([0.3, -0.2, 1.0, 0.1, 0.0])
+    exact = locomotion.connect_costs(starts, end[None, :])
+    budgets = rng.uniform(-1.0, 8.0, 80)
+    cut = locomotion.connect_costs(starts, end[None, :], budgets)
+    wins = exact < budgets
+    assert wins.any() and (~wins).any()
+    np.testing.assert_array_equal(cut[wins], exact[wins])
+    assert np.all(cut[~wins] >= budgets[~wins])
