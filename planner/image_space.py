@@ -52,7 +52,17 @@ class ImageSpace:
 
     def distance(self, coords: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Distances from weighted coordinates `coords` (N, d) to the full state z (5,)."""
-        diff = coords - self.weighted(z)
+        return self.weighted_distance(coords, self.weighted(z))
+
+    @property
+    def periods(self) -> np.ndarray:
+        """Per weighted coordinate, its period if it wraps around (an angle), else 0."""
+        return np.array([2 * np.pi * self.weights[k] if wraps else 0.0
+                         for k, wraps in enumerate(self.circular)])
+
+    def weighted_distance(self, coords: np.ndarray, coord: np.ndarray) -> np.ndarray:
+        """Distances from weighted coordinates `coords` (N, d) to weighted `coord` (d,)."""
+        diff = coords - coord
         for k in self._circular_cols:
             period = 2 * np.pi * self.weights[k]
             diff[:, k] = (diff[:, k] + period / 2) % period - period / 2

@@ -143,7 +143,7 @@ class PSearch:
     def solve(self) -> SearchResult:
         self.graph.check_connected()
         start = np.asarray(self.problem.start, dtype=float)
-        self.tree = tree = Tree(start, len(self.prims))
+        self.tree = tree = Tree(start, len(self.prims), metrics=[p.space for p in self.prims])
         self._index_new(0)
         if not any(p.space.world.points_free(start[None, :2])[0] for p in self.prims):
             raise PlanningError("the start lies inside an (inflated) obstacle or out of bounds")
@@ -201,14 +201,9 @@ class PSearch:
         """One extension in primitive pi's image space. `exact`: z_rand must be reached
         as it is, by the best of its Near set, or not at all."""
         tree, p = self.tree, self.prims[pi]
-        ids, coords = tree.members(pi)
-        all_ids, all_coords = ids, coords
-        if p.filters_candidates:
-            mask = p.candidate_mask(tree.states[ids], z_rand)
-            ids, coords = ids[mask], coords[mask]
-            if ids.size == 0:
-                return
-        i_near = int(ids[np.argmin(p.space.distance(coords, z_rand))])      # Nearest
+        i_near = self._nearest(pi, z_rand)                                   # Nearest
+        if i_near is None:
+            return
         if exact:
             edge, z_new = None, z_rand
         else:
@@ -217,10 +212,7 @@ class PSearch:
             if edge is None or edge.duration <= EPS:                       # ObstacleFree
                 return  # (a zero-length edge would only duplicate its parent)
             z_new = edge.end
-            if p.filters_candidates:  # Near looks at the nodes that may lead to z_new
-                mask = p.candidate_mask(tree.states[all_ids], z_new)
-                ids, coords = all_ids[mask], all_coords[mask]
-        near = self._near(ids, p.space.distance(coords, z_new), pi)          # Near
+        near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
         if best_edge is None or best_edge.duration <= EPS:
             return
@@ -265,17 +257,69 @@ class PSearch:
             self.goal_nodes.append(end)
         return end
 
-    def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int) -> np.ndarray:
+    def _nearest(self, pi: int, z: np.ndarray) -> int | None:
+        """The member of image space pi nearest to z (among those that may start an edge
+        to z), or None."""
+        tree, p = self.tree, self.prims[pi]
+        ids, coords = tree.members(pi)
+        index = None if p.filters_candidates else tree.neighbour_index(pi)
+        if p.filters_candidates:
+            mask = p.candidate_mask(tree.states[ids], z)
+            ids, coords = ids[mask], coords[mask]
+            if ids.size == 0:
+                return None
+        elif index is not None:  # only the members as near as the nearest one
+            ids, coords = index.nearest(p.space.weighted(z), 1)
+        return int(ids[np.argmin(p.space.distance(coords, z))])
+
+    def _near_set(self, qi: int, z: np.ndarray,
+                  mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+        """Near in image space qi around z, among the members `mask` admits. A primitive
+        that filters its candidates scans them all; any other asks the neighbour index
+        for the few members that can be in the Near set, with the same result."""
+        tree, q = self.tree, self.prims[qi]
+        ids, coords = tree.members(qi)
+        if ids.size == 0:
+            return ids
+        index = None if q.filters_candidates else tree.neighbour_index(qi)
+        if q.filters_candidates:
+            keep = mask(tree.states[ids], z)
+            ids, coords = ids[keep], coords[keep]
+        elif index is not None:
+            w, s = q.space.weighted(z), self.settings
+            ids, coords = index.nearest(w, self._k(ids.size), s.neighbour_range) \
+                if s.neighbours == "k_nearest" else index.within(w, self._radius(qi))
+        return self._near(ids, q.space.distance(coords, z), qi,
+                          in_order=not q.filters_candidates)
+
+    def _k(self, n_members: int) -> int:
+        """How many nearest members Near takes (k-nearest form), at most n_members."""
+        k = int(math.ceil(self._k_rrt * math.log(len(self.tree) + 1)))
+        return min(k, self.settings.max_neighbours, n_members)
+
+    def _radius(self, pi: int) -> float:
+        """The Karaman-Frazzoli radius of Near in image space pi."""
         n = len(self.tree)
+        return self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
+
+    def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int,
+              in_order: bool = False) -> np.ndarray:
+        """The Near set among candidates `ids` at distances `dist`. `in_order`: the k
+        nearest come in the candidates' order, ties broken by it, so that any candidate
+        subset holding them gives the same set in the same order."""
         s = self.settings
         if s.neighbours == "k_nearest":
-            k = min(int(math.ceil(self._k_rrt * math.log(n + 1))), s.max_neighbours, ids.size)
-            sel = np.argpartition(dist, k - 1)[:k] if k < ids.size else np.arange(ids.size)
+            k = self._k(ids.size)
+            if k >= ids.size:
+                sel = np.arange(ids.size)
+            elif in_order:
+                sel = np.sort(np.argsort(dist, kind="stable")[:k])
+            else:
+                sel = np.argpartition(dist, k - 1)[:k]
             if s.neighbour_range < math.inf:
                 sel = sel[dist[sel] <= s.neighbour_range]
         else:
-            r = self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
-            sel = np.flatnonzero(dist <= r)
+            sel = np.flatnonzero(dist <= self._radius(pi))
             if sel.size > s.max_neighbours:
                 sel = sel[np.argpartition(dist[sel], s.max_neighbours - 1)[: s.max_neighbours]]
         return ids[sel]
@@ -330,16 +374,8 @@ class PSearch:
         for qi, q in enumerate(self.prims):
             if not member[qi]:
                 continue
-            if qi == pi and q.symmetric_candidates:
-                near = near_pi
-            else:
-                ids, coords = tree.members(qi)
-                if q.filters_candidates:
-                    mask = q.end_mask(tree.states[ids], z_new)
-                    ids, coords = ids[mask], coords[mask]
-                if ids.size == 0:
-                    continue
-                near = self._near(ids, q.space.distance(coords, z_new), qi)
+            near = near_pi if qi == pi and q.symmetric_candidates \
+                else self._near_set(qi, z_new, q.end_mask)
             near = near[tree.origin[near] == qi]
             if near.size == 0:
                 continue

@@ -8,13 +8,18 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.image_space import ImageSpace
+from planner.neighbour_index import NeighbourIndex
 from planner.primitive import Edge
 
 ROOT = -1
 
 
 class Tree:
-    def __init__(self, root: np.ndarray, n_spaces: int, capacity: int = 1024):
+    def __init__(self, root: np.ndarray, n_spaces: int, capacity: int = 1024,
+                 metrics: list[ImageSpace] | None = None):
+        """`metrics`: the image spaces, whose metric (circular angles) Near uses; plain
+        Euclidean without."""
         self.states = np.zeros((capacity, 5))
         self.cost = np.zeros(capacity)
         self.edge_cost = np.zeros(capacity)
@@ -23,9 +28,8 @@ class Tree:
         self.edges: list[Edge | None] = []
         self.children: list[list[int]] = []
         self.n = 0
-        self._space_ids = [np.zeros(capacity, dtype=np.int64) for _ in range(n_spaces)]
-        self._space_coords: list[np.ndarray | None] = [None] * n_spaces
-        self._space_n = [0] * n_spaces
+        self._metrics = metrics
+        self._spaces: list[NeighbourIndex | None] = [None] * n_spaces
         self.add(root, ROOT, ROOT, None, 0.0)
 
     def __len__(self) -> int:
@@ -50,27 +54,28 @@ class Tree:
 
     def index(self, space: int, node: int, coord: np.ndarray) -> None:
         """Register `node` as a member of image space `space`, at its weighted
-        coordinates in that space (a contiguous block, so Nearest is one vector op)."""
-        ids, coords = self._space_ids[space], self._space_coords[space]
-        if coords is None:
-            coords = np.zeros((ids.shape[0], coord.shape[0]))
-        k = self._space_n[space]
-        if k == ids.shape[0]:
-            ids = np.concatenate([ids, np.zeros_like(ids)])
-            coords = np.concatenate([coords, np.zeros_like(coords)])
-        self._space_ids[space], self._space_coords[space] = ids, coords
-        ids[k] = node
-        coords[k] = coord
-        self._space_n[space] = k + 1
+        coordinates in that space."""
+        index = self._spaces[space]
+        if index is None:
+            metric = self._metrics[space] if self._metrics is not None else None
+            periods = metric.periods if metric is not None else np.zeros(coord.shape[0])
+            distance = metric.weighted_distance if metric is not None else _euclidean
+            index = self._spaces[space] = NeighbourIndex(coord.shape[0], periods, distance)
+        index.add(node, coord)
 
-    def members(self, space: int) -> tuple[np.ndarray, np.ndarray]:
+    def members(self, space: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Node ids and weighted coordinates of the members of image space `space`."""
-        k = self._space_n[space]
-        coords = self._space_coords[space]
-        return self._space_ids[space][:k], (coords[:k] if coords is not None else None)
+        index = self._spaces[space]
+        return index.members() if index is not None else (np.zeros(0, dtype=np.int64), None)
+
+    def neighbour_index(self, space: int) -> NeighbourIndex | None:
+        """The KD-tree side of image space `space`, when it is large enough to pay."""
+        index = self._spaces[space]
+        return index if index is not None and index.active else None
 
     def count(self, space: int) -> int:
-        return self._space_n[space]
+        index = self._spaces[space]
+        return index.n if index is not None else 0
 
     def rewire(self, node: int, new_parent: int, edge: Edge, edge_cost: float) -> None:
         """Give `node` a new parent and propagate the cost change to its descendants."""
@@ -134,3 +139,7 @@ class Tree:
             new = np.full(cap, ROOT if old.dtype == np.int64 else 0.0, dtype=old.dtype)
             new[: old.shape[0]] = old
             setattr(self, name, new)
+
+
+def _euclidean(coords: np.ndarray, coord: np.ndarray) -> np.ndarray:
+    return np.linalg.norm(coords - coord, axis=1)
