@@ -23,6 +23,8 @@ MIN_INDEXED = 2048
 #: the unindexed tail may grow to this share of the indexed members before a rebuild
 TAIL_SHARE = 1 / 16
 MARGIN = 1e-9
+#: the ball of Near is guessed this much wider than the last k-th nearest distance
+BALL_SLACK = 1.1
 
 
 class NeighbourIndex:
@@ -38,6 +40,7 @@ class NeighbourIndex:
         self._periods = np.asarray(periods, dtype=float)
         self._circular = self._periods > 0
         self._distance = distance
+        self._kth_guess = 0.0
         self._kd: cKDTree | None = None
         self._n_kd = 0
 
@@ -75,6 +78,8 @@ class NeighbourIndex:
         self._refresh()
         if k >= self._n_kd:
             return self.within(coord, radius)
+        if k > 1:
+            return self._ball_around(coord, k, radius)
         r = radius * (1 + MARGIN) + MARGIN
         d, pos = self._kd.query(self._wrap(coord), k=k + 1, distance_upper_bound=r)
         if np.isfinite(d[k]) and d[k] <= d[k - 1] * (1 + 4 * MARGIN) + 4 * MARGIN:
@@ -84,6 +89,22 @@ class NeighbourIndex:
             self._distance(self.coords[self._n_kd:self.n], coord) <= r)
         pos = np.concatenate([pos, tail])
         return self.ids[pos], self.coords[pos]
+
+    def _ball_around(self, coord: np.ndarray, k: int,
+                     radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Many nearest at once: a ball query (far cheaper than a k-nearest query for
+        large k) with a radius guessed from the last k-th distance, widened until it
+        holds k members or reaches `radius`."""
+        guess = min(radius, self._kth_guess * BALL_SLACK) if self._kth_guess else radius
+        while True:
+            ids, coords = self.within(coord, guess)
+            d = self._distance(coords, coord)
+            if guess >= radius or np.count_nonzero(d <= guess) >= k:
+                break
+            guess = min(radius, guess * BALL_SLACK ** 2)
+        if d.size >= k:
+            self._kth_guess = float(np.partition(d, k - 1)[k - 1])
+        return ids, coords
 
     def _refresh(self) -> None:
         if self._kd is not None and self.n - self._n_kd <= TAIL_SHARE * self._n_kd:
