@@ -13,9 +13,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-#: below this many (segment, box) pairs scalar code beats numpy's per-call overhead
-SCALAR_PAIRS = 24
-
 
 @dataclass(frozen=True)
 class DiscWorld:
@@ -54,14 +51,9 @@ class DiscWorld:
         `margin` inflates the disc further, e.g. by the sagitta of an arc's chords, which
         makes the chord test conservative for the arc itself.
         """
-        p0, p1 = np.atleast_2d(p0), np.atleast_2d(p1)
-        if p0.shape[0] * max(self.boxes.shape[0], 1) <= SCALAR_PAIRS:
-            return np.array([self.polyline_free(np.stack([a, b]), margin)
-                             for a, b in zip(p0, p1, strict=True)], dtype=bool)
-        ok = self._in_bounds(p0, margin) & self._in_bounds(p1, margin)
-        if self.boxes.shape[0] == 0:
-            return ok
-        return ok & ~_segments_hit(p0, p1, self.boxes, self.radius + margin)
+        p0 = np.array(np.atleast_2d(p0), dtype=float)  # writable, contiguous copies
+        p1 = np.array(np.atleast_2d(p1), dtype=float)
+        return segments_free(p0, p1, self._bounds, self.boxes, self.radius + margin, margin)
 
     def polyline_free(self, points: np.ndarray, margin: float = 0.0) -> bool:
         """True when the disc swept along the polyline `points` (M, 2) is free."""
@@ -153,41 +145,14 @@ def _points_hit(p: np.ndarray, boxes: np.ndarray, r: float) -> np.ndarray:
     return (dx * dx + dy * dy < r * r).any(axis=1)
 
 
-def _segments_hit(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray, r: float) -> np.ndarray:
-    """(N,) True where segment i comes closer than r to some box. Only the (segment, box)
-    pairs whose bounding boxes overlap (inflated by r) get the exact test."""
-    lo_s, hi_s = np.minimum(p0, p1), np.maximum(p0, p1)
-    near = ((lo_s[:, None, 0] < boxes[None, :, 2] + r) & (hi_s[:, None, 0] > boxes[None, :, 0] - r)
-            & (lo_s[:, None, 1] < boxes[None, :, 3] + r)
-            & (hi_s[:, None, 1] > boxes[None, :, 1] - r))
-    seg, box = np.nonzero(near)
-    hit = np.zeros(p0.shape[0], dtype=bool)
-    if seg.size == 0:
-        return hit
-    a = p0[seg][:, None, :]
-    d = (p1[seg] - p0[seg])[:, None, :]
-    b = boxes[box]
-    lo, hi = b[:, None, 0:2], b[:, None, 2:4]
-    pad_x = np.array([r, 0.0])
-    pad_y = np.array([0.0, r])
-    pair = (_slab_hit(a, d, lo - pad_x, hi + pad_x) | _slab_hit(a, d, lo - pad_y, hi + pad_y))[:, 0]
-    a, d = a[:, 0], d[:, 0]
-    len2 = np.maximum((d * d).sum(axis=1), 1e-18)
-    for cx, cy in ((0, 1), (2, 1), (0, 3), (2, 3)):
-        c = b[:, [cx, cy]]
-        u = np.clip(((c - a) * d).sum(axis=1) / len2, 0.0, 1.0)
-        pair |= ((a + u[:, None] * d - c) ** 2).sum(axis=1) < r * r
-    hit[seg[pair]] = True
-    return hit
-
-
-def _slab_hit(a: np.ndarray, d: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """Segment a + t d, t in [0, 1], against the open boxes (lo, hi): Liang-Barsky slabs."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        t1 = (lo - a) / d
-        t2 = (hi - a) / d
-    tmin = np.where(d == 0, np.where((a > lo) & (a < hi), -np.inf, np.inf), np.minimum(t1, t2))
-    tmax = np.where(d == 0, np.where((a > lo) & (a < hi), np.inf, -np.inf), np.maximum(t1, t2))
-    enter = np.maximum(tmin.max(axis=2), 0.0)
-    leave = np.minimum(tmax.min(axis=2), 1.0)
-    return enter < leave
+@njit("boolean[:](float64[:, :], float64[:, :], float64[:], float64[:, :], float64, float64)",
+      cache=True)
+def segments_free(p0: np.ndarray, p1: np.ndarray, bounds: np.ndarray, boxes: np.ndarray,
+                  r: float, margin: float) -> np.ndarray:
+    """`polyline_free` of each segment p0[i]-p1[i] (a Near set's worth at once)."""
+    out = np.empty(p0.shape[0], dtype=np.bool_)
+    pair = np.empty((2, 2))
+    for i in range(p0.shape[0]):
+        pair[0], pair[1] = p0[i], p1[i]
+        out[i] = polyline_free(pair, bounds, boxes, r, margin)
+    return out
