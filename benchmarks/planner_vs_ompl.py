@@ -5,8 +5,9 @@ of radius 0.17 m in a 5 x 5 m room with three boxes, state [x y theta v] as a pl
 Euclidean box, path-length cost, goal ball of 0.05, k-nearest RRT* with rewire factor 1.1,
 goal bias 0.05 and range 0.2 * maximum extent. P-Search* runs with one StraightLine
 primitive (so it is an RRT* here); what differs is the implementation: exact swept-disc
-segment checks and numpy brute-force neighbours against OMPL's C++ loop, its
-nearest-neighbour structure and a Python validity checker called every 0.005 * extent.
+segment checks (compiled) and a KD-tree neighbour index (planner/neighbour_index.py, from
+2048 nodes on) against OMPL's C++ loop, its nearest-neighbour structure and a Python
+validity checker called every 0.005 * extent.
 
 Why one process per (planner, seed, budget): `ou.RNG.setSeed` only takes once per
 process, and a fresh interpreter gives both planners the same cold start. Runs go one at
