@@ -106,35 +106,44 @@ def test_fifo_is_written_in_place(tmp_path):
     assert stat.S_ISFIFO(fifo.lstat().st_mode)
 
 
-def test_character_device_is_written_in_place(tmp_path):
-    null = tmp_path / "null"  # a private null device node: /dev/null itself is never touched
+def private_device(tmp_path, name: str, minor: int):
+    """A private node of a memory device (1, minor) in tmp_path: tests never write to the
+    machine's own /dev entries."""
+    node = tmp_path / name
     try:
-        os.mknod(null, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+        os.mknod(node, stat.S_IFCHR | 0o666, os.makedev(1, minor))
     except (PermissionError, OSError) as err:
         pytest.skip(f"cannot create a device node here: {err}")
+    return node
+
+
+def test_character_device_is_written_in_place(tmp_path):
+    null = private_device(tmp_path, "null", 3)
     write_text(check_output(null, "--out"), "gone")
     st = null.lstat()
     assert stat.S_ISCHR(st.st_mode) and st.st_rdev == os.makedev(1, 3)
 
 
-def test_symlink_to_dev_null_keeps_the_device(tmp_path):
+def test_symlink_to_a_null_device_keeps_the_device(tmp_path):
+    null = private_device(tmp_path, "null", 3)
     link = tmp_path / "null.json"
-    link.symlink_to("/dev/null")
-    before = os.stat("/dev/null")
+    link.symlink_to(null)
+    before = os.stat(null)
     output = check_output(link, "--out")
     assert output.in_place
     write_text(output, "{}")
-    after = os.stat("/dev/null")
+    after = os.stat(null)
     assert stat.S_ISCHR(after.st_mode) and after.st_ino == before.st_ino
     assert link.is_symlink()
 
 
 def test_a_full_device_is_written_in_place_and_its_error_named(tmp_path):
+    full = private_device(tmp_path, "full", 7)
     link = tmp_path / "full.json"
-    link.symlink_to("/dev/full")
+    link.symlink_to(full)
     with pytest.raises(OutputError, match="--out .*full.json: writing failed: No space left"):
         write_text(check_output(link, "--out"), "{}")
-    assert stat.S_ISCHR(os.stat("/dev/full").st_mode) and link.is_symlink()
+    assert stat.S_ISCHR(os.stat(full).st_mode) and link.is_symlink()
 
 
 def test_a_symlink_loop_is_refused(tmp_path):
