@@ -23,10 +23,7 @@ class Check:
 
 
 def load_checks(path: Path = REGRESSION_FILE) -> list[Check]:
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    data = _read_suite(path)
     checks = []
     for i, row in enumerate(data.get("check", [])):
         key = f"check[{i}]"
@@ -65,10 +62,7 @@ def load_campaign_checks(path: Path = REGRESSION_FILE) -> list[CampaignCheck]:
     """The suite's `[[campaign]]` checks (none is fine)."""
     from scenarios.campaign import KINDS
 
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    data = _read_suite(path)
     checks = []
     for i, row in enumerate(data.get("campaign", [])):
         key = f"campaign[{i}]"
@@ -104,10 +98,7 @@ class SavingCheck:
 
 def load_saving_checks(path: Path = REGRESSION_FILE) -> list[SavingCheck]:
     """The suite's `[[saving]]` checks (none is fine)."""
-    try:
-        data = tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError) as err:
-        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    data = _read_suite(path)
     checks = []
     for i, row in enumerate(data.get("saving", [])):
         key = f"saving[{i}]"
@@ -123,3 +114,10 @@ def load_saving_checks(path: Path = REGRESSION_FILE) -> list[SavingCheck]:
             raise ScenarioError(path, key, "seeds must be > 0 and the saving in (0, 1)")
         checks.append(check)
     return checks
+
+
+def _read_suite(path: Path) -> dict:
+    try:
+        return tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
