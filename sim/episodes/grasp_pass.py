@@ -31,9 +31,9 @@ from sim.episodes.mm_hand_cases import TABLE, straight_grasp_plan, table_scenari
 from sim.metrics import LIFT_THRESHOLD
 from sim.mobile_manipulator_runner import execute
 
-if TYPE_CHECKING:  # scenarios depend on sim, not the other way
+if TYPE_CHECKING:
+    from models.scene import Scenario
     from planner.plan import Plan
-    from scenarios.schema import Scenario
 
 NOMINAL_OBJECT = (1.2, 0.37)      # on the table of mm_hand_cases (edge at y = 0.30)
 LATERAL_RANGE = (0.25, 0.30)      # m from the path to the nominal object
