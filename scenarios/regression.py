@@ -6,6 +6,8 @@ of grasping on the move (parallel over sequential completion time) a scenario mu
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,18 +25,11 @@ class Check:
 
 
 def load_checks(path: Path = REGRESSION_FILE) -> list[Check]:
-    data = _read_suite(path)
     checks = []
-    for i, row in enumerate(data.get("check", [])):
-        key = f"check[{i}]"
-        unknown = set(row) - {"scenario", "mode", "seeds", "min_success_rate"}
-        if unknown:
-            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
-        try:
+    for key, row in _entries(path, "check", {"scenario", "mode", "seeds", "min_success_rate"}):
+        with _required(path, key):
             check = Check(str(row["scenario"]), str(row.get("mode", "parallel")),
                           int(row["seeds"]), float(row["min_success_rate"]))
-        except KeyError as err:
-            raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
         if check.mode not in MODES:
             raise ScenarioError(path, f"{key}.mode", f"must be one of {', '.join(MODES)}")
         if check.seeds <= 0 or not 0.0 < check.min_success_rate <= 1.0:
@@ -62,19 +57,12 @@ def load_campaign_checks(path: Path = REGRESSION_FILE) -> list[CampaignCheck]:
     """The suite's `[[campaign]]` checks (none is fine)."""
     from scenarios.campaign import KINDS
 
-    data = _read_suite(path)
     checks = []
-    for i, row in enumerate(data.get("campaign", [])):
-        key = f"campaign[{i}]"
-        unknown = set(row) - _CAMPAIGN_KEYS
-        if unknown:
-            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
-        try:
+    for key, row in _entries(path, "campaign", _CAMPAIGN_KEYS):
+        with _required(path, key):
             check = CampaignCheck(str(row["scenario"]), str(row["disturb"]),
                                   float(row["magnitude"]), str(row.get("replan", "on")),
                                   int(row["seeds"]), float(row["min_success_rate"]))
-        except KeyError as err:
-            raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
         if check.disturb not in KINDS:
             raise ScenarioError(path, f"{key}.disturb", f"must be one of {', '.join(KINDS)}")
         if check.replan not in ("on", "off"):
@@ -98,26 +86,35 @@ class SavingCheck:
 
 def load_saving_checks(path: Path = REGRESSION_FILE) -> list[SavingCheck]:
     """The suite's `[[saving]]` checks (none is fine)."""
-    data = _read_suite(path)
     checks = []
-    for i, row in enumerate(data.get("saving", [])):
-        key = f"saving[{i}]"
-        unknown = set(row) - {"scenario", "seeds", "min_saving"}
-        if unknown:
-            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
-        try:
+    for key, row in _entries(path, "saving", {"scenario", "seeds", "min_saving"}):
+        with _required(path, key):
             check = SavingCheck(str(row["scenario"]), int(row["seeds"]),
                                 float(row["min_saving"]))
-        except KeyError as err:
-            raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
         if check.seeds <= 0 or not 0.0 < check.min_saving < 1.0:
             raise ScenarioError(path, key, "seeds must be > 0 and the saving in (0, 1)")
         checks.append(check)
     return checks
 
 
-def _read_suite(path: Path) -> dict:
+def _entries(path: Path, table: str, keys: set[str]) -> Iterator[tuple[str, dict]]:
+    """Each row of the suite's `[[table]]` with its key for messages; unknown keys refused."""
     try:
-        return tomllib.loads(Path(path).read_text())
+        data = tomllib.loads(Path(path).read_text())
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise ScenarioError(path, "", f"cannot be read as TOML: {err}") from None
+    for i, row in enumerate(data.get(table, [])):
+        key = f"{table}[{i}]"
+        unknown = set(row) - keys
+        if unknown:
+            raise ScenarioError(path, f"{key}.{sorted(unknown)[0]}", "unknown key")
+        yield key, row
+
+
+@contextmanager
+def _required(path: Path, key: str) -> Iterator[None]:
+    """A missing required key of the row read inside, named as bad input."""
+    try:
+        yield
+    except KeyError as err:
+        raise ScenarioError(path, f"{key}.{err.args[0]}", "missing required key") from None
