@@ -172,10 +172,11 @@ def format_table(table: dict) -> str:
         lines.append(
             f"{r['scenario']:<26} {r['mode']:<10} {r['runs']:>4} {r['success_rate']:>8.0%} "
             f"{f'{lo:.0%}-{hi:.0%}':>9} "
-            f"{r['plan_found_rate']:>8.0%} {_fmt(r['mean_planning_time_s'])} "
-            f"{_fmt(r['mean_plan_cost_s'])} {_fmt(r['mean_completion_time_s'])} "
+            f"{r['plan_found_rate']:>8.0%} {format_seconds(r['mean_planning_time_s'])} "
+            f"{format_seconds(r['mean_plan_cost_s'])} "
+            f"{format_seconds(r['mean_completion_time_s'])} "
             f"{(f'{saving:>7.0%}' if saving is not None else '      -')}  "
-            + (", ".join(f"{k} x{v}" for k, v in sorted(r["failures"].items())) or "-"))
+            + format_failures(r["failures"]))
     return "\n".join(lines)
 
 
@@ -189,5 +190,11 @@ def format_run_errors(table: dict, limit: int = 5) -> str:
     return "\n".join(lines)
 
 
-def _fmt(v: float | None) -> str:
+def format_seconds(v: float | None) -> str:
+    """A table cell of seconds, 7 wide, or '-' where there is none."""
     return f"{v:>7.2f}" if v is not None else "      -"
+
+
+def format_failures(failures: dict[str, int]) -> str:
+    """A table cell: each failure reason with its count, or '-'."""
+    return ", ".join(f"{k} x{v}" for k, v in sorted(failures.items())) or "-"

@@ -40,6 +40,7 @@ from tqdm import tqdm
 from models.events import AddObstacle, MoveObject, ObjectSlip, Push, ScenarioEvent, Trigger
 from models.scene import Scenario
 from planner.plan import Plan
+from scenarios.batch import format_failures, format_seconds
 from scenarios.execute import RunResult
 from scenarios.problem import plan_scenario
 from scenarios.replan_planner import replan_function
@@ -268,7 +269,6 @@ def format_campaign(table: dict) -> str:
         lines.append(
             f"{r['kind']:<13} {r['magnitude']:>6.3g} {r['replan']:>6} {r['runs']:>4} "
             f"{r['success_rate']:>8.0%} {f'{lo:.2f}-{hi:.2f}':>11} "
-            f"{(f'{done:7.2f}' if done is not None else '      -')} {r['replans']:>7} "
-            f"{(f'{lat:7.2f}' if lat is not None else '      -')}  "
-            + (", ".join(f"{k} x{v}" for k, v in sorted(r["failures"].items())) or "-"))
+            f"{format_seconds(done)} {r['replans']:>7} {format_seconds(lat)}  "
+            + format_failures(r["failures"]))
     return "\n".join(lines)
