@@ -1,10 +1,12 @@
 """M, manipulation while driving: image space [x y tau], cost time.
 
 The base keeps its trim speed v (the parent's) on a constant-curvature arc while tau,
-the task's completion, rises at most at 1 / duration per second. The trigger is the
-object within the arm's reach of a slow enough base; Unfeasible rejects an edge whose
-speed is too high for manipulating, or along which the arm (numpy kinematics, IK with a
-horizontal gripper) could not reach the object once the hand has to be at it.
+the task's completion, rises at most at 1 / duration per second. The hand needs the object
+only from engage_tau on (before, the arm unfolds toward it), so the trigger is a slow
+enough base no farther from the object than the arm's reach plus what it can drive before
+the hand must be there (v engage_tau duration); Unfeasible rejects an edge whose speed is
+too high for manipulating, or along which the arm (numpy kinematics, IK with a horizontal
+gripper) could not reach the object once the hand has to be at it.
 In sequential mode the trim speed must be zero: stop, manipulate, drive on.
 """
 
@@ -50,8 +52,12 @@ class ManipulationTask:
 
     @property
     def reach(self) -> float:
-        """Trigger distance delta from the arm's yaw axis to the object."""
+        """Distance delta from the arm's yaw axis to the object the hand trusts."""
         return self.reach_margin * self.arm.horizontal_reach(self.object_position[2])
+
+    def lead(self, v: np.ndarray | float) -> np.ndarray | float:
+        """How far a base at speed v drives before the hand must be at the object."""
+        return v * (self.engage_tau * self.duration)
 
 
 class ArcEdge(Edge):
@@ -129,7 +135,8 @@ class Manipulation(Primitive):
         s = np.atleast_2d(states)
         ok = (s[:, TAU] == 0.0) & (s[:, 3] <= self._speed_cap() + 1e-12)
         mount = self._mount_world(s)
-        return ok & (np.hypot(*(self._obj[:2] - mount).T) <= self.task.reach)
+        reach = self.task.reach + self.task.lead(np.maximum(s[:, 3], 0.0))
+        return ok & (np.hypot(*(self._obj[:2] - mount).T) <= reach)
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
         tau = np.atleast_2d(states)[:, TAU]
@@ -162,18 +169,19 @@ class Manipulation(Primitive):
 
         A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
         entry works back from the grasp: the yaw axis passes the object at its closest
-        halfway through the task at the full rate, so driving straight on at the trim
-        speed keeps the object within reach from the trigger to the end. Candidates
-        are drawn until that straight run is free and within the arm's reach."""
+        halfway through the engaged window (tau from engage_tau to 1 at the full rate),
+        so driving straight on at the trim speed has the object within reach wherever
+        the hand needs it. Candidates are drawn until that straight run is free and
+        within the arm's reach."""
         task = self.task
         stop = self.entry_stop_share
-        # the trigger wants the object in reach at the start and the hand needs it to the
-        # end: a straight run of v duration metres past it, so no faster than leaves a
-        # band of closest approaches (a tenth of the reach) to draw from
+        # the engaged window is a straight run of v (1 - engage_tau) duration metres past
+        # the object: no faster than leaves a band of closest approaches (a tenth of the
+        # reach) to draw from
         r_min = task.reach * math.sqrt(0.3)
         r_band = r_min + 0.1 * task.reach
-        fastest = min(self._speed_cap(),
-                      2.0 * math.sqrt(task.reach ** 2 - r_band ** 2) / task.duration)
+        window = (1.0 - task.engage_tau) * task.duration
+        fastest = min(self._speed_cap(), 2.0 * math.sqrt(task.reach ** 2 - r_band ** 2) / window)
         u = rng.random()  # stopped, at the fastest trim speed, or in between, drawn once
         v = fastest * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
                        else rng.random())  # (so rejections cannot skew the mix)
@@ -187,48 +195,51 @@ class Manipulation(Primitive):
     def _place_entry(self, rng: np.random.Generator, v: float, r_min: float,
                      tries: int) -> tuple[np.ndarray, bool]:
         """An entry at speed v and whether the straight completion from it is free and in
-        reach (else the last of `tries` candidates; at v = 0 every try draws one)."""
+        reach (else the last of `tries` candidates). All candidates are drawn at once;
+        the trigger and the sweep of the straight run are tested on all of them together,
+        the arm's reach along the run on the survivors in order until one passes."""
         task = self.task
         mx, my = task.arm.mount_xy
-        z = np.zeros(5)
+        a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
+        heading = a + math.pi + rng.choice([-0.5, 0.5], tries) * math.pi  # tangent there
+        if self.toward is not None:
+            # mostly the tangent that carries on toward where the robot goes next
+            gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
+            flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
+            heading = heading + np.where(flip, math.pi, 0.0)
         # the heading's skew off the tangent drifts the run sideways by up to
         # v duration sin(skew): a few centimetres, or the straight run leaves the
         # narrow band between the reach and the obstacle the object stands on
         skew_sd = 0.3 if v == 0.0 else min(0.3, 0.05 / (v * task.duration))
-        for _ in range(tries):
-            a = rng.uniform(-math.pi, math.pi)  # the yaw axis at angle a from the object
-            heading = a + math.pi + rng.choice([-0.5, 0.5]) * math.pi  # tangent there
-            if self.toward is not None and rng.random() < 0.8:
-                # mostly the tangent that carries on toward where the robot goes next
-                gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
-                if math.cos(heading) * gx + math.sin(heading) * gy < 0:
-                    heading += math.pi
-            skew = rng.normal(0, skew_sd)
-            z[2] = wrap_angle(heading + skew)
-            # at distance r from the object halfway through the run, the yaw axis is at
-            # most sqrt(r^2 + d^2 + 2 r d |sin skew|) from it at the run's ends, d = v
-            # duration / 2 away: keep that within reach
-            d = v * task.duration / 2.0
-            s_k = abs(math.sin(skew))
-            r_max = -d * s_k + math.sqrt(max(d * d * s_k * s_k - d * d + task.reach ** 2, 0.0))
-            if r_max <= r_min:
-                continue
-            r = math.sqrt(rng.uniform(r_min ** 2, r_max ** 2))
-            c, sn = math.cos(z[2]), math.sin(z[2])
-            # back along the heading from the closest approach to the entry
-            z[0] = self._obj[0] + r * math.cos(a) - d * c - (c * mx - sn * my)
-            z[1] = self._obj[1] + r * math.sin(a) - d * sn - (sn * mx + c * my)
-            z[3] = v
-            z[TAU] = 0.0
-            if self._completes(z):
-                return z, True
-        return z, False
+        skew = rng.normal(0.0, skew_sd, tries)
+        theta = wrap_angles(heading + skew)
+        # at distance r from the object in the window's middle, the yaw axis is at most
+        # sqrt(r^2 + w^2 + 2 r w |sin skew|) from it at the window's ends, w = v (1 -
+        # engage_tau) duration / 2 away: keep that within reach
+        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+        back = task.lead(v) + w  # from the entry to the window's middle
+        s_k = np.abs(np.sin(skew))
+        r_max = -w * s_k + np.sqrt(np.maximum(w * w * s_k * s_k - w * w + task.reach ** 2, 0.0))
+        u = rng.random(tries)
+        r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
+        c, sn = np.cos(theta), np.sin(theta)
+        z = np.zeros((tries, 5))
+        # back along the heading from the window's middle to the entry
+        z[:, 0] = self._obj[0] + r * np.cos(a) - back * c - (c * mx - sn * my)
+        z[:, 1] = self._obj[1] + r * np.sin(a) - back * sn - (sn * mx + c * my)
+        z[:, 2] = theta
+        z[:, 3] = v
+        run = v * task.duration  # the straight completion, swept for all candidates at once
+        end = z[:, :2] + run * np.stack([c, sn], axis=1)
+        ok = (r_max > r_min) & self.trigger(z) & self.space.world.segments_free(z[:, :2], end)
+        for i in np.flatnonzero(ok):
+            if self._completes(z[i]):
+                return z[i], True
+        return z[-1], False
 
     def _completes(self, z: np.ndarray) -> bool:
         """Whether the whole task straight on from z is free and within the arm's reach
         (the balance, the dearest check, is left to the search)."""
-        if not (self.space.world.points_free(z[None, :2])[0] and self.trigger(z)[0]):
-            return False
         edge = self.connect(z, self.completion_target(z))
         if edge is None or not self.space.world.polyline_free(*edge.geometry()):
             return False
