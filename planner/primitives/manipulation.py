@@ -162,7 +162,7 @@ class Manipulation(Primitive):
         z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
         return z
 
-    def entry_sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
+    def entry_sample(self, rng: np.random.Generator, tries: int = 400) -> np.ndarray:
         """A free base state where the trigger holds and from which the manipulation can
         succeed by construction: biasing locomotion toward these is how the tree finds
         the manipulation at all. The search reaches it exactly (see BiasSampler).

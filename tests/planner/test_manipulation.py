@@ -119,3 +119,39 @@ def test_entries_can_complete_the_task_straight_on(problems, mode):
         complete += bool(manip.space.world.polyline_free(*edge.geometry())
                          and not manip.unfeasible(edge, "locomotion"))
     assert complete >= 95
+
+
+def test_trigger_reaches_as_far_as_the_base_drives_before_engaging(problems):
+    """The hand needs the object only from engage_tau on: a base at speed v may start
+    v engage_tau duration metres farther than the reach, a stopped one may not."""
+    manip = problems["parallel"].primitives[1]
+    task = manip.task
+    v = task.max_base_speed
+    mx, _ = task.arm.mount_xy
+    ox, oy, _ = task.object_position
+    ahead = task.reach + task.lead(v)  # the yaw axis this far before the object, heading at it
+    z = np.array([ox - mx - ahead + 0.005, oy, 0.0, v, 0.0])
+    assert manip.trigger(z[None])[0]
+    assert not manip.trigger(np.array([[*z[:3], 0.0, 0.0]]))[0]
+    z[0] -= 0.01
+    assert not manip.trigger(z[None])[0]
+
+
+def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
+    """Moving entries work back from the engaged window centred on the object: at the
+    speed cap most placements succeed, and each one's whole task run straight on passes
+    Unfeasible, with the yaw axis farther than the reach when it starts."""
+    manip = problems["parallel"].primitives[1]
+    task = manip.task
+    rng = np.random.default_rng(3)
+    placed = [manip._place_entry(rng, task.max_base_speed, task.reach * np.sqrt(0.3), 400)
+              for _ in range(20)]
+    entries = [z for z, ok in placed if ok]
+    assert len(entries) >= 12
+    for z in entries:
+        assert z[3] == task.max_base_speed
+        edge = manip.connect(z, manip.completion_target(z))
+        assert edge is not None and not manip.unfeasible(edge, "locomotion")
+    start_distance = [np.hypot(*(manip._obj[:2] - manip._mount_world(z[None])[0]))
+                      for z in entries]
+    assert max(start_distance) > task.reach

@@ -3,12 +3,9 @@ must find the moving grasp (parallel) and the stop (sequential), and its cost mu
 toward those optima with iterations."""
 
 import math
-from dataclasses import replace
 
 import pytest
 
-import sim.robot as robot_registry
-import sim.robots.mobile_manipulator as mobile_manipulator
 from models.mobile_manipulator_params import MOBILE_MANIPULATOR
 from scenarios.problem import GOAL_SHARE, build_problem, plan_scenario
 from scenarios.schema import parse_scenario
@@ -16,15 +13,15 @@ from scenarios.schema import parse_scenario
 LENGTH = 3.0
 TOLERANCE = 0.02
 OBJECT_Y = 0.26
-TRIM = 0.10  # m/s, the manipulation's speed cap in this test
+TRIM = MOBILE_MANIPULATOR.manipulation.max_base_speed  # m/s, the manipulation's speed cap
 STRAIGHT_PASS = {
     "name": "straight_pass", "robot": "mobile_manipulator",
     "workspace": {"x": [-0.5, 3.5], "y": [-0.6, 0.8]},
     "start": {"x": 0.0, "y": 0.0},
     "goal": {"x": LENGTH, "y": 0.0, "tau": 1.0, "tolerance": TOLERANCE},
     # the object 0.26 m left of the straight line (in reach for 0.47 m of it, more than
-    # the engaged window covers at any trim speed up to cruise), on a table whose edge
-    # the base clears
+    # the engaged window covers at any trim speed up to cruise, 0.39 m), on a table whose
+    # edge the base clears
     "object": {"position": [1.5, OBJECT_Y, 0.33], "size": [0.04, 0.04, 0.06]},
     "obstacles": [{"min": [1.4, 0.235], "max": [1.6, 0.5], "height": 0.30}],
 }
@@ -56,25 +53,15 @@ def test_ideal_saving_matches_its_closed_form():
     assert saving == pytest.approx(closed_form, rel=1e-12) and saving > 0
 
 
-@pytest.fixture
-def slow_trim(monkeypatch):
-    """The manipulation's speed cap set to TRIM, where a straight pass keeps the object
-    in reach from the trigger to the end (faster, the optimum bends the path and has no
-    closed form), whatever the robot's tuned cap is."""
-    params = replace(MOBILE_MANIPULATOR, manipulation=replace(
-        MOBILE_MANIPULATOR.manipulation, max_base_speed=TRIM))
-    robot = robot_registry.get_robot("mobile_manipulator")
-    slow = replace(robot, manipulation=lambda s: mobile_manipulator.manipulation(s, params))
-    monkeypatch.setitem(robot_registry._REGISTRY, robot.name, slow)
-    return params
-
-
 @pytest.mark.parametrize("mode", ["parallel", "sequential"])
-def test_cost_falls_toward_the_known_optimum(slow_trim, mode):
+def test_cost_falls_toward_the_known_optimum(mode):
+    """At the robot's own speed cap: the hand needs the object only over the engaged
+    window, which a straight pass at the cap keeps in reach."""
     scenario = parse_scenario(STRAIGHT_PASS)
     task = build_problem(scenario, mode=mode)[0].primitives[1].task
-    lateral = OBJECT_Y - slow_trim.arm.mount_xy[1]
-    assert TRIM * task.duration <= 2 * math.sqrt(task.reach**2 - lateral**2)
+    lateral = OBJECT_Y - MOBILE_MANIPULATOR.arm.mount_xy[1]
+    window = (1.0 - task.engage_tau) * task.duration
+    assert TRIM * window <= 2 * math.sqrt(task.reach**2 - lateral**2)
     trim = TRIM if mode == "parallel" else 0.0
     plan, result = plan_scenario(scenario, seed=0, mode=mode, max_iterations=400)
     assert plan.found
