@@ -8,6 +8,8 @@ must stay at the goal).
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 
 from controllers.arm_ik import ArmCommand, ArmIKController
@@ -90,6 +92,10 @@ class MobileManipulatorController:
             "wheel/right_meas": float(data.qvel[self._wheel_dof[1]]),
             "tau/planned": ref.tau, "tau/achieved": arm_cmd.tau,
             "arm/grip_error": arm_cmd.grip_error,
+            # hand to object (MuJoCo's velocities), and its value when the fingers closed
+            "arm/hand_object_speed": arm_cmd.rel_speed,
+            "arm/closing_speed": (math.nan if self.arm.grasp_rel_speed is None
+                                  else self.arm.grasp_rel_speed),
             "gripper/opening": self.gripper.opening(data),
             "gripper/target": self._finger_target,
         }

@@ -92,7 +92,7 @@ class ManipulationParams:
     # value stays 1 cm/s under it: with the cap equal to the locomotion's cruise speed the
     # current planner found no plan for mm_table_grasp in 3 of seeds 0-3 (0.29: 4 of 4).
     max_base_speed: float = 0.29
-    min_turn_radius: float = 0.8     # m while manipulating: gentle arcs only
+    min_turn_radius: float = 0.4     # m while manipulating: the arm tracks the object in the world
     engage_tau: float = 0.55         # from here on the hand must be able to reach the object
     close_tau: float = 0.80          # fingers close between close_tau and 1
     lift_height: float = 0.05        # carried this far above the table after tau = 1

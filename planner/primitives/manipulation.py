@@ -105,6 +105,22 @@ def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray
                      th1], axis=1)
 
 
+def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
+    negative s backward; the other columns copied from starts."""
+    th0 = starts[:, 2:3]
+    th = th0 + k[:, None] * s[None, :]
+    straight = np.abs(k) < 1e-12
+    kk = np.where(straight, 1.0, k)[:, None]
+    dx = np.where(straight[:, None], s * np.cos(th0), (np.sin(th) - np.sin(th0)) / kk)
+    dy = np.where(straight[:, None], s * np.sin(th0), -(np.cos(th) - np.cos(th0)) / kk)
+    out = np.repeat(starts[:, None, :], s.size, axis=1).copy()
+    out[:, :, 0] += dx
+    out[:, :, 1] += dy
+    out[:, :, 2] = wrap_angles(th)
+    return out
+
+
 class Manipulation(Primitive):
     filters_candidates = True
     symmetric_candidates = False
@@ -170,13 +186,13 @@ class Manipulation(Primitive):
         A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
         entry works back from the grasp: the yaw axis passes the object at its closest
         halfway through the engaged window (tau from engage_tau to 1 at the full rate),
-        so driving straight on at the trim speed has the object within reach wherever
-        the hand needs it. Candidates are drawn until that straight run is free and
-        within the arm's reach."""
+        so running on at the trim speed, straight or on a gentle arc, has the object
+        within reach wherever the hand needs it. Candidates are drawn until that run is
+        free and within the arm's reach."""
         task = self.task
         stop = self.entry_stop_share
-        # the engaged window is a straight run of v (1 - engage_tau) duration metres past
-        # the object: no faster than leaves a band of closest approaches (a tenth of the
+        # the engaged window is a run of v (1 - engage_tau) duration metres past the
+        # object: no faster than a straight one leaves a band of closest approaches (a tenth of the
         # reach) to draw from
         r_min = task.reach * math.sqrt(0.3)
         r_band = r_min + 0.1 * task.reach
@@ -194,10 +210,13 @@ class Manipulation(Primitive):
 
     def _place_entry(self, rng: np.random.Generator, v: float, r_min: float,
                      tries: int) -> tuple[np.ndarray, bool]:
-        """An entry at speed v and whether the straight completion from it is free and in
-        reach (else the last of `tries` candidates). All candidates are drawn at once;
-        the trigger and the sweep of the straight run are tested on all of them together,
-        the arm's reach along the run on the survivors in order until one passes."""
+        """An entry at speed v and whether its completion (`completion_target`) is free
+        and in reach (else the last of `tries` candidates). A moving candidate runs a
+        constant-curvature arc (a third straight, the rest bending either way up to the
+        manipulation's limit), tangent to the reach circle in the engaged window's
+        middle. All candidates are drawn at once; the trigger and points along each
+        arc are tested on all of them together, the full check on the survivors in order
+        until one passes."""
         task = self.task
         mx, my = task.arm.mount_xy
         a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
@@ -207,31 +226,34 @@ class Manipulation(Primitive):
             gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
             flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
             heading = heading + np.where(flip, math.pi, 0.0)
-        # the heading's skew off the tangent drifts the run sideways by up to
-        # v duration sin(skew): a few centimetres, or the straight run leaves the
-        # narrow band between the reach and the obstacle the object stands on
-        skew_sd = 0.3 if v == 0.0 else min(0.3, 0.05 / (v * task.duration))
-        skew = rng.normal(0.0, skew_sd, tries)
-        theta = wrap_angles(heading + skew)
-        # at distance r from the object in the window's middle, the yaw axis is at most
-        # sqrt(r^2 + w^2 + 2 r w |sin skew|) from it at the window's ends, w = v (1 -
-        # engage_tau) duration / 2 away: keep that within reach
+        if v == 0.0:  # a stop: any heading near the tangent
+            k = np.zeros(tries)
+            heading = heading + rng.normal(0.0, 0.3, tries)
+        else:
+            k_max = self._max_curvature(v)
+            k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
+        theta = wrap_angles(heading)
+        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
+        # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
+        # within reach
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        back = task.lead(v) + w  # from the entry to the window's middle
-        s_k = np.abs(np.sin(skew))
-        r_max = -w * s_k + np.sqrt(np.maximum(w * w * s_k * s_k - w * w + task.reach ** 2, 0.0))
+        r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
         u = rng.random(tries)
         r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
         c, sn = np.cos(theta), np.sin(theta)
-        z = np.zeros((tries, 5))
-        # back along the heading from the window's middle to the entry
-        z[:, 0] = self._obj[0] + r * np.cos(a) - back * c - (c * mx - sn * my)
-        z[:, 1] = self._obj[1] + r * np.sin(a) - back * sn - (sn * mx + c * my)
-        z[:, 2] = theta
+        mid = np.zeros((tries, 5))  # the base where its yaw axis is in the window's middle
+        mid[:, 0] = self._obj[0] + r * np.cos(a) - (c * mx - sn * my)
+        mid[:, 1] = self._obj[1] + r * np.sin(a) - (sn * mx + c * my)
+        mid[:, 2] = theta
+        # back along the arc from the window's middle to the entry
+        z = _arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
         z[:, 3] = v
-        run = v * task.duration  # the straight completion, swept for all candidates at once
-        end = z[:, :2] + run * np.stack([c, sn], axis=1)
-        ok = (r_max > r_min) & self.trigger(z) & self.space.world.segments_free(z[:, :2], end)
+        z[:, TAU] = 0.0
+        ok = (r_max > r_min) & self.trigger(z)
+        if v > 0.0:
+            along = _arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
+            ok &= self.space.world.points_free(along[:, :, :2].reshape(-1, 2)
+                                               ).reshape(tries, -1).all(axis=1)
         for i in np.flatnonzero(ok):
             if self._completes(z[i]):
                 return z[i], True
@@ -299,17 +321,38 @@ class Manipulation(Primitive):
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """From an entry (where the trigger holds), the whole task at the full rate, the
-        base going straight on at its speed or standing still: the motion moving
-        entries are placed for. Nodes inside a manipulation get no shortcut: their
-        entry had it already."""
+        base standing still or running on at its speed along the arc whose yaw axis
+        is closest to the object halfway through the engaged window: the motion moving
+        entries are placed for (straight for a straight entry). Nodes inside a
+        manipulation get no shortcut: their entry had it already."""
         if not self.trigger(z)[0]:
             return None
-        run = float(z[3]) * self.task.duration
-        target = z.copy()
-        target[0] += run * math.cos(z[2])
-        target[1] += run * math.sin(z[2])
+        target = _arc_points(z[None], np.array([self._completion_curvature(z)]),
+                             np.array([float(z[3]) * self.task.duration]))[0, 0]
         target[TAU] = 1.0
         return target
+
+    def _completion_curvature(self, z: np.ndarray) -> float:
+        """The curvature (the root nearest straight, within the manipulation's limit; 0
+        where none) that puts the yaw axis's closest approach to the object lead + w
+        along the arc from z, w half the engaged window."""
+        task, v = self.task, float(z[3])
+        if v <= 1e-9:
+            return 0.0
+        k_max = self._max_curvature(v) * (1.0 - 1e-9)
+        ks = np.linspace(-k_max, k_max, 33)  # an odd count: straight is one of them
+        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+        p = _arc_points(np.broadcast_to(z, (ks.size, 5)), ks,
+                        np.array([task.lead(v) + w]))[:, 0]
+        mount = self._mount_world(p)
+        f = ((self._obj[0] - mount[:, 0]) * np.cos(p[:, 2])
+             + (self._obj[1] - mount[:, 1]) * np.sin(p[:, 2]))
+        i = np.flatnonzero(f[:-1] * f[1:] <= 0.0)
+        if not i.size:
+            return 0.0
+        df = f[i + 1] - f[i]
+        roots = ks[i] - f[i] * (ks[i + 1] - ks[i]) / np.where(df == 0.0, 1.0, df)
+        return float(roots[np.argmin(np.abs(roots))])
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
