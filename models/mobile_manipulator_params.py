@@ -92,8 +92,14 @@ class ManipulationParams:
     # value stays 1 cm/s under it: with the cap equal to the locomotion's cruise speed the
     # current planner found no plan for mm_table_grasp in 3 of seeds 0-3 (0.29: 4 of 4).
     max_base_speed: float = 0.29
-    min_turn_radius: float = 0.4     # m while manipulating: the arm tracks the object in the world
-    engage_tau: float = 0.55         # from here on the hand must be able to reach the object
+    # m while manipulating: the arm tracks the object in the world frame with the base's
+    # measured twist fed forward, so an arc that bends a pass around the pillar in
+    # mm_table_grasp costs it nothing (8/8 both modes, 2026-12-15); 0.8 m ruled them out
+    min_turn_radius: float = 0.4
+    # from here on the hand must be able to reach the object; before, the arm unfolds, so
+    # a moving base may start the task up to v engage_tau duration beyond the reach (the
+    # sweep's passes at 0.30 m/s start 0.70 m before the object)
+    engage_tau: float = 0.55
     close_tau: float = 0.80          # fingers close between close_tau and 1
     lift_height: float = 0.05        # carried this far above the table after tau = 1
     reach_margin: float = 0.90       # planner uses this share of the geometric reach
