@@ -31,6 +31,14 @@ def test_a_real_run_records_what_the_simulation_did(tmp_path):
     assert np.allclose(np.ravel(obj[-1]), ex["object_final"], atol=2e-3)
     _, tau = read_entity(rrd, "signals/tau/achieved")["Scalars:scalars"]
     assert float(np.ravel(tau[0])[0]) == 0.0 and float(np.ravel(tau[-1])[0]) == 1.0
+    # the hand's speed relative to the object, and its value when the fingers closed:
+    # unknown before, then held, under the controller's gate (ArmIKSettings.close_speed_gate)
+    _, rel = read_entity(rrd, "signals/arm/hand_object_speed")["Scalars:scalars"]
+    assert len(rel) == len(tau)
+    _, closing = read_entity(rrd, "signals/arm/closing_speed")["Scalars:scalars"]
+    closing = np.array([float(np.ravel(c)[0]) for c in closing])
+    assert np.isnan(closing[0]) and np.isfinite(closing[-1])
+    assert 0.0 <= closing[-1] < 0.03 and np.all(closing[np.isfinite(closing)] == closing[-1])
     _, text = read_entity(rrd, "result")["TextLog:text"]
     assert str(np.ravel(text[-1])[0]).startswith("OK")
 
