@@ -36,7 +36,7 @@ class ManipulationTask:
     engage_tau: float        # from here on the hand must reach the object
     reach_margin: float      # share of the geometric reach the trigger trusts
     max_turn_rate: float
-    min_turn_radius: float    # while manipulating: a gentle arc keeps the arm's job easy
+    min_turn_radius: float    # while manipulating (the arm follows the object in the world)
     sequential: bool = False
     #: obstacles the reaching arm must clear, (K, 4) xmin ymin xmax ymax: all but the
     #: table the object stands on; and the arm's half-width for that sweep

@@ -139,8 +139,8 @@ def test_trigger_reaches_as_far_as_the_base_drives_before_engaging(problems):
 
 def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
     """Moving entries work back from the engaged window centred on the object: at the
-    speed cap most placements succeed, and each one's whole task run straight on passes
-    Unfeasible, with the yaw axis farther than the reach when it starts."""
+    speed cap most placements succeed, and each one's whole task (straight or on an arc)
+    passes Unfeasible, with the yaw axis farther than the reach when it starts."""
     manip = problems["parallel"].primitives[1]
     task = manip.task
     rng = np.random.default_rng(3)
@@ -148,10 +148,13 @@ def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
               for _ in range(20)]
     entries = [z for z, ok in placed if ok]
     assert len(entries) >= 12
+    bends = []
     for z in entries:
         assert z[3] == task.max_base_speed
         edge = manip.connect(z, manip.completion_target(z))
         assert edge is not None and not manip.unfeasible(edge, "locomotion")
+        bends.append(abs(edge.curvature))
+    assert max(bends) > 0.5 and max(bends) <= 1.0 / task.min_turn_radius + 1e-9  # curved passes
     start_distance = [np.hypot(*(manip._obj[:2] - manip._mount_world(z[None])[0]))
                       for z in entries]
     assert max(start_distance) > task.reach
