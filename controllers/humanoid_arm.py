@@ -188,13 +188,7 @@ class HumanoidArm:
         if not self.grasp.active and self.phase in ("approach", "descend", "grasp"):
             if ((stuck and t - self._stuck_since > s.give_up)
                     or (self._far_since is not None and t - self._far_since > s.far_patience)):
-                self.phase = "retract"
-                self._retract_t = t
-                # from the last target, not the measured hand: a stretched arm sways with
-                # the gait, and a retract begun at the bottom of a sway skims the table
-                last = self._last_target if self._last_target is not None else \
-                    self.data.site_xpos[self._site[self.side]]
-                self._retract_p = self._to_pelvis(last)
+                self.retract(t)
                 return
         hand = self.data.site_xpos[self._site[self.side]]
         if self.grasp.active and self._grasp_w is None:
@@ -211,6 +205,24 @@ class HumanoidArm:
             self.phase = "descend"
         else:
             self.phase = "approach"
+
+    def retract(self, t: float) -> None:
+        """Give the grasp up at sim time t: an empty hand on its way to the object goes
+        back the way it came (`_retract`); a hand at its posture or holding stays."""
+        if self.grasp.active or self.phase not in ("approach", "descend", "grasp"):
+            return
+        self.phase = "retract"
+        self._retract_t = t
+        # from the last target, not the measured hand: a stretched arm sways with the
+        # gait, and a retract begun at the bottom of a sway skims the table
+        last = self._last_target if self._last_target is not None else \
+            self.data.site_xpos[self._site[self.side]]
+        self._retract_p = self._to_pelvis(last)
+
+    @property
+    def idle(self) -> bool:
+        """The arm is at (or on its way back to) its posture and holds nothing."""
+        return self.phase in ("posture", "aborted") and not self.grasp.active
 
     # ------------------------------------------------------------------ targets
     def _target(self, t: float, hand: np.ndarray) -> np.ndarray | None:

@@ -5,7 +5,8 @@ it compares the measured world with what the current plan assumed:
 
 - `object_moved`: before the hand reaches in for it, the measured object is more than
   `object_threshold` (in the plane, or below its planned height) from where it was
-  planned;
+  planned (and, for a target with a `plan_reaches(object, t)` of its own, a hand that
+  re-targets the measured object, the rest of the plan no longer brings it in reach);
 - `tracking_error`: the measured base is more than `tracking_bound` from the reference;
 - `obstacle_on_path`: a box appeared (an `add_obstacle` event, which the robot learns of
   when it happens) and the disc of the robot's footprint swept along the rest of the plan
@@ -16,13 +17,17 @@ it compares the measured world with what the current plan assumed:
   where it now is.
 
 On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
-`stop_speed` (or `max_brake_time` passed), then the planner runs from the **measured**
-state (x, y, theta, v, and the task's tau: 1 once the object is held, else 0, the arm
-starting over), with the measured object and every obstacle seen so far. **Latency is
+`stop_speed` (a target with a `stopped(t)` of its own, a walker that must end its gait
+at a double support, says itself when it stands) or `max_brake_time` passed, then the
+planner runs from the **measured** state (x, y, theta, v, and the task's tau: 1 once the
+object is held, else 0, the arm starting over), with the measured object and every
+obstacle seen so far. **Latency is
 counted in simulated time**: the robot holds still for the planner's wall time, and the
 new plan starts that much later (its first waypoint is the state it was planned from, so
 the references do not jump). A replan that finds no plan leaves the robot standing and
-ends the run with `replan_failed`. At most `max_replans` are made.
+ends the run with `replan_failed`. At most `max_replans` are made. The run's
+simulated-time limit moves with each replan by `added_sim_time` (the braking, the
+planning, and the new plan's walk beyond what was left of the old one).
 
 The planner comes in as a function (scenarios/ passes one with a small budget), because
 sim/ does not know how a scenario becomes a planning problem.
@@ -105,6 +110,9 @@ class ReplanTarget(Protocol):
     def hold(self, t: float) -> None:
         """Brake and stand at the measured pose from sim time t."""
 
+    # optional: stopped(t) -> bool, "braked enough to plan" (else: speed below stop_speed);
+    # plan_reaches(object, t) -> bool, "the rest of the plan still takes the moved object"
+
 
 class Replanner:
     """A run-loop controller that wraps `inner` and replans; see the module docstring."""
@@ -125,6 +133,7 @@ class Replanner:
         self._failed = False
         self._tau_done_at: float | None = None    # sim time the hand reached tau = 1
         self._plan_done_at: float | None = None   # ... and the plan did
+        self.added_sim_time = 0.0   # s the replans added to the run (its time limit moves)
 
     # -- the run loop's controller ---------------------------------------------------
     def tick(self, t: float) -> None:
@@ -133,7 +142,8 @@ class Replanner:
         elif not self._failed and len(self.replans) < self.settings.max_replans:
             reason = self._deviation(t)
             if reason is not None:
-                self._braking = {"time": t, "reason": reason}
+                self._braking = {"time": t, "reason": reason,
+                                 "plan_time": self.target.plan_time(t)}
                 self.target.hold(t)
         self.inner.tick(t)
 
@@ -172,7 +182,9 @@ class Replanner:
             planned = self._planned_object
             off = math.hypot(*(obj[:2] - planned[:2]))
             if off > s.object_threshold or obj[2] < planned[2] - s.object_threshold:
-                return "object_moved"
+                reaches = getattr(target, "plan_reaches", None)
+                if reaches is None or not reaches(obj, t):
+                    return "object_moved"
         if self._planned_object is not None and self._grasp_failed(t, tau):
             return "grasp_failed"
         x, y, _, _ = target.base_state()
@@ -211,7 +223,9 @@ class Replanner:
     def _continue_braking(self, t: float) -> None:
         pending, target, s = self._braking, self.target, self.settings
         x, y, theta, v = target.base_state()
-        if abs(v) > s.stop_speed and t - pending["time"] < s.max_brake_time:
+        stopped = getattr(target, "stopped", None)
+        still = stopped(t) if stopped is not None else abs(v) <= s.stop_speed
+        if not still and t - pending["time"] < s.max_brake_time:
             return
         self._braking = None
         held = target.holding()
@@ -241,6 +255,8 @@ class Replanner:
         if not plan.found:
             self._failed = True  # the robot stands where it braked
             return
+        left = max(0.0, float(self.plan.t[-1]) - pending["plan_time"])
+        self.added_sim_time += max(0.0, t + latency - pending["time"] + plan.duration - left)
         self.plan, self.scenario = plan, scenario
         obj = target.object_position()
         if obj is not None and not held:

@@ -109,9 +109,11 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
 
     `holds()` reads the judge's success conditions on the current state (goal reached,
     object taken); the outcome's completion time is the sim time of the first tick of
-    the last unbroken run of ticks for which it held. `on_control(data)` is called once
-    the controls of a tick are set (the speed benchmark logs them there); `after_frame()`
-    after each recording frame (the recorder's bodies and a robot's overlays).
+    the last unbroken run of ticks for which it held. A controller's `added_sim_time`
+    (a replanner's stops and new plans) moves the simulated-time limit. `on_control(data)`
+    is called once the controls of a tick are set (the speed benchmark logs them there);
+    `after_frame()` after each recording frame (the recorder's bodies and a robot's
+    overlays).
     """
     dt = model.opt.timestep
     substeps = max(1, round(controller.control_dt / dt))
@@ -128,7 +130,8 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
         t = float(data.time)
         if controller.finished(t):
             break
-        if t > limits.sim_time or time.perf_counter() - start > limits.wall_time:
+        if (t > limits.sim_time + getattr(controller, "added_sim_time", 0.0)
+                or time.perf_counter() - start > limits.wall_time):
             outcome.timed_out = True
             break
         due = []

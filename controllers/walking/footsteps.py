@@ -40,13 +40,18 @@ def first_swing_side(plan: Plan) -> str:
 
 
 def plan_footsteps(plan: Plan, params: G1WalkParams, first_swing: str,
-                   body_to_foot: dict[str, np.ndarray]) -> list[Footstep]:
+                   body_to_foot: dict[str, np.ndarray],
+                   feet: dict[str, Footstep] | None = None) -> list[Footstep]:
     """Footsteps along the plan, one per step period, timed like placo's supports.
 
     Footstep k >= 2 is the stance foot of the k-th single support; it is placed under the
     plan's pose at the middle of that stance, so the step length is v * step_period.
     `body_to_foot[side]` is the sole centre in the pelvis' floor frame. The list ends with
     both feet squared up under the plan's final pose.
+
+    The first two footsteps are where the feet stand: under the plan's first pose, or
+    `feet` (by side) when a new plan starts from a robot already standing somewhere;
+    every later one is then within one catch-up step of the one before.
     """
     t0 = float(plan.t[0])
     period, t_ss = params.step_period, params.single_support_duration
@@ -58,7 +63,8 @@ def plan_footsteps(plan: Plan, params: G1WalkParams, first_swing: str,
         T = frame(r.x, r.y, r.theta) @ frame(*body_to_foot[side][:2], 0.0)
         return Footstep(side, T[0, 3], T[1, 3], r.theta)
 
-    steps = [place(sides[0], t0), place(sides[1], t0)]
+    steps = ([place(sides[0], t0), place(sides[1], t0)] if feet is None
+             else [feet[sides[0]], feet[sides[1]]])
     k = 2
     end = float(plan.t[-1])
     while True:
@@ -72,6 +78,13 @@ def plan_footsteps(plan: Plan, params: G1WalkParams, first_swing: str,
             break
     steps.append(clip_step(steps[-1], place(sides[k % 2], end), params))  # square up
     return steps
+
+
+def square_up(stance: Footstep, params: G1WalkParams) -> Footstep:
+    """The other foot placed beside `stance`, parallel, `feet_spacing` apart: a stop."""
+    out = 1.0 if stance.side == "right" else -1.0  # the other foot's side, from the stance
+    T = stance.frame() @ frame(0.0, out * params.feet_spacing, 0.0)
+    return Footstep(other_side(stance.side), float(T[0, 3]), float(T[1, 3]), stance.yaw)
 
 
 def clip_step(prev: Footstep, want: Footstep, params: G1WalkParams) -> Footstep:

@@ -21,6 +21,13 @@ MuJoCo state every control tick:
 The walker knows nothing of the planner but `planner.plan.Plan`: footsteps come from the
 plan's timed (x, y, theta) waypoints (`footsteps.plan_footsteps`).
 
+A new plan (online replanning, sim/robots/humanoid_replan.py) is walked from a
+standstill: `stop` brings the gait to an end double support through the re-anchoring
+path above (the next single support re-plans with the other foot squaring up beside
+the stance), and `switch_plan` then starts a new walk whose first footsteps are where
+the feet stand and whose CoM trajectory starts from the current one, so no reference
+jumps.
+
 Two clocks: `t` is the simulation's time; `walk_time` is the walk trajectory's own
 clock, `t - t_walk` clamped to the trajectory.
 """
@@ -37,7 +44,14 @@ import placo
 
 from controllers.walking.body import SIDES, MeasuredBody
 from controllers.walking.feedback import corner_forces, dcm_shift, lipm_zmp
-from controllers.walking.footsteps import Footstep, first_swing_side, plan_footsteps, preview_window
+from controllers.walking.footsteps import (
+    Footstep,
+    first_swing_side,
+    other_side,
+    plan_footsteps,
+    preview_window,
+    square_up,
+)
 from controllers.walking.placo_bridge import (
     PLACO_SIDE,
     JointMap,
@@ -129,6 +143,8 @@ class ZmpWalker:
         self.replans = 0
         self.drift_corrections = 0
         self._window_reaches_end = False  # the last window planned (kept or not) ends the plan
+        self._stop_pending = False        # `stop`: re-plan at the next single support
+        self.plan_switches = 0
         self._support_part: _SupportPart | None = None
         self._support_side: str | None = None   # what placo's robot was last told
         self._last_tick: Tick | None = None
@@ -144,20 +160,69 @@ class ZmpWalker:
     # ------------------------------------------------------------------ planning
     def start(self, plan: Plan, t_start: float = 0.0) -> None:
         """Plan the footsteps along `plan` and the first CoM preview window."""
+        self.D = np.eye(4)
+        self._support_side = None
+        self.walk = placo.WalkPatternGenerator(self.robot, self._placo_params)
+        self._begin(plan, t_start, feet=None)
+
+    def _begin(self, plan: Plan, t_start: float, feet: dict[str, Footstep] | None) -> None:
+        """A walk along `plan` from sim time t_start, the feet standing where placo has
+        them (`feet`: the same in MuJoCo's world; None: under the plan's first pose)."""
         p = self.params
         self.plan = plan
         self.t_walk = t_start
-        self.footsteps = plan_footsteps(plan, p, first_swing_side(plan), self.body_to_foot)
-        self.D = np.eye(4)
+        first = first_swing_side(plan)
+        self.footsteps = plan_footsteps(plan, p, first, self.body_to_foot, feet)
         self.schedule = ReplanSchedule(every=p.replan_every)
-        self._support_side = None
         self._support_part = None
-        feet = [foot_as_placed(self.robot, self.footsteps[0].side, p),
-                foot_as_placed(self.robot, self.footsteps[1].side, p)]
+        self._stop_pending = False
+        placed = [foot_as_placed(self.robot, first, p),
+                  foot_as_placed(self.robot, other_side(first), p)]
         self.step_index = 0
-        supports = self._supports(feet, 2, t_start=0.0, start=True)
-        self.walk = placo.WalkPatternGenerator(self.robot, self._placo_params)
+        supports = self._supports(placed, 2, t_start=0.0, start=True)
         self.trajectory = self.walk.plan(supports, self.robot.com_world(), 0.0)
+
+    # ------------------------------------------------------------------ stop and switch
+    def stop(self, t: float) -> None:
+        """Come to a balanced standstill on both feet from sim time t.
+
+        A walk not begun yet does not begin. Walking, the footsteps end with the next
+        stance foot and the other foot squared up beside it: the next single support
+        re-plans the CoM from its current state onto that end (the re-anchoring path),
+        and the walk ends in an end double support (`standing` then holds).
+        """
+        if t <= self.t_walk:
+            self.t_walk = math.inf
+            return
+        k = self.step_index + 1  # the stance foot of the next single support
+        if k + 1 < len(self.footsteps) - 1:  # else the plan's own end is as near
+            self.footsteps = self.footsteps[:k + 1] + [square_up(self.footsteps[k],
+                                                                 self.params)]
+            self._stop_pending = True
+
+    def standing(self, t: float) -> bool:
+        """Both feet down and still in the references: the walk has not begun, or ended."""
+        return t <= self.t_walk or self.finished(t)
+
+    def switch_plan(self, plan: Plan, t: float, t_start: float | None = None) -> None:
+        """Walk `plan` from sim time t_start (default t) on, from where the robot stands
+        at sim time t.
+
+        The new footsteps start from the feet as they stand (then one catch-up step at a
+        time towards the plan's), the CoM trajectory from placo's current CoM, at rest;
+        `D` (MuJoCo to placo) is kept, so the re-anchoring goes on from what it measured.
+        Until t_start the robot stands. Call it only while `standing(t)`.
+        """
+        if not self.standing(t):
+            raise RuntimeError("switch_plan needs the robot standing: call stop() first")
+        t_start = t if t_start is None else max(t, t_start)
+        to_world = np.linalg.inv(self.D)
+        feet = {}
+        for side in SIDES:
+            T = to_world @ foot_as_placed(self.robot, side, self.params).frame
+            feet[side] = Footstep(side, float(T[0, 3]), float(T[1, 3]), yaw_of(T))
+        self._begin(plan, t_start, feet)
+        self.plan_switches += 1
 
     def _supports(self, feet: list[placo.Footstep], next_index: int, t_start: float,
                   start: bool, stance: Footstep | None = None, coarse: bool = True) -> list:
@@ -187,8 +252,9 @@ class ZmpWalker:
         self._advance_stance(stance_side)
         P = flat(support.footstep_frame(PLACO_SIDE[stance_side]))
         drifted = "reanchor" in self.feedback and self._reanchor(stance_side, P)
-        if self.schedule.new_stance(drifted) is not Replan.KEEP:
-            self._replan(walk_time, support, stance_side, P)
+        if self.schedule.new_stance(drifted or self._stop_pending) is not Replan.KEEP:
+            if self._replan(walk_time, support, stance_side, P):
+                self._stop_pending = False
         self.schedule.settle(self.trajectory.get_part_t_end(walk_time))
 
     def _advance_stance(self, stance_side: str) -> None:

@@ -134,6 +134,14 @@ def check_plan(plan: Plan, params=G1_WALK) -> None:
         raise PlanRefused(str(err)) from None
 
 
+def replanner(model: mujoco.MjModel, data: mujoco.MjData, scenario: Scenario, plan: Plan,
+              controller, plan_function, recorder=None):
+    """Online replanning for the G1 (sim/robots/humanoid_replan.py)."""
+    from sim.robots.humanoid_replan import humanoid_replanner
+
+    return humanoid_replanner(model, data, scenario, plan, controller, plan_function, recorder)
+
+
 def walk_overlay(recorder, controller):
     """The walk drawn into a recording: footsteps, CoM, ZMP, DCM, support polygon."""
     from sim.walk_recording import WalkRecording
@@ -159,4 +167,5 @@ ROBOT = Robot(
     build_world=build_humanoid_world, controller=controller, judge=HumanoidJudge,
     manipulation=manipulation, check_plan=check_plan, recorded_bodies=recorded_bodies,
     recording_overlay=walk_overlay,
-    wall_timeout=WALL_TIMEOUT, sim_margin=SIM_MARGIN, hands=tuple(HANDS.values()))
+    wall_timeout=WALL_TIMEOUT, sim_margin=SIM_MARGIN, hands=tuple(HANDS.values()),
+    replanner=replanner)
