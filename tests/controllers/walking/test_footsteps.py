@@ -14,6 +14,7 @@ from controllers.walking.footsteps import (
     first_swing_side,
     plan_footsteps,
     preview_window,
+    square_up,
 )
 from controllers.walking.planar import frame, yaw_of
 from models.g1_params import G1_WALK
@@ -113,3 +114,30 @@ def test_a_re_anchored_window_is_clipped_step_by_step_from_the_stance():
         assert G1_WALK.feet_spacing - 0.06 - 1e-9 <= abs(dy) <= G1_WALK.feet_spacing + 0.10 + 1e-9
         prev = fs
     assert window[0].x - stance.x == pytest.approx(reach)   # catching up at full stride
+
+
+def test_a_plan_from_where_the_feet_stand_starts_at_them_and_catches_up_step_by_step():
+    """A new plan begun by a robot standing off its first pose: the first two footsteps
+    are the feet as they stand, the next ones never more than one catch-up step apart."""
+    plan = constant_speed_plan(0.15, 6.0)
+    feet = {"left": Footstep("left", -0.15, 0.20, 0.3),
+            "right": Footstep("right", -0.10, 0.01, 0.3)}
+    steps = plan_footsteps(plan, G1_WALK, "left", BODY_TO_FOOT, feet)
+    assert steps[0] == feet["left"] and steps[1] == feet["right"]
+    for prev, nxt in zip(steps, steps[1:], strict=False):
+        kept = clip_step(prev, nxt, G1_WALK)
+        assert (kept.x, kept.y, kept.yaw) == pytest.approx((nxt.x, nxt.y, nxt.yaw), abs=1e-9)
+    # ... and they end on the plan's own footsteps
+    free = plan_footsteps(plan, G1_WALK, "left", BODY_TO_FOOT)
+    assert (steps[-1].x, steps[-1].y) == pytest.approx((free[-1].x, free[-1].y), abs=1e-6)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_squaring_up_puts_the_other_foot_beside_the_stance(side):
+    stance = Footstep(side, 1.0, 2.0, math.pi / 2)
+    other = square_up(stance, G1_WALK)
+    assert other.side != side and other.yaw == stance.yaw
+    # beside it (not ahead), on the other foot's side, feet_spacing apart
+    rel = np.linalg.inv(stance.frame()) @ other.frame()
+    assert rel[0, 3] == pytest.approx(0.0, abs=1e-12)
+    assert rel[1, 3] == pytest.approx(G1_WALK.feet_spacing * (-1 if side == "left" else 1))

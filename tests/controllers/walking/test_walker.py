@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
+import pytest
 from walking_plans import constant_speed_plan
 
 from controllers.zmp_walker import ZmpWalker
@@ -111,3 +112,62 @@ def test_walker_sustains_its_planner_speed_limit():
     assert not walker.fallen() and walker.finished(30.0)
     pelvis = data.xpos[model.body("pelvis").id]
     assert abs(pelvis[0] - plan.x[-1]) < 0.08 and abs(pelvis[1]) < 0.08
+
+
+def test_a_stop_ends_the_gait_on_both_feet_and_a_new_plan_walks_on_without_a_jump():
+    """stop(): the gait ends at a double support within two steps, the robot standing;
+    switch_plan(): a new walk from where the feet stand, its CoM reference continuous."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.15, 8.0))
+    _walk(model, data, walker, 2.0)
+    t_stop = 2.0
+    walker.stop(t_stop)
+    t = t_stop
+    while not walker.standing(t):
+        walker.control(t)
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        t = round(t + 0.01, 2)
+        assert t < t_stop + 3.0, "the stop took more than two steps and an end support"
+    assert not walker.fallen() and walker.support_code(t) == 0
+    stopped_x = float(data.xpos[model.body("pelvis").id][0])
+    assert 0.1 < stopped_x < 0.15 * (t_stop + 1.0)  # it walked, then stopped short
+    left, right = (walker.footsteps[-2], walker.footsteps[-1])
+    assert {left.side, right.side} == {"left", "right"}
+    assert np.hypot(left.x - right.x, left.y - right.y) == pytest.approx(G1_WALK.feet_spacing)
+    # stand a while: balanced, nothing moves
+    for _ in range(100):
+        walker.control(t)
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        t = round(t + 0.01, 2)
+    assert not walker.fallen()
+    assert abs(float(data.xpos[model.body("pelvis").id][0]) - stopped_x) < 0.02
+    # a new plan: on along +x, then a turn left, from the pelvis as it stands
+    new = constant_speed_plan(0.12, 6.0, omega=0.15)
+    new.x, new.y = new.x + stopped_x, new.y + float(data.xpos[model.body("pelvis").id][1])
+    before = walker.telemetry
+    walker.switch_plan(new, t, t_start=t + 0.5)
+    walker.control(t)
+    after = walker.telemetry
+    assert np.hypot(after["com_planned_x"] - before["com_planned_x"],
+                    after["com_planned_y"] - before["com_planned_y"]) < 0.005
+    assert walker.footsteps[0].x == pytest.approx(walker.footsteps[1].x, abs=0.01)  # as stood
+    start = t
+    for _ in range(3000):
+        if walker.finished(t):
+            break
+        walker.control(t)
+        for _ in range(5):
+            mujoco.mj_step(model, data)
+        t = round(t + 0.01, 2)
+    assert walker.finished(t) and not walker.fallen() and walker.plan_switches == 1
+    pelvis = data.xpos[model.body("pelvis").id]
+    assert np.hypot(pelvis[0] - new.x[-1], pelvis[1] - new.y[-1]) < 0.10
+    assert t - start > new.duration  # it stood until t_start, then walked the new plan
+
+
+def test_switch_plan_refuses_a_walking_robot():
+    model, data, walker = _standing_walker(constant_speed_plan(0.15, 4.0))
+    _walk(model, data, walker, 1.5)
+    with pytest.raises(RuntimeError, match="standing"):
+        walker.switch_plan(constant_speed_plan(0.1, 2.0), 1.5)
