@@ -28,6 +28,7 @@ MARKERS = {  # entity: (colour, radius, label)
     "dcm": ((60, 120, 255), 0.02, "DCM (measured)"),
 }
 PLANNED_RGB = (255, 200, 0)
+REPLACED_RGB = (150, 110, 0)   # footsteps of a plan a replan switched away from
 PLACED_RGB = (0, 220, 255)
 SUPPORT_RGB = (40, 200, 40)
 POLYGON_EVERY = 10  # frames between two support polygons while the support is unchanged
@@ -81,8 +82,12 @@ class WalkRecording:
                               SUPPORT_RGB)
 
     def finish(self) -> None:
-        """The footsteps the walker planned (its final list, after re-plans) and those the
-        robot placed, as sole outlines on the floor."""
+        """The footsteps the walker planned (its final list, after re-plans; those of each
+        plan an online replan switched away from, as far as they were walked, apart) and
+        those the robot placed, as sole outlines on the floor."""
+        for i, steps in enumerate(getattr(self.walker, "replaced_footsteps", [])):
+            self.recorder.static_strips(f"footsteps/replaced/{i}", [
+                self._outline(fs.x, fs.y, fs.yaw) for fs in steps], REPLACED_RGB, 0.003)
         planned = [self._outline(fs.x, fs.y, fs.yaw) for fs in self.walker.footsteps]
         placed = [self._outline(x, y, yaw) for _, x, y, yaw in self.placed]
         if planned:

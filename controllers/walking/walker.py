@@ -135,6 +135,7 @@ class ZmpWalker:
         self.plan: Plan | None = None
         self.t_walk = 0.0                 # simulation time at which the walk starts
         self.footsteps: list[Footstep] = []
+        self.replaced_footsteps: list[list[Footstep]] = []  # of the plans switched from
         self.step_index = 0               # index in `footsteps` of the current stance foot
         self.walk: placo.WalkPatternGenerator | None = None
         self.trajectory = None
@@ -169,6 +170,8 @@ class ZmpWalker:
         """A walk along `plan` from sim time t_start, the feet standing where placo has
         them (`feet`: the same in MuJoCo's world; None: under the plan's first pose)."""
         p = self.params
+        if self.footsteps:
+            self.replaced_footsteps.append(self.footsteps)
         self.plan = plan
         self.t_walk = t_start
         first = first_swing_side(plan)

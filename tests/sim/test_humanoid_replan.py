@@ -116,3 +116,24 @@ def test_the_plan_reaches_the_box_where_the_hand_can_still_go_down_to_it(scenari
     late = HumanoidReplanTarget(model, data, ROBOT.controller(
         model, data, scenario, walk_past(scenario, LATE_X_TAU)))
     assert not late.plan_reaches(box, 0.0)
+
+
+def test_the_recording_shows_the_replan_and_the_footsteps_it_replaced(scenario, tmp_path):
+    from test_recorder import read_entity
+
+    from sim.recorder import RunRecorder
+    from sim.rrd_inspect import inspect_recording
+
+    rrd = tmp_path / "g1_replan.rrd"
+    with RunRecorder(rrd, "g1_replan") as recorder:
+        sim = simulate(ROBOT, moved(scenario), walk_past(scenario, LATE_X_TAU), recorder,
+                       replan=good_plan_from_the_start)
+    assert sim.result.success, sim.result
+    entities = inspect_recording(rrd)["entities"]
+    for path in ("/events", "/replans", "/replan/0/base_path", "/signals/replan/count",
+                 "/signals/replan/braking", "/footsteps/replaced/0", "/footsteps/planned"):
+        assert path in entities, path
+    times, text = read_entity(rrd, "replans")["TextLog:text"]
+    line = str(np.ravel(text[0])[0])
+    assert "object_moved" in line and "planning" in line
+    assert float(times[0]) == pytest.approx(sim.result.replans[0]["time"], abs=1e-6)
