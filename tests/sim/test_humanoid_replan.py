@@ -137,3 +137,24 @@ def test_the_recording_shows_the_replan_and_the_footsteps_it_replaced(scenario, 
     line = str(np.ravel(text[0])[0])
     assert "object_moved" in line and "planning" in line
     assert float(times[0]) == pytest.approx(sim.result.replans[0]["time"], abs=1e-6)
+
+
+def test_the_target_measures_the_pelvis_and_a_hold_makes_where_it_stands_the_reference(
+        scenario):
+    model = ROBOT.build_world(scenario).compile()
+    data = mujoco.MjData(model)
+    plan = walk_past(scenario, X_TAU)
+    controller = ROBOT.controller(model, data, scenario, plan)
+    target = HumanoidReplanTarget(model, data, controller)
+    x, y, theta, v = target.base_state()
+    assert (x, y, theta, v) == pytest.approx((0.0, 0.0, 0.0, 0.0), abs=0.02)
+    assert target.reference_xy(5.0) == pytest.approx((plan.at(5.0).x, plan.at(5.0).y))
+    data.qpos[0] += 0.4  # the robot is not where the plan has it
+    mujoco.mj_forward(model, data)
+    assert np.hypot(*np.subtract(target.base_state()[:2], target.reference_xy(0.0))) > 0.3
+    target.hold(0.0)
+    assert target.reference_xy(3.0) == pytest.approx(target.base_state()[:2])
+    assert target.stopped(1.0)  # the walk had not begun: it does not begin
+    new = walk_past(scenario, X_TAU, (0.4, 0.0))
+    target.switch_plan(new, 2.0)
+    assert target.plan_time(2.5) == pytest.approx(float(new.t[0]) + 0.5)
