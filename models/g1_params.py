@@ -25,6 +25,10 @@ class G1WalkParams:
     startend_double_support_ratio: float = 2.0
     planned_timesteps: int = 48             # preview horizon (x 0.04 s = 1.9 s)
     zmp_margin: float = 0.01                # m inside the sole
+    # m: the single-support ZMP reference this far inside the sole centre, toward the
+    # other foot, so the planned sway leaves the outer half of the sole to a push toward
+    # the stance foot (0.35 m/s, 10 N s pushes: 10/16 held at 0, 13/16 at 0.03)
+    zmp_inward: float = 0.03
     com_height: float = 0.62                # m, the LIPM height
     feet_spacing: float = 0.20              # m between the feet centres
     foot_height: float = 0.05               # m, swing apex
@@ -52,6 +56,11 @@ class G1WalkParams:
     dcm_gain: float = 1.0                   # CoM target shift per metre of DCM error
     dcm_clip: float = 0.08                  # m, largest CoM target shift (0.05: falls at 12 N s)
     replan_threshold: float = 0.02          # m of stance-foot drift that re-anchors the steps
+    # a push toward the stance foot is waited out on both feet (walking/step_timing.py):
+    # beyond this outward capture-point error (m) in single support, the double support
+    # after it lasts `push_hold_stretch` nominal ones
+    push_hold_threshold: float = 0.03
+    push_hold_stretch: float = 3.0
     # --- planner-facing limits (derived in __post_init__ when left at 0) ---
     max_speed: float = 0.0                  # m/s
     max_accel: float = 0.40                 # m/s^2: a full step-length change per step

@@ -32,17 +32,28 @@ def dcm_shift(planned_stance: Planar, measured_stance: Planar,
     measured stance (MuJoCo's world), so drift between the two worlds is not mistaken for
     a fall. The shift is `-gain` times the error, at most `clip` long.
     """
+    ex, ey = dcm_error(planned_stance, measured_stance, planned_com, planned_vel,
+                       measured_com, measured_vel, omega)
+    sx, sy = -gain * ex, -gain * ey
+    n = math.hypot(sx, sy)
+    if n > clip:
+        sx, sy = sx * clip / n, sy * clip / n
+    c, s = math.cos(planned_stance[2]), math.sin(planned_stance[2])
+    return c * sx - s * sy, s * sx + c * sy
+
+
+def dcm_error(planned_stance: Planar, measured_stance: Planar,
+              planned_com: Sequence[float], planned_vel: Sequence[float],
+              measured_com: Sequence[float], measured_vel: Sequence[float],
+              omega: float) -> tuple[float, float]:
+    """Measured minus planned capture point, each relative to its own stance, in the
+    stance's axes (x forward, y to the left)."""
     w = 1.0 / omega
     M, P = measured_stance, planned_stance
     cm, vm, cp, vp = measured_com, measured_vel, planned_com, planned_vel
     mx, my = to_local(M, cm[0] + vm[0] * w - M[0], cm[1] + vm[1] * w - M[1])
     px, py = to_local(P, cp[0] + vp[0] * w - P[0], cp[1] + vp[1] * w - P[1])
-    sx, sy = -gain * (mx - px), -gain * (my - py)
-    n = math.hypot(sx, sy)
-    if n > clip:
-        sx, sy = sx * clip / n, sy * clip / n
-    c, s = math.cos(P[2]), math.sin(P[2])
-    return c * sx - s * sy, s * sx + c * sy
+    return mx - px, my - py
 
 
 def lipm_zmp(com: Sequence[float], acc: Sequence[float], omega: float) -> tuple[float, float]:

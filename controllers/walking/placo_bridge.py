@@ -42,6 +42,7 @@ def humanoid_parameters(p: G1WalkParams) -> placo.HumanoidParameters:
     hp.foot_length = p.foot_length
     hp.foot_width = p.foot_width
     hp.walk_trunk_pitch = p.trunk_pitch
+    hp.foot_zmp_target_y = -p.zmp_inward   # placo: + is toward the left for the left foot
     hp.walk_max_dx_forward = p.max_step_length
     hp.walk_max_dtheta = p.max_step_turn
     return hp
@@ -64,7 +65,8 @@ def foot_as_placed(robot: placo.HumanoidRobot, side: str, p: G1WalkParams) -> pl
 
 
 def make_supports(feet: list[placo.Footstep], window: list[Footstep], p: G1WalkParams,
-                  t_start: float, start: bool, coarse_from: int | None = None) -> list:
+                  t_start: float, start: bool, coarse_from: int | None = None,
+                  double_support_stretch: float | None = None) -> list:
     """placo's supports for `feet` (placo footsteps) followed by the preview `window`.
 
     The window always closes with an end double support: placo needs a support after every
@@ -75,6 +77,9 @@ def make_supports(feet: list[placo.Footstep], window: list[Footstep], p: G1WalkP
     LIPM timesteps over the same duration (placo: elapsed_ratio 1 - 1/k, time_ratio k).
     The walker passes the first support it will re-plan before walking it: the CoM QP is
     cubic in its timesteps, and these supports are never walked as planned here.
+
+    `double_support_stretch`: the double support right after the first (single) support
+    lasts this many nominal double supports (a push is waited out, walking/step_timing.py).
     """
     footsteps = placo.Footsteps()
     for f in feet:
@@ -87,6 +92,10 @@ def make_supports(feet: list[placo.Footstep], window: list[Footstep], p: G1WalkP
         for i in range(coarse_from, len(supports)):
             supports[i].elapsed_ratio = 1.0 - 1.0 / k
             supports[i].time_ratio = float(k)
+    if double_support_stretch is not None:
+        if len(supports) < 2 or supports[0].is_both() or not supports[1].is_both():
+            raise ValueError("only the double support after a single support is stretched")
+        supports[1].time_ratio = float(double_support_stretch)
     return supports
 
 

@@ -16,7 +16,11 @@ MuJoCo state every control tick:
    re-anchored on it and re-planned at once, so slips and yaw drift never accumulate and
    long walks and turns stay on the plan. Without drift the preview window of
    `preview_steps` footsteps slides every `replan_every` steps, since a re-plan is the
-   costly part of a tick (`replan.ReplanSchedule`).
+   costly part of a tick (`replan.ReplanSchedule`);
+4. step timing: a push toward the stance foot in single support (the capture point's
+   error toward that sole's outer side beyond `push_hold_threshold`) re-plans at once
+   with the coming double support stretched, so the pushed foot is lifted only once the
+   capture point is back (`step_timing.DoubleSupportHold`).
 
 The walker knows nothing of the planner but `planner.plan.Plan`: footsteps come from the
 plan's timed (x, y, theta) waypoints (`footsteps.plan_footsteps`).
@@ -36,7 +40,7 @@ import numpy as np
 import placo
 
 from controllers.walking.body import SIDES, MeasuredBody
-from controllers.walking.feedback import corner_forces, dcm_shift, lipm_zmp
+from controllers.walking.feedback import corner_forces, dcm_error, dcm_shift, lipm_zmp
 from controllers.walking.footsteps import Footstep, first_swing_side, plan_footsteps, preview_window
 from controllers.walking.placo_bridge import (
     PLACO_SIDE,
@@ -50,12 +54,13 @@ from controllers.walking.placo_bridge import (
 from controllers.walking.planar import Planar, flat, mean_planar, planar, wrap, yaw_of
 from controllers.walking.replan import Replan, ReplanSchedule
 from controllers.walking.standing import stand
+from controllers.walking.step_timing import DoubleSupportHold
 from controllers.walking.telemetry import Tick, telemetry
 from controllers.walking.upper_body import UpperBody
 from models.g1_params import G1_WALK, G1WalkParams
 from planner.plan import Plan
 
-FEEDBACK_PATHS = ("dcm", "torques", "reanchor")
+FEEDBACK_PATHS = ("dcm", "torques", "reanchor", "timing")
 GRAVITY = 9.81
 MAX_YAW_DRIFT = math.radians(2.0)   # a stance turned further from the plan is re-anchored
 
@@ -80,7 +85,7 @@ class ZmpWalker:
     `closed_loop=False` plays the same kinematic walk back with no feedback at all (no
     DCM feedback, no feed-forward torques, footsteps never re-anchored on the measured
     feet; the preview window still slides along the plan): the baseline the push test
-    compares with. `feedback` switches the three paths one by one (see `FEEDBACK_PATHS`),
+    compares with. `feedback` switches the four paths one by one (see `FEEDBACK_PATHS`),
     for ablations; closed_loop=False means none of them.
 
     While walking, the waist and both arms hold their posture rigidly (`upper_body`).
@@ -128,6 +133,8 @@ class ZmpWalker:
         self.schedule = ReplanSchedule(every=params.replan_every)
         self.replans = 0
         self.drift_corrections = 0
+        self.hold = DoubleSupportHold(params.push_hold_threshold, params.push_hold_stretch)
+        self.holds = 0                    # double supports stretched against a push
         self._window_reaches_end = False  # the last window planned (kept or not) ends the plan
         self._support_part: _SupportPart | None = None
         self._support_side: str | None = None   # what placo's robot was last told
@@ -150,6 +157,7 @@ class ZmpWalker:
         self.footsteps = plan_footsteps(plan, p, first_swing_side(plan), self.body_to_foot)
         self.D = np.eye(4)
         self.schedule = ReplanSchedule(every=p.replan_every)
+        self.hold = DoubleSupportHold(p.push_hold_threshold, p.push_hold_stretch)
         self._support_side = None
         self._support_part = None
         feet = [foot_as_placed(self.robot, self.footsteps[0].side, p),
@@ -160,19 +168,21 @@ class ZmpWalker:
         self.trajectory = self.walk.plan(supports, self.robot.com_world(), 0.0)
 
     def _supports(self, feet: list[placo.Footstep], next_index: int, t_start: float,
-                  start: bool, stance: Footstep | None = None, coarse: bool = True) -> list:
+                  start: bool, stance: Footstep | None = None, coarse: bool = True,
+                  double_support_stretch: float | None = None) -> list:
         """placo's supports for `feet` and the preview window from footstep `next_index`.
 
         Re-planning (`stance` given) with `coarse`, the supports from the single support
         of the next scheduled re-plan on are planned coarser: they are re-planned at full
-        resolution before they are walked.
+        resolution before they are walked. `double_support_stretch`: see `make_supports`.
         """
         window, self._window_reaches_end = preview_window(
             self.footsteps, next_index, self.params, self.D, stance)
         coarse_from = None
         if coarse and stance is not None and not self._window_reaches_end:
             coarse_from = 2 * self.params.replan_every  # supports alternate single, double
-        return make_supports(feet, window, self.params, t_start, start, coarse_from)
+        return make_supports(feet, window, self.params, t_start, start, coarse_from,
+                             double_support_stretch)
 
     def _follow_schedule(self, walk_time: float) -> None:
         """At the first tick of each single support: re-anchor, and re-plan if due."""
@@ -212,8 +222,10 @@ class ZmpWalker:
             return True
         return False
 
-    def _replan(self, walk_time: float, support, stance_side: str, P: np.ndarray) -> bool:
-        """Replace the trajectory from walk_time on: same CoM state, new footsteps after P.
+    def _replan(self, walk_time: float, support, stance_side: str, P: np.ndarray,
+                double_support_stretch: float | None = None) -> bool:
+        """Replace the trajectory from walk_time on: same CoM state, new footsteps after P
+        (and the coming double support stretched, if asked).
 
         A failed coarse plan is retried at full resolution; if that fails too the walk
         goes on along the old trajectory.
@@ -231,7 +243,8 @@ class ZmpWalker:
         for coarse in (True, False):
             supports = self._supports([to_placo(stance, self.params)], nxt,
                                       t_start=support.t_start, start=False, stance=stance,
-                                      coarse=coarse)
+                                      coarse=coarse,
+                                      double_support_stretch=double_support_stretch)
             supports[0].elapsed_ratio = 1.0 - remaining * support.time_ratio
             supports[0].time_ratio = 1.0
             new = self.walk.replan(supports, traj, walk_time)
@@ -264,12 +277,14 @@ class ZmpWalker:
         """One control tick at simulated time t: re-plan, feedback, IK, actuator targets."""
         walk_time = self.walk_time(t)
         self._follow_schedule(walk_time)
+        com_m, vel_m = self.body.com()
+        if "timing" in self.feedback:
+            self._hold_if_pushed(walk_time, com_m, vel_m)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, walk_time)
         part = self._support(traj, walk_time)
         com_task = self.tasks.com_task
         com_ref = np.array(com_task.target_world)  # just set from the trajectory
-        com_m, vel_m = self.body.com()
         shift = (0.0, 0.0)
         if "dcm" in self.feedback:
             shift = self._dcm_shift(traj, walk_time, part, com_ref, com_m, vel_m)
@@ -290,6 +305,27 @@ class ZmpWalker:
                                   if "torques" in self.feedback else None)
         self._last_tick = Tick(0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
                                 shift, com_m, vel_m)
+
+    def _hold_if_pushed(self, walk_time: float, com_m: np.ndarray, vel_m: np.ndarray) -> None:
+        """In single support, pushed toward the stance foot: stretch the coming double
+        support (once per stance, `step_timing.DoubleSupportHold`)."""
+        traj = self.trajectory
+        if traj.support_is_both(walk_time):
+            return
+        part = self._support(traj, walk_time)
+        side = part.side
+        _, lateral = dcm_error(part.feet[side], self.body.sole(side),
+                               traj.get_p_world_CoM(walk_time).tolist(),
+                               traj.get_v_world_CoM(walk_time).tolist(), com_m.tolist(),
+                               vel_m.tolist(), self.omega)
+        stretch = self.hold.stretch_for(self.step_index, side, lateral,
+                                        part.t_end - walk_time)
+        if stretch is None or not self.walk.can_replan_supports(traj, walk_time):
+            return
+        support = traj.get_support(walk_time)
+        P = flat(support.footstep_frame(PLACO_SIDE[side]))
+        if self._replan(walk_time, support, side, P, double_support_stretch=stretch):
+            self.holds += 1
 
     def _support(self, traj, walk_time: float) -> _SupportPart:
         """The support of the trajectory part at walk_time (read once per part)."""
