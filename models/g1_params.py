@@ -36,15 +36,16 @@ class G1WalkParams:
     foot_width: float = 0.06                # m
     trunk_pitch: float = 0.0                # rad
     # --- footsteps from a plan ---
-    # m forward per step (the recipe's limit). Longer steps walk, but do not take a push:
-    # benchmarks/g1_speed_sweep.py and g1_push_scan.py, 2026-12-15, step period 0.52 s,
-    # 5 m straight (walks) and 3 m straight pushed at 8 phases of a step x +-y (10 N s):
-    #   speed m/s (step m):  0.19 (0.10) 0.22 (0.114) 0.25 (0.13) 0.30 (0.156) 0.40 (0.21)
-    #   5 m walk:            ok          ok           ok          ok           ok
-    #   10 N s held:         16/16       15/16        13/16       12/16        8/16
-    # up to 0.55 m/s walks 5 m unpushed (0.60 falls); 0.10 m is the longest step that
-    # keeps the 10 N s margin at every phase.
-    max_step_length: float = 0.10
+    # m forward per step: 0.35 m/s at the 0.52 s step period, the fastest gait measured
+    # to keep the 10 N s sideways push margin at every phase. benchmarks/g1_push_scan.py
+    # (3 m straight, pushed at 8 phases of a step x +-y, 10 N s) and g1_speed_sweep.py
+    # (5 m straight), 2026-12-15, step period 0.52 s, with push recovery (step timing and
+    # capture stepping, controllers/walking/step_timing.py and step_adjustment.py):
+    #   speed m/s (step m):  0.19 (0.10) 0.25 (0.13) 0.30 (0.156) 0.35 (0.182)
+    #   10 N s held:         16/16       16/16       16/16        16/16
+    # without it (the same day): 16/16, 13/16, 12/16, 10/16. Unpushed, 5 m walks hold up
+    # to 0.60 m/s (0.65 falls); pushed, 0.40 and faster lose phases (see the report).
+    max_step_length: float = 0.182
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
     replan_every: int = 2                   # steps between re-plans (drift re-plans at once)
@@ -61,6 +62,12 @@ class G1WalkParams:
     # after it lasts `push_hold_stretch` nominal ones
     push_hold_threshold: float = 0.03
     push_hold_stretch: float = 3.0
+    # a push away from it moves the next footstep sideways (walking/step_adjustment.py):
+    # by `push_step_gain` of the capture point's predicted touchdown error once that
+    # error passes `push_step_threshold` (m), at most `push_step_clip` (m)
+    push_step_gain: float = 0.3
+    push_step_threshold: float = 0.01
+    push_step_clip: float = 0.20
     # --- planner-facing limits (derived in __post_init__ when left at 0) ---
     max_speed: float = 0.0                  # m/s
     max_accel: float = 0.40                 # m/s^2: a full step-length change per step

@@ -20,7 +20,9 @@ MuJoCo state every control tick:
 4. step timing: a push toward the stance foot in single support (the capture point's
    error toward that sole's outer side beyond `push_hold_threshold`) re-plans at once
    with the coming double support stretched, so the pushed foot is lifted only once the
-   capture point is back (`step_timing.DoubleSupportHold`).
+   capture point is back (`step_timing.DoubleSupportHold`); a push away from it moves
+   the next footstep sideways from the LIPM's predicted capture point at touchdown
+   (`step_adjustment.CaptureStep`, the "stepping" path).
 
 The walker knows nothing of the planner but `planner.plan.Plan`: footsteps come from the
 plan's timed (x, y, theta) waypoints (`footsteps.plan_footsteps`).
@@ -54,13 +56,14 @@ from controllers.walking.placo_bridge import (
 from controllers.walking.planar import Planar, flat, mean_planar, planar, wrap, yaw_of
 from controllers.walking.replan import Replan, ReplanSchedule
 from controllers.walking.standing import stand
+from controllers.walking.step_adjustment import CaptureStep
 from controllers.walking.step_timing import DoubleSupportHold
 from controllers.walking.telemetry import Tick, telemetry
 from controllers.walking.upper_body import UpperBody
 from models.g1_params import G1_WALK, G1WalkParams
 from planner.plan import Plan
 
-FEEDBACK_PATHS = ("dcm", "torques", "reanchor", "timing")
+FEEDBACK_PATHS = ("dcm", "torques", "reanchor", "timing", "stepping")
 GRAVITY = 9.81
 MAX_YAW_DRIFT = math.radians(2.0)   # a stance turned further from the plan is re-anchored
 
@@ -85,7 +88,7 @@ class ZmpWalker:
     `closed_loop=False` plays the same kinematic walk back with no feedback at all (no
     DCM feedback, no feed-forward torques, footsteps never re-anchored on the measured
     feet; the preview window still slides along the plan): the baseline the push test
-    compares with. `feedback` switches the four paths one by one (see `FEEDBACK_PATHS`),
+    compares with. `feedback` switches the paths one by one (see `FEEDBACK_PATHS`),
     for ablations; closed_loop=False means none of them.
 
     While walking, the waist and both arms hold their posture rigidly (`upper_body`).
@@ -134,7 +137,9 @@ class ZmpWalker:
         self.replans = 0
         self.drift_corrections = 0
         self.hold = DoubleSupportHold(params.push_hold_threshold, params.push_hold_stretch)
+        self.capture = self._capture_step()
         self.holds = 0                    # double supports stretched against a push
+        self.capture_steps = 0            # footsteps moved against a push
         self._window_reaches_end = False  # the last window planned (kept or not) ends the plan
         self._support_part: _SupportPart | None = None
         self._support_side: str | None = None   # what placo's robot was last told
@@ -158,6 +163,7 @@ class ZmpWalker:
         self.D = np.eye(4)
         self.schedule = ReplanSchedule(every=p.replan_every)
         self.hold = DoubleSupportHold(p.push_hold_threshold, p.push_hold_stretch)
+        self.capture = self._capture_step()
         self._support_side = None
         self._support_part = None
         feet = [foot_as_placed(self.robot, self.footsteps[0].side, p),
@@ -166,6 +172,10 @@ class ZmpWalker:
         supports = self._supports(feet, 2, t_start=0.0, start=True)
         self.walk = placo.WalkPatternGenerator(self.robot, self._placo_params)
         self.trajectory = self.walk.plan(supports, self.robot.com_world(), 0.0)
+
+    def _capture_step(self) -> CaptureStep:
+        p = self.params
+        return CaptureStep(p.push_step_gain, p.push_step_threshold, p.push_step_clip)
 
     def _supports(self, feet: list[placo.Footstep], next_index: int, t_start: float,
                   start: bool, stance: Footstep | None = None, coarse: bool = True,
@@ -278,8 +288,8 @@ class ZmpWalker:
         walk_time = self.walk_time(t)
         self._follow_schedule(walk_time)
         com_m, vel_m = self.body.com()
-        if "timing" in self.feedback:
-            self._hold_if_pushed(walk_time, com_m, vel_m)
+        if self.feedback & {"timing", "stepping"}:
+            self._recover_from_push(walk_time, com_m, vel_m)
         traj = self.trajectory
         self.tasks.update_tasks_from_trajectory(traj, walk_time)
         part = self._support(traj, walk_time)
@@ -306,26 +316,38 @@ class ZmpWalker:
         self._last_tick = Tick(0 if side is None else 1 + SIDES.index(side), com_ref, zmp,
                                 shift, com_m, vel_m)
 
-    def _hold_if_pushed(self, walk_time: float, com_m: np.ndarray, vel_m: np.ndarray) -> None:
-        """In single support, pushed toward the stance foot: stretch the coming double
-        support (once per stance, `step_timing.DoubleSupportHold`)."""
+    def _recover_from_push(self, walk_time: float, com_m: np.ndarray,
+                           vel_m: np.ndarray) -> None:
+        """In single support, against a sideways push: toward the stance foot, stretch
+        the coming double support (once per stance, `step_timing.DoubleSupportHold`);
+        away from it, move the next footstep (`step_adjustment.CaptureStep`). Either
+        re-plans the trajectory from now."""
         traj = self.trajectory
-        if traj.support_is_both(walk_time):
+        if traj.support_is_both(walk_time) or not self.walk.can_replan_supports(traj, walk_time):
             return
         part = self._support(traj, walk_time)
         side = part.side
-        _, lateral = dcm_error(part.feet[side], self.body.sole(side),
+        measured = self.body.sole(side)
+        _, lateral = dcm_error(part.feet[side], measured,
                                traj.get_p_world_CoM(walk_time).tolist(),
                                traj.get_v_world_CoM(walk_time).tolist(), com_m.tolist(),
                                vel_m.tolist(), self.omega)
-        stretch = self.hold.stretch_for(self.step_index, side, lateral,
-                                        part.t_end - walk_time)
-        if stretch is None or not self.walk.can_replan_supports(traj, walk_time):
+        remaining = part.t_end - walk_time
+        stretch = None
+        if "timing" in self.feedback:
+            stretch = self.hold.stretch_for(self.step_index, side, lateral, remaining)
+        moved = False
+        nxt = self.step_index + 1
+        if "stepping" in self.feedback and nxt < len(self.footsteps) - 1:
+            moved = self.capture.adjust(self.footsteps, nxt, side, measured[2], lateral,
+                                        remaining, self.omega)
+        if stretch is None and not moved:
             return
         support = traj.get_support(walk_time)
         P = flat(support.footstep_frame(PLACO_SIDE[side]))
         if self._replan(walk_time, support, side, P, double_support_stretch=stretch):
-            self.holds += 1
+            self.holds += stretch is not None
+            self.capture_steps += moved
 
     def _support(self, traj, walk_time: float) -> _SupportPart:
         """The support of the trajectory part at walk_time (read once per part)."""
