@@ -70,7 +70,7 @@ class G1WalkParams:
     push_step_clip: float = 0.20
     # --- planner-facing limits (derived in __post_init__ when left at 0) ---
     max_speed: float = 0.0                  # m/s
-    max_accel: float = 0.40                 # m/s^2: a full step-length change per step
+    max_accel: float = 0.65                 # m/s^2: a full step-length change per step
     max_turn_rate: float = 0.0              # rad/s
     min_turn_radius: float = 0.0            # m; 0 means it can turn on the spot
     footprint_radius: float = 0.35          # m: 0.29 body and arms from above + sway

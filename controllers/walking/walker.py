@@ -140,6 +140,7 @@ class ZmpWalker:
         self.capture = self._capture_step()
         self.holds = 0                    # double supports stretched against a push
         self.capture_steps = 0            # footsteps moved against a push
+        self.push_replans = 0             # re-plans of the two above (also in `replans`)
         self._window_reaches_end = False  # the last window planned (kept or not) ends the plan
         self._support_part: _SupportPart | None = None
         self._support_side: str | None = None   # what placo's robot was last told
@@ -348,6 +349,7 @@ class ZmpWalker:
         if self._replan(walk_time, support, side, P, double_support_stretch=stretch):
             self.holds += stretch is not None
             self.capture_steps += moved
+            self.push_replans += 1
 
     def _support(self, traj, walk_time: float) -> _SupportPart:
         """The support of the trajectory part at walk_time (read once per part)."""

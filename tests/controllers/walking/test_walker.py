@@ -80,7 +80,8 @@ def test_footsteps_re_plan_every_second_step_and_at_once_on_drift():
     supports = sum(1 for a, b in zip([0, *codes], codes, strict=False) if b != 0 and b != a)
     every = G1_WALK.replan_every
     assert every == 2 and supports >= 10
-    assert supports // every - 2 <= walker.replans <= supports // every + walker.drift_corrections
+    scheduled = walker.replans - walker.push_replans   # capture steps re-plan too
+    assert supports // every - 2 <= scheduled <= supports // every + walker.drift_corrections
 
 
 def test_coarse_far_preview_is_never_walked():
