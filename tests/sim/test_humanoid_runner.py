@@ -89,9 +89,11 @@ def test_lateral_push_survived_with_feedback_not_open_loop():
 
     Measured on 16 push phases/sides over one step: the closed loop survives 12 N s at all
     of them; open-loop playback already falls at 8 of 16 with 4 N s and at all with 10 N s.
+    With the ZMP reference 3 cm inside the soles (2026-12-15) playback survives 12 N s
+    from +y at 5.2 s, and falls at 5.0, 5.13, 5.26 and 5.39 s from either side.
     """
     plan = unicycle_plan([("line", 1.2)], SPEED, ACCEL, TURN_RATE)
-    push = (Push(t=5.2, force=(0.0, 120.0, 0.0), duration=0.1),)
+    push = (Push(t=5.0, force=(0.0, 120.0, 0.0), duration=0.1),)
     closed = simulate_humanoid(_scenario(plan), plan, pushes=push)
     open_loop = simulate_humanoid(_scenario(plan), plan, pushes=push, closed_loop=False)
     assert push[0].impulse == pytest.approx(12.0)
