@@ -36,15 +36,16 @@ class G1WalkParams:
     foot_width: float = 0.06                # m
     trunk_pitch: float = 0.0                # rad
     # --- footsteps from a plan ---
-    # m forward per step: 0.35 m/s at the 0.52 s step period, the fastest gait measured
-    # to keep the 10 N s sideways push margin at every phase. benchmarks/g1_push_scan.py
-    # (3 m straight, pushed at 8 phases of a step x +-y, 10 N s) and g1_speed_sweep.py
-    # (5 m straight), 2026-12-15, step period 0.52 s, with push recovery (step timing and
-    # capture stepping, controllers/walking/step_timing.py and step_adjustment.py):
-    #   speed m/s (step m):  0.19 (0.10) 0.25 (0.13) 0.30 (0.156) 0.35 (0.182)
-    #   10 N s held:         16/16       16/16       16/16        16/16
-    # without it (the same day): 16/16, 13/16, 12/16, 10/16. Unpushed, 5 m walks hold up
-    # to 0.60 m/s (0.65 falls); pushed, 0.40 and faster lose phases (see the report).
+    # m forward per step: 0.35 m/s at the 0.52 s step period, the target, where
+    # the 10 N s sideways push margin holds at every phase measured.
+    # benchmarks/g1_push_scan.py (3 m straight, pushed at 8 phases of a step x +-y,
+    # 10 N s) and g1_speed_sweep.py (5 m straight), 2026-12-15, step period 0.52 s, with
+    # push recovery (walking/step_timing.py, walking/step_adjustment.py, zmp_inward):
+    #   speed m/s (step m):  0.19 (0.10) 0.25 (0.13) 0.30 (0.156) 0.35 (0.182) 0.40 (0.21)
+    #   10 N s held:         16/16       16/16       15/16        16/16        15/16
+    #   before (no recovery) 16/16       13/16       12/16        10/16        8/16
+    # 0.35 m/s also holds all 32 cases of a 16-phase scan. Unpushed, 5 m walks hold up to
+    # 0.60 m/s (0.65 falls); pushed, 0.45 holds 13/16 and 0.50 11/16.
     max_step_length: float = 0.182
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
