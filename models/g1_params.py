@@ -44,9 +44,9 @@ class G1WalkParams:
     #   speed m/s (step m):  0.19 (0.10) 0.25 (0.13) 0.30 (0.156) 0.35 (0.182) 0.40 (0.21)
     #   10 N s held:         16/16       16/16       15/16        16/16        15/16
     #   before (no recovery) 16/16       13/16       12/16        10/16        8/16
-    # With the double-support hold alone (no capture stepping yet): 0.35 m/s held all 32
-    # cases of a 16-phase scan, 0.45 13/16, 0.50 11/16. Unpushed, 5 m walks hold up to
-    # 0.60 m/s (0.65 falls).
+    # 0.35 m/s also holds all 32 cases of a 16-phase scan. With the double-support hold
+    # alone (no capture stepping yet): 0.45 held 13/16, 0.50 11/16. Unpushed, 5 m walks
+    # hold up to 0.60 m/s (0.65 falls).
     max_step_length: float = 0.182
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
