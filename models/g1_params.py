@@ -25,6 +25,10 @@ class G1WalkParams:
     startend_double_support_ratio: float = 2.0
     planned_timesteps: int = 48             # preview horizon (x 0.04 s = 1.9 s)
     zmp_margin: float = 0.01                # m inside the sole
+    # m: the single-support ZMP reference this far inside the sole centre, toward the
+    # other foot, so the planned sway leaves the outer half of the sole to a push toward
+    # the stance foot (0.35 m/s, 10 N s pushes: 10/16 held at 0, 13/16 at 0.03)
+    zmp_inward: float = 0.03
     com_height: float = 0.62                # m, the LIPM height
     feet_spacing: float = 0.20              # m between the feet centres
     foot_height: float = 0.05               # m, swing apex
@@ -32,15 +36,18 @@ class G1WalkParams:
     foot_width: float = 0.06                # m
     trunk_pitch: float = 0.0                # rad
     # --- footsteps from a plan ---
-    # m forward per step (the recipe's limit). Longer steps walk, but do not take a push:
-    # benchmarks/g1_speed_sweep.py and g1_push_scan.py, 2026-12-15, step period 0.52 s,
-    # 5 m straight (walks) and 3 m straight pushed at 8 phases of a step x +-y (10 N s):
-    #   speed m/s (step m):  0.19 (0.10) 0.22 (0.114) 0.25 (0.13) 0.30 (0.156) 0.40 (0.21)
-    #   5 m walk:            ok          ok           ok          ok           ok
-    #   10 N s held:         16/16       15/16        13/16       12/16        8/16
-    # up to 0.55 m/s walks 5 m unpushed (0.60 falls); 0.10 m is the longest step that
-    # keeps the 10 N s margin at every phase.
-    max_step_length: float = 0.10
+    # m forward per step: 0.35 m/s at the 0.52 s step period, the target, where
+    # the 10 N s sideways push margin holds at every phase measured.
+    # benchmarks/g1_push_scan.py (3 m straight, pushed at 8 phases of a step x +-y,
+    # 10 N s) and g1_speed_sweep.py (5 m straight), 2026-12-15, step period 0.52 s, with
+    # push recovery (walking/step_timing.py, walking/step_adjustment.py, zmp_inward):
+    #   speed m/s (step m):  0.19 (0.10) 0.25 (0.13) 0.30 (0.156) 0.35 (0.182) 0.40 (0.21)
+    #   10 N s held:         16/16       16/16       15/16        16/16        15/16
+    #   before (no recovery) 16/16       13/16       12/16        10/16        8/16
+    # 0.35 m/s also holds all 32 cases of a 16-phase scan. With the double-support hold
+    # alone (no capture stepping yet): 0.45 held 13/16, 0.50 11/16. Unpushed, 5 m walks
+    # hold up to 0.60 m/s (0.65 falls).
+    max_step_length: float = 0.182
     max_step_turn: float = 0.26             # rad of heading per step (15 degrees)
     preview_steps: int = 4                  # footsteps planned ahead of the current one
     replan_every: int = 2                   # steps between re-plans (drift re-plans at once)
@@ -52,9 +59,20 @@ class G1WalkParams:
     dcm_gain: float = 1.0                   # CoM target shift per metre of DCM error
     dcm_clip: float = 0.08                  # m, largest CoM target shift (0.05: falls at 12 N s)
     replan_threshold: float = 0.02          # m of stance-foot drift that re-anchors the steps
+    # a push toward the stance foot is waited out on both feet (walking/step_timing.py):
+    # beyond this outward capture-point error (m) in single support, the double support
+    # after it lasts `push_hold_stretch` nominal ones
+    push_hold_threshold: float = 0.03
+    push_hold_stretch: float = 3.0
+    # a push away from it moves the next footstep sideways (walking/step_adjustment.py):
+    # by `push_step_gain` of the capture point's predicted touchdown error once that
+    # error passes `push_step_threshold` (m), at most `push_step_clip` (m)
+    push_step_gain: float = 0.3
+    push_step_threshold: float = 0.01
+    push_step_clip: float = 0.20
     # --- planner-facing limits (derived in __post_init__ when left at 0) ---
     max_speed: float = 0.0                  # m/s
-    max_accel: float = 0.40                 # m/s^2: a full step-length change per step
+    max_accel: float = 0.65                 # m/s^2: a full step-length change per step
     max_turn_rate: float = 0.0              # rad/s
     min_turn_radius: float = 0.0            # m; 0 means it can turn on the spot
     footprint_radius: float = 0.35          # m: 0.29 body and arms from above + sway
