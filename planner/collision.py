@@ -60,6 +60,10 @@ class DiscWorld:
         return polyline_free(np.ascontiguousarray(points, dtype=float), self._bounds,
                              self.boxes, self.radius + margin, margin)
 
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
+        """(bounds (4,), boxes (K, 4), radius) as the compiled checks take them."""
+        return self._bounds, self.boxes, self.radius
+
     def _in_bounds(self, p: np.ndarray, margin: float) -> np.ndarray:
         xmin, xmax, ymin, ymax = self.bounds
         return ((p[:, 0] >= xmin + margin) & (p[:, 0] <= xmax - margin)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,9 +60,6 @@ class Primitive(ABC):
     filters_candidates: bool = False
     #: True when candidate_mask and end_mask agree, so Near can serve both directions.
     symmetric_candidates: bool = True
-    #: True when every edge is one straight planar segment from start to end, so the
-    #: search may sweep many of them against the obstacles in one vectorised call.
-    straight_edges: bool = False
     #: Share of the rounds in which this primitive is sampled (a small image space
     #: saturates long before a large one).
     sampling_share: float = 1.0
@@ -127,6 +124,46 @@ class Primitive(ABC):
         """Dynamic checks of an edge following a node made by `parent_primitive`
         (None for the start): speed while manipulating, reach, ZMP..."""
         return False
+
+    def valid(self, edge: Edge, parent_primitive: str | None) -> bool:
+        """Unfeasible and ObstacleFree: the dynamic checks, then the swept disc."""
+        if self.unfeasible(edge, parent_primitive):
+            return False
+        return self.space.world.polyline_free(*edge.geometry())
+
+    def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
+                               budgets: np.ndarray, after: Sequence[str | None]
+                               ) -> tuple[int, Edge] | None:
+        """ChooseParent's candidates in the caller's order: the first k with a valid
+        exact connection from starts[k] onto z_to cheaper than budgets[k], and that edge
+        (`after[k]`: the primitive that made starts[k]). Per start the options are tried
+        as `connect_options` offers them, and none after one that is not cheaper."""
+        for k in range(len(starts)):
+            edge = self._first_valid(self.connect_options(starts[k], z_to, budgets[k]),
+                                     budgets[k], after[k])
+            if edge is not None:
+                return k, edge
+        return None
+
+    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                          after: str | None) -> list[Edge | None]:
+        """Rewire's candidates: per end, the first valid exact connection from z_from
+        cheaper than its budget that reproduces the end's full state (`same_state`), or
+        None (`after`: the primitive that made z_from)."""
+        return [self._first_valid(self.connect_options(z_from, end, budget), budget, after,
+                                  target=end)
+                for end, budget in zip(ends, budgets, strict=True)]
+
+    def _first_valid(self, options: Iterator[Edge], budget: float, after: str | None,
+                     target: np.ndarray | None = None) -> Edge | None:
+        for edge in options:
+            if edge.cost >= budget:
+                return None
+            if target is not None and not self.same_state(edge.end, target):
+                continue
+            if self.valid(edge, after):
+                return edge
+        return None
 
     def candidate_mask(self, states: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Among members, which may start an edge to z (e.g. locomotion keeps tau)."""

@@ -136,6 +136,8 @@ class PSearch:
             settings.rewire_factor * (2 * (1 + 1 / d) * p.space.measure() / unit_ball) ** (1 / d)
             for p in self.prims
         ]
+        #: the primitive that made a node, by its origin (the start's, -1, is None)
+        self._names = np.array([p.name for p in self.prims] + [None], dtype=object)
         # OMPL's k-nearest constant: k_rrt = s 2^(d+1) e (1 + 1/d)
         self._k_rrt = settings.rewire_factor * 2 ** (d + 1) * math.e * (1 + 1 / d)
 
@@ -327,7 +329,8 @@ class PSearch:
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
                        z_new: np.ndarray) -> tuple[int, Edge | None]:
         """The cheapest valid way into z_new: from i_near by `edge`, or from a Near node
-        (with no `edge`, i_near too is only a candidate)."""
+        (with no `edge`, i_near too is only a candidate). Candidates go in the order of
+        their cost bounds; each one found valid raises the bar for the rest."""
         tree = self.tree
         best_parent, best_edge = i_near, edge
         best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
@@ -336,33 +339,24 @@ class PSearch:
         bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :],
                                                   best_cost - tree.cost[near])
         order = np.argsort(bound, kind="stable")
-        order = order[bound[order] < best_cost - EPS]
-        if p.straight_edges and order.size:
-            # exact costs, straight segments: sweep the cheapest candidates in growing
-            # batches (the first few are usually free) and keep the first free one
-            world, start = p.space.world, 0
-            for size in (4, 32, order.size):
-                batch = order[start:start + size]
-                xy = tree.states[near[batch], :2]
-                free = batch[world.segments_free(xy, np.broadcast_to(z_new[:2], xy.shape))]
-                if free.size or start + size >= order.size:
-                    order = free[:1]
-                    break
-                start += size
-        for k in order.tolist():
-            j = int(near[k])
-            if bound[k] >= best_cost - EPS:
+        if edge is not None:
+            order = order[near[order] != i_near]
+        while True:
+            order = order[bound[order] < best_cost - EPS]
+            if order.size == 0:
                 break
-            if j == i_near and edge is not None:
-                continue
-            budget = best_cost - tree.cost[j]
-            e = self._first_valid(p.connect_options(tree.states[j], z_new, budget - EPS), j,
-                                  p, budget, checked=p.straight_edges)
-            if e is None:
-                continue
-            best_parent, best_edge, best_cost = j, e, tree.cost[j] + e.cost
+            candidates = near[order]
+            found = p.first_valid_connection(tree.states[candidates], z_new,
+                                             best_cost - tree.cost[candidates] - EPS,
+                                             self._names[tree.origin[candidates]])
+            if found is None:
+                break
+            k, best_edge = found
+            best_parent = int(candidates[k])
+            best_cost = tree.cost[best_parent] + best_edge.cost
             if p.exact_cost_bound:
                 break  # candidates are sorted by their exact cost: the first valid one wins
+            order = order[k + 1:]
         return best_parent, best_edge
 
     def _rewire(self, new: int, member: list[bool], pi: int, near_pi: np.ndarray) -> None:
@@ -371,6 +365,7 @@ class PSearch:
         `near_pi` is the Near set already found in the new node's own image space."""
         tree = self.tree
         z_new = tree.states[new]
+        after = self._origin_name(new)
         for qi, q in enumerate(self.prims):
             if not member[qi]:
                 continue
@@ -383,45 +378,25 @@ class PSearch:
             bound = c_new + q.connect_costs(z_new[None, :], tree.states[near],
                                             tree.cost[near] - c_new)
             improving = near[bound < tree.cost[near] - EPS]
-            if q.straight_edges and improving.size:
-                # exact costs and straight segments: one vectorised sweep checks them all
-                xy = tree.states[improving, :2]
-                free = q.space.world.segments_free(np.broadcast_to(z_new[:2], xy.shape), xy)
-                improving = improving[free]
-            for j in improving.tolist():
+            if improving.size == 0:
+                continue
+            budgets = tree.cost[improving] - c_new - EPS
+            edges = q.valid_connections(z_new, tree.states[improving], budgets, after)
+            for j, e, budget in zip(improving.tolist(), edges, budgets.tolist(), strict=True):
                 if j == new or j == tree.parent[new] or tree.is_ancestor(j, new):
                     continue
-                budget = tree.cost[j] - c_new
-                e = self._first_valid(q.connect_options(z_new, tree.states[j], budget - EPS),
-                                      new, q, budget, target=tree.states[j],
-                                      checked=q.straight_edges)
+                if tree.cost[j] - c_new - EPS != budget:  # an earlier rewire made j cheaper
+                    e = q.valid_connections(z_new, tree.states[j:j + 1],
+                                            np.array([tree.cost[j] - c_new - EPS]), after)[0]
                 if e is not None:
                     tree.rewire(j, new, e, e.cost)
-
-    def _first_valid(self, options, parent: int, p: Primitive, budget: float,
-                     target: np.ndarray | None = None, checked: bool = False) -> Edge | None:
-        """The first option cheaper than `budget` that is valid (and, for a rewire,
-        reproduces the target node's full state); options come cheapest first.
-        `checked`: the caller has already swept the edge against the obstacles."""
-        for e in options:
-            if e.cost >= budget - EPS:
-                return None
-            if target is not None and not p.same_state(e.end, target):
-                continue
-            if checked and not p.unfeasible(e, self._origin_name(parent)):
-                return e
-            if self._valid(parent, p, e):
-                return e
-        return None
 
     def _origin_name(self, node: int) -> str | None:
         origin = int(self.tree.origin[node])
         return self.prims[origin].name if origin != ROOT else None
 
     def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
-        if p.unfeasible(edge, self._origin_name(parent)):
-            return False
-        return p.space.world.polyline_free(*edge.geometry())
+        return p.valid(edge, self._origin_name(parent))
 
     def _index_new(self, node: int) -> list[bool]:
         """Register the node in every image space it lies in; returns the membership."""

@@ -22,6 +22,7 @@ from planner.planar import wrap_angle
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
+_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
 
 
 @dataclass(frozen=True)
@@ -53,12 +54,8 @@ class DubinsPath:
 
     def polyline(self, max_sagitta: float) -> tuple[np.ndarray, float]:
         """Chord vertices (M, 2) along the path and the largest sagitta of their arcs."""
-        step = 2.0 * self.radius * math.acos(max(1.0 - max_sagitta / self.radius, -1.0))
-        pts = chord_vertices(np.array(self.start), np.array(self.curvatures()),
-                             np.array(self.lengths), step)
-        chord_angle = min(step, max((lg for c, lg in zip(self.word, self.lengths, strict=True)
-                                     if c != "S"), default=0.0)) / self.radius
-        sagitta = self.radius * (1.0 - math.cos(chord_angle / 2.0))
+        pts, sagitta = polyline_of(self.start[0], self.start[1], self.start[2], self.radius,
+                                   WORDS.index(self.word), np.array(self.lengths), max_sagitta)
         return pts, float(sagitta)
 
 
@@ -67,7 +64,7 @@ def mod2pi(a: float) -> float:
     return a % TWO_PI
 
 
-_wrap = njit(cache=True)(wrap_angle)  # the one definition, compiled for the kernels
+wrap_compiled = njit(cache=True)(wrap_angle)  # the one definition, compiled for the kernels
 
 
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
@@ -113,6 +110,24 @@ def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarra
                 marks.append(s0 + lengths[k] * j / n)
         s0 += lengths[k]
     return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
+
+
+@njit("Tuple((float64[:, :], float64))(float64, float64, float64, float64, int64, float64[:],"
+      " float64)", cache=True)
+def polyline_of(x: float, y: float, theta: float, radius: float, word: int,
+                lengths: np.ndarray, max_sagitta: float) -> tuple[np.ndarray, float]:
+    """`DubinsPath.polyline` of the path of WORDS[word] from (x, y, theta): chord
+    vertices (M, 2), each arc's chords spanning no more than leaves `max_sagitta`
+    between chord and arc, and the largest sagitta they leave."""
+    step = 2.0 * radius * math.acos(max(1.0 - max_sagitta / radius, -1.0))
+    curvatures = _SIGNS[word] / radius
+    pts = chord_vertices(np.array([x, y, theta]), curvatures, lengths, step)
+    longest_arc = 0.0
+    for k in range(3):
+        if _SIGNS[word, k] != 0.0:
+            longest_arc = max(longest_arc, lengths[k])
+    chord_angle = min(step, longest_arc) / radius
+    return pts, radius * (1.0 - math.cos(chord_angle / 2.0))
 
 
 NO_WORD = (math.nan, math.nan, math.nan)
@@ -183,20 +198,16 @@ def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 
-_SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
-
-
-@njit("float64[:, :](float64, float64, float64, float64, float64, float64, float64)",
+@njit("void(float64, float64, float64, float64, float64, float64, float64, float64[:, :])",
       cache=True)
-def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
-                 radius: float) -> np.ndarray:
-    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
-    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
+def word_lengths_into(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                      radius: float, out: np.ndarray) -> None:
+    """`word_lengths` into a caller-owned (6, 3) array, for kernels that solve many."""
     dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
     d = math.hypot(dx, dy)
     phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
     a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
-    out = np.full((6, 3), np.nan)
+    out[:] = np.nan
     for w in range(6):
         if w == 0:
             t, p, q = _lsl(a, b, d)
@@ -216,9 +227,19 @@ def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: fl
         x, y, th = x0, y0, th0
         for k, seg in enumerate((t, p, q)):
             x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
-        err = math.hypot(x - x1, y - y1) + abs(_wrap(th - th1)) * radius
+        err = math.hypot(x - x1, y - y1) + abs(wrap_compiled(th - th1)) * radius
         if err < 1e-6 * max(1.0, radius):
             out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
+
+
+@njit("float64[:, :](float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def word_lengths(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                 radius: float) -> np.ndarray:
+    """(6, 3) segment lengths in metres of each word of WORDS from (x0, y0, th0) to
+    (x1, y1, th1); NaN rows for words that have no solution or, integrated, miss."""
+    out = np.empty((6, 3))
+    word_lengths_into(x0, y0, th0, x1, y1, th1, radius, out)
     return out
 
 

@@ -95,49 +95,50 @@ def _trapezoid(v_in: float, v_out: float, lim: float, accel: float, length: floa
 
 
 
-@njit("Tuple((boolean, float64[:], float64[:], float64[:], float64[:], float64))"
-      "(float64[:], float64[:], float64, float64, float64)", cache=True)
-def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float,
-           accel: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """The compiled core of `time_optimal` (v_end NaN: free). Returns feasible, then the
-    phases' start arc lengths, start times, start speeds and accelerations with one
-    closing row (total length, total duration), and the end speed. No phases at all
-    when every segment is empty (the robot stays where it is)."""
-    none = np.zeros(0)
+@njit("Tuple((boolean, int64, float64))(float64[:], float64[:], float64, float64, float64,"
+      " float64[:, :], float64[:, :])", cache=True)
+def phases_into(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float,
+                accel: float, out: np.ndarray, work: np.ndarray) -> tuple[bool, int, float]:
+    """`phases` into caller-owned arrays, for kernels that time many paths: the rows
+    s0, t0, v0, acc of out (4, >= 3 n + 1) take the phases and the closing row.
+    `work` (5, >= n + 1) is scratch. Returns feasible, the number of rows used (0: no
+    phases) and the end speed."""
     if v_start > limits[0] + TOL:
-        return False, none, none, none, none, 0.0
-    keep = lengths > TOL
-    seg_len, seg_lim = lengths[keep], limits[keep]
-    n = seg_len.size
+        return False, 0, 0.0
+    seg_len, seg_lim, cap, forward, backward = work[0], work[1], work[2], work[3], work[4]
+    n = 0
+    for k in range(lengths.size):
+        if lengths[k] > TOL:
+            seg_len[n], seg_lim[n] = lengths[k], limits[k]
+            n += 1
     if n == 0:
         if not math.isnan(v_end) and abs(v_end - v_start) > TOL:
-            return False, none, none, none, none, 0.0
-        return True, none, none, none, none, v_start
+            return False, 0, 0.0
+        return True, 0, v_start
     if v_start > seg_lim[0] + TOL:
-        return False, none, none, none, none, 0.0
+        return False, 0, 0.0
     # boundary speed caps: a boundary obeys both neighbouring limits
-    cap = np.empty(n + 1)
     cap[0], cap[n] = seg_lim[0], seg_lim[n - 1]
     for k in range(n - 1):
         cap[k + 1] = min(seg_lim[k], seg_lim[k + 1])
-    forward = np.empty(n + 1)
     forward[0] = v_start
     for k in range(n):
         forward[k + 1] = min(cap[k + 1], math.sqrt(forward[k] ** 2 + 2 * accel * seg_len[k]))
     if math.isnan(v_end):
         v_end = forward[n]
     elif v_end > forward[n] + TOL:
-        return False, none, none, none, none, 0.0
-    backward = np.empty(n + 1)
+        return False, 0, 0.0
     backward[n] = v_end
     for k in range(n - 1, -1, -1):
         backward[k] = min(cap[k], math.sqrt(backward[k + 1] ** 2 + 2 * accel * seg_len[k]))
     if backward[0] < v_start - TOL:
-        return False, none, none, none, none, 0.0
-    w = np.minimum(forward, backward)
-    w[0], w[n] = v_start, min(w[n], v_end)
-    s0, t0, v0, acc = np.empty(3 * n + 1), np.empty(3 * n + 1), np.empty(3 * n + 1), \
-        np.empty(3 * n + 1)
+        return False, 0, 0.0
+    # the profile's boundary speeds, kept in `backward`: the lower of the two passes
+    for k in range(1, n):
+        backward[k] = min(forward[k], backward[k])
+    backward[0], backward[n] = v_start, min(min(forward[n], backward[n]), v_end)
+    w = backward
+    s0, t0, v0, acc = out[0], out[1], out[2], out[3]
     m = 0
     s = t = 0.0
     for k in range(n):
@@ -151,4 +152,18 @@ def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float
             t += (2 * ds / (v + v_out)) if v + v_out > 0 else 0.0
             s += ds
     s0[m], t0[m], v0[m], acc[m] = s, t, w[n], 0.0
-    return True, s0[:m + 1], t0[:m + 1], v0[:m + 1], acc[:m + 1], w[n]
+    return True, m + 1, w[n]
+
+
+@njit("Tuple((boolean, float64[:], float64[:], float64[:], float64[:], float64))"
+      "(float64[:], float64[:], float64, float64, float64)", cache=True)
+def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float,
+           accel: float) -> tuple[bool, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The compiled core of `time_optimal` (v_end NaN: free). Returns feasible, then the
+    phases' start arc lengths, start times, start speeds and accelerations with one
+    closing row (total length, total duration), and the end speed. No phases at all
+    when every segment is empty (the robot stays where it is)."""
+    n = lengths.size
+    out, work = np.empty((4, 3 * n + 1)), np.empty((5, n + 1))
+    ok, rows, end_speed = phases_into(lengths, limits, v_start, v_end, accel, out, work)
+    return ok, out[0, :rows], out[1, :rows], out[2, :rows], out[3, :rows], end_speed

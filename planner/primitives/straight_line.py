@@ -5,6 +5,8 @@ It ignores the robot's dynamics and exists for benchmarking only.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from planner.image_space import ImageSpace
@@ -22,7 +24,6 @@ class LineEdge(Edge):
 
 class StraightLine(Primitive):
     exact_cost_bound = True
-    straight_edges = True
 
     def __init__(self, space: ImageSpace, max_distance: float, name: str = "line"):
         self.name = name
@@ -63,6 +64,36 @@ class StraightLine(Primitive):
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         diff = z_to[self._dims] - z_from[self._dims]
         return self._edge(z_from, z_to, float(np.sqrt(diff @ diff)))
+
+    def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
+                               budgets: np.ndarray, after: Sequence[str | None]
+                               ) -> tuple[int, Edge] | None:
+        """Exact costs, straight segments: the candidates (sorted by cost) are swept in
+        growing batches, the first few being usually free, and the first free one wins
+        if it beats its budget."""
+        world, first = self.space.world, 0
+        for size in (4, 32, len(starts)):
+            xy = starts[first:first + size, :2]
+            free = np.flatnonzero(world.segments_free(xy, np.broadcast_to(z_to[:2], xy.shape)))
+            if free.size:
+                k = first + int(free[0])
+                edge = self.connect(starts[k], z_to)
+                return (k, edge) if edge.cost < budgets[k] else None
+            first += size
+            if first >= len(starts):
+                break
+        return None
+
+    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                          after: str | None) -> list[Edge | None]:
+        """One vectorised sweep checks every straight segment at once."""
+        xy = ends[:, :2]
+        free = self.space.world.segments_free(np.broadcast_to(z_from[:2], xy.shape), xy)
+        out: list[Edge | None] = []
+        for end, ok, budget in zip(ends, free.tolist(), budgets.tolist(), strict=True):
+            edge = self.connect(z_from, end) if ok else None
+            out.append(edge if edge is not None and edge.cost < budget else None)
+        return out
 
     def same_state(self, a: np.ndarray, b: np.ndarray) -> bool:
         return True  # connect ends exactly on the target by construction

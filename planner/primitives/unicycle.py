@@ -14,17 +14,26 @@ result after it (tau = 1), never in the middle of one.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from planner.image_space import TAU, ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
-from planner.primitives.speed_profile import SpeedProfile, phases, time_optimal
+from planner.primitives.speed_profile import SpeedProfile, time_optimal
+from planner.primitives.unicycle_options import (
+    NONE,
+    TURN,
+    fastest_words,
+    first_valid_start,
+    option_table,
+    point_turn_plan,
+    turn_drive_turn_time,
+    valid_option_each,
+)
 
 
 @dataclass(frozen=True)
@@ -82,13 +91,12 @@ class PointTurnEdge(Edge):
     @classmethod
     def build(cls, name: str, z_from: np.ndarray, bearing: float, turn1: float,
               profile: SpeedProfile, turn2: float, omega: float) -> PointTurnEdge:
-        t1, t3 = abs(turn1) / omega, abs(turn2) / omega
         end = z_from.copy()
         end[0] += profile.length * math.cos(bearing)
         end[1] += profile.length * math.sin(bearing)
         end[2] = wrap_angle(bearing + turn2)
         end[3] = profile.end_speed
-        duration = t1 + profile.duration + t3
+        duration = turn_drive_turn_time(turn1, turn2, profile.duration, omega)
         edge = cls(name, z_from.copy(), end, duration, duration)
         edge.bearing, edge.turn1, edge.turn2 = bearing, turn1, turn2
         edge.profile, edge.omega = profile, omega
@@ -144,6 +152,7 @@ class UnicycleLocomotion(Primitive):
         self.max_sagitta = max_sagitta
         self.alternatives = alternatives
         self.turn_in_place = turn_in_place
+        self._radii = np.array(limits.radii())
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
         tau = np.atleast_2d(states)[:, TAU]
@@ -190,7 +199,7 @@ class UnicycleLocomotion(Primitive):
         budgets = np.full(n, np.inf) if budgets is None \
             else np.array(np.broadcast_to(budgets, (n,)), dtype=float)
         costs = fastest_words(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
-                              np.array(lim.radii()), lim.max_speed, lim.max_turn_rate,
+                              self._radii, lim.max_speed, lim.max_turn_rate,
                               lim.max_accel, budgets)
         if self.turn_in_place:
             standing = starts[:, 3] <= 1e-12
@@ -211,7 +220,12 @@ class UnicycleLocomotion(Primitive):
                         budget: float = math.inf) -> Iterator[Edge]:
         if z_from[TAU] != z_to[TAU]:
             return
-        for edge in self._options(z_from, z_to, exact=True, budget=budget):
+        rows, lengths = self._option_table(z_from, z_to, exact=True)
+        for rank, r, w in rows.tolist():
+            if rank >= budget:
+                return
+            r, w = int(r), int(w)
+            edge = self._build(z_from, z_to, r, w, None if w == TURN else lengths[r, w], True)
             edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
             yield edge
 
@@ -220,76 +234,81 @@ class UnicycleLocomotion(Primitive):
         """The fastest edge first: the shortest word for each radius (and a turn on the
         spot when the robot may and stands still). Only if the caller asks for more (the
         first collided) the other words follow, fastest first, up to `alternatives`.
-        Every word's duration comes from one compiled call; edges are built only for
-        the words the caller takes, and none whose duration reaches `budget`."""
-        lim = self.limits
-        radii = np.array(lim.radii())
-        v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
-        lengths, durations = word_table(z_from, z_to, radii, lim.max_speed, lim.max_turn_rate,
-                                        lim.max_accel, v_end, not exact)
-        totals = np.where(np.isnan(lengths[:, :, 0]), np.inf, lengths.sum(axis=2))
-        first: list[tuple[float, int, int]] = []  # (duration, radius index, word index)
-        for r in range(radii.size):
-            w = int(np.argmin(totals[r]))
-            if np.isfinite(totals[r, w]) and np.isfinite(durations[r, w]):
-                first.append((float(durations[r, w]), r, w))
-        turn = self._point_turn(z_from, z_to, exact) if self.turn_in_place else None
-        if turn is not None:
-            first.append((turn[0], -1, -1))
-        first.sort(key=lambda item: item[0])
-        if not first or first[0][0] >= budget:
-            return
-        yield self._build(z_from, z_to, first[0], radii, lengths, exact, turn)
-        taken = {(r, w) for _, r, w in first}
-        rest = first[1:] + [(float(durations[r, w]), int(r), int(w))
-                            for r, w in zip(*np.nonzero(np.isfinite(durations)), strict=True)
-                            if (int(r), int(w)) not in taken]
-        rest.sort(key=lambda item: item[0])
-        for item in rest[: self.alternatives]:
-            if item[0] >= budget:
+        The ranking comes from one compiled call (`option_table`); edges are built only
+        for the options the caller takes, and none whose duration reaches `budget`."""
+        rows, lengths = self._option_table(z_from, z_to, exact)
+        for rank, r, w in rows.tolist():
+            if rank >= budget:
                 return
-            yield self._build(z_from, z_to, item, radii, lengths, exact, turn)
+            r, w = int(r), int(w)
+            yield self._build(z_from, z_to, r, w, None if w == TURN else lengths[r, w], exact)
 
-    def _build(self, z_from: np.ndarray, z_to: np.ndarray, item: tuple[float, int, int],
-               radii: np.ndarray, lengths: np.ndarray, exact: bool,
-               turn: tuple[float, Edge] | None) -> Edge:
-        _, r, w = item
-        if r < 0:
-            return turn[1]  # the turn on the spot, built whole by _point_turn
+    def _option_table(self, z_from: np.ndarray, z_to: np.ndarray,
+                      exact: bool) -> tuple[np.ndarray, np.ndarray]:
+        lim = self.limits
+        return option_table(z_from, z_to, self._radii, lim.max_speed, lim.max_turn_rate,
+                            lim.max_accel, exact, self.turn_in_place, self.alternatives)
+
+    def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
+                               budgets: np.ndarray, after: Sequence[str | None]
+                               ) -> tuple[int, Edge] | None:
+        """Locomotion's only check is the swept disc: the options of every start are
+        ranked, timed and swept in one compiled call, and one edge is built."""
+        k, r, w = first_valid_start(np.ascontiguousarray(starts), z_to,
+                                    np.ascontiguousarray(budgets, dtype=float),
+                                    *self._kernel_args())
+        if w == NONE:
+            return None
+        return k, self._connection(starts[k], z_to, r, w)
+
+    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                          after: str | None) -> list[Edge | None]:
+        rs, ws = valid_option_each(z_from, np.ascontiguousarray(ends),
+                                   np.ascontiguousarray(budgets, dtype=float),
+                                   *self._kernel_args())
+        return [None if w == NONE else self._connection(z_from, end, r, w)
+                for end, r, w in zip(ends, rs.tolist(), ws.tolist(), strict=True)]
+
+    def _kernel_args(self) -> tuple:
+        lim, world = self.limits, self.space.world
+        bounds, boxes, radius = world.arrays()
+        return (self._radii, lim.max_speed, lim.max_turn_rate, lim.max_accel, self.turn_in_place,
+                self.alternatives, self.max_sagitta, bounds, boxes, radius)
+
+    def _connection(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int) -> Edge:
+        """The exact edge of option (r, w) from z_from onto z_to, ending in z_to itself."""
+        segments = None if w == TURN else word_lengths(
+            z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2], self._radii[r])[w]
+        edge = self._build(z_from, z_to, r, w, segments, True)
+        edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
+        return edge
+
+    def _build(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
+               segments: np.ndarray | None, exact: bool) -> Edge:
+        """The edge of option (r, w); `segments`: the word's lengths (None for a turn)."""
+        if w == TURN:
+            return self._point_turn(z_from, z_to, exact)
+        radius = float(self._radii[r])
         path = DubinsPath((float(z_from[0]), float(z_from[1]), float(z_from[2])),
-                          float(radii[r]), WORDS[w], tuple(float(v) for v in lengths[r, w]))
+                          radius, WORDS[w], tuple(float(v) for v in segments))
         profile = self._profile(path, z_from, z_to, exact)
         if not exact and profile.length > self.max_length:
             profile = profile.truncated(self.max_length)
         return self._edge(z_from, path, profile)
 
-    def _point_turn(self, z_from: np.ndarray, z_to: np.ndarray,
-                    exact: bool) -> tuple[float, Edge] | None:
+    def _point_turn(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool) -> Edge:
         """Turn on the spot toward the target, drive straight, turn on the spot to its
         heading: how a walker (or a differential drive) turns around in a corridor.
-        Returns the untruncated duration (for ranking) and the edge."""
-        if z_from[3] > 1e-12:
-            return None
+        Only for an option `option_table` offered (so it exists)."""
         lim = self.limits
-        dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
-        d = math.hypot(dx, dy)
-        bearing = math.atan2(dy, dx) if d > 1e-9 else float(z_from[2])
-        turn1 = wrap_angle(bearing - z_from[2])
-        v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
-        if exact and v_end > 0 and abs(wrap_angle(z_to[2] - bearing)) > 1e-6:
-            return None  # arriving at speed, the heading must be the bearing
-        turn2 = wrap_angle(z_to[2] - bearing) if v_end == 0 else 0.0
-        profile = time_optimal([d], [lim.max_speed], 0.0, v_end, lim.max_accel)
-        if profile is None and not exact:
-            profile, turn2 = time_optimal([d], [lim.max_speed], 0.0, None, lim.max_accel), 0.0
-        if profile is None:
-            return None
-        total = (abs(turn1) + abs(turn2)) / lim.max_turn_rate + profile.duration
+        _, d, bearing, turn1, turn2, v_end, _, _ = point_turn_plan(
+            z_from, z_to, lim.max_speed, lim.max_turn_rate, lim.max_accel, exact)
+        profile = time_optimal([d], [lim.max_speed], 0.0, None if math.isnan(v_end) else v_end,
+                               lim.max_accel)
         if not exact and d > self.max_length:
             profile, turn2 = profile.truncated(self.max_length), 0.0
-        edge = PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
+        return PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
                                    lim.max_turn_rate)
-        return total, edge
 
     def _profile(self, path: DubinsPath, z_from: np.ndarray, z_to: np.ndarray,
                  exact: bool) -> SpeedProfile | None:
@@ -316,75 +335,6 @@ class UnicycleLocomotion(Primitive):
         edge = UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration)
         edge.path, edge.profile, edge.max_sagitta = path, profile, self.max_sagitta
         return edge
-
-
-@njit("float64(float64[:], int64, float64, float64, float64, float64, float64, boolean,"
-      " float64[:])", cache=True)
-def _word_duration(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
-                   v_start: float, v_end: float, accel: float, free_end: bool,
-                   limits: np.ndarray) -> float:
-    """Time-optimal duration along one word (inf: no profile); `limits` is scratch."""
-    limits[:] = arc_speed
-    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
-        limits[1] = max_speed
-    ok, _, t0, _, _, _ = phases(lengths, limits, v_start, v_end, accel)
-    if not ok and free_end:
-        ok, _, t0, _, _, _ = phases(lengths, limits, v_start, math.nan, accel)
-    if not ok:
-        return math.inf
-    return t0[-1] if t0.size else 0.0
-
-
-@njit("Tuple((float64[:, :, :], float64[:, :]))(float64[:], float64[:], float64[:], float64,"
-      " float64, float64, float64, boolean)", cache=True)
-def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
-               max_turn_rate: float, accel: float, v_end: float,
-               free_end: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Every Dubins word for each radius: segment lengths (R, 6, 3), NaN where the word
-    does not land, and the time-optimal duration (R, 6) from z_from's speed to v_end,
-    inf where no profile exists (`free_end`: then as fast as possible at the end).
-    Arcs are limited to the speed the turn-rate limit allows on them."""
-    n_r = radii.size
-    lengths = np.full((n_r, 6, 3), np.nan)
-    durations = np.full((n_r, 6), np.inf)
-    limits = np.empty(3)
-    for r in range(n_r):
-        rows = word_lengths(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
-                            radii[r])
-        arc_speed = min(max_speed, max_turn_rate * radii[r])
-        for w in range(6):
-            if math.isnan(rows[w, 0]):
-                continue
-            lengths[r, w] = rows[w]
-            durations[r, w] = _word_duration(rows[w], w, arc_speed, max_speed, z_from[3],
-                                             v_end, accel, free_end, limits)
-    return lengths, durations
-
-
-@njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64,"
-      " float64[:])", cache=True)
-def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
-                  max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
-    """(N,) least duration over every word and radius of `word_table` from starts[i]
-    exactly onto ends[i] (inf where none lands with a feasible profile). Where that
-    least duration is at least budgets[i], the pair may stop early with inf: no word
-    is timed that cannot beat the budget at the top speed."""
-    out = np.full(starts.shape[0], np.inf)
-    limits = np.empty(3)
-    for i in range(starts.shape[0]):
-        a, b = starts[i], ends[i]
-        if not math.hypot(b[0] - a[0], b[1] - a[1]) / max_speed < budgets[i]:
-            continue  # every path is at least the straight line
-        for r in range(radii.size):
-            rows = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radii[r])
-            totals = rows.sum(axis=1)
-            arc_speed = min(max_speed, max_turn_rate * radii[r])
-            for w in np.argsort(totals):  # NaN (no word) last
-                if not totals[w] / max_speed < min(out[i], budgets[i]):
-                    break  # no longer word can be faster at the top speed
-                out[i] = min(out[i], _word_duration(rows[w], w, arc_speed, max_speed, a[3],
-                                                    b[3], accel, False, limits))
-    return out
 
 
 def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,

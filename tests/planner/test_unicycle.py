@@ -146,3 +146,47 @@ def test_connection_cost_budgets_keep_every_cost_that_can_win(locomotion):
     assert wins.any() and (~wins).any()
     np.testing.assert_array_equal(cut[wins], exact[wins])
     assert np.all(cut[~wins] >= budgets[~wins])
+
+
+@pytest.mark.parametrize("turn_in_place", [False, True])
+def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn_in_place):
+    """The compiled ChooseParent and Rewire choices (options ranked, timed and swept
+    without building edges) against the slow truth: build each option's edge in turn
+    and check it as the search would (`Primitive`'s own loop), among obstacles."""
+    from tests_support import locomotion_space
+
+    from planner.collision import DiscWorld
+    from planner.primitive import Primitive
+    from planner.primitives.unicycle import UnicycleLocomotion
+
+    world = DiscWorld((-1.5, 1.5, -1.5, 1.5), np.array([[-0.2, -0.6, 0.1, 0.4],
+                                                        [0.5, 0.2, 0.8, 0.5]]), 0.15)
+    walker = UnicycleLocomotion(locomotion_space(world), limits, turn_in_place=turn_in_place)
+    rng = np.random.default_rng(7)
+    n = 150
+    starts = np.c_[rng.uniform(-1.4, 1.4, (n, 2)), rng.uniform(-3, 3, n),
+                   rng.uniform(0, 0.3, n) * (rng.random(n) < 0.6), np.zeros(n)]
+    starts = starts[world.points_free(starts[:, :2])]
+    end = np.array([0.3, -0.9, 1.0, 0.1, 0.0])
+    budgets = rng.uniform(2.0, 25.0, len(starts))
+    after = [None] * len(starts)
+    chosen = 0
+    for first in range(0, len(starts), 10):
+        fast = walker.first_valid_connection(starts[first:], end, budgets[first:], after)
+        slow = Primitive.first_valid_connection(walker, starts[first:], end, budgets[first:],
+                                                after)
+        assert (fast is None) == (slow is None)
+        if fast is not None:
+            chosen += 1
+            assert fast[0] == slow[0] and type(fast[1]) is type(slow[1])
+            assert fast[1].cost == slow[1].cost
+            np.testing.assert_array_equal(fast[1].end, slow[1].end)
+            np.testing.assert_array_equal(fast[1].geometry()[0], slow[1].geometry()[0])
+    fast = walker.valid_connections(end, starts, budgets, None)
+    slow = Primitive.valid_connections(walker, end, starts, budgets, None)
+    found = [(a is None, b is None) for a, b in zip(fast, slow, strict=True)]
+    assert all(x == y for x, y in found) and sum(not x for x, _ in found) >= 5
+    for a, b in zip(fast, slow, strict=True):
+        if a is not None:
+            assert type(a) is type(b) and a.cost == b.cost
+    assert chosen >= 5
