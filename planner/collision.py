@@ -42,8 +42,8 @@ class DiscWorld:
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N, 2) centres -> (N,) True where the disc is in bounds and off every box."""
-        p = np.atleast_2d(points)
-        return self._in_bounds(p, margin) & ~_points_hit(p, self.boxes, self.radius + margin)
+        p = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
+        return points_free(p, self._bounds, self.boxes, self.radius + margin, margin)
 
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N, 2) start and end centres -> (N,) True where the swept disc is free.
@@ -63,11 +63,6 @@ class DiscWorld:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(bounds (4,), boxes (K, 4), radius) as the compiled checks take them."""
         return self._bounds, self.boxes, self.radius
-
-    def _in_bounds(self, p: np.ndarray, margin: float) -> np.ndarray:
-        xmin, xmax, ymin, ymax = self.bounds
-        return ((p[:, 0] >= xmin + margin) & (p[:, 0] <= xmax - margin)
-                & (p[:, 1] >= ymin + margin) & (p[:, 1] <= ymax - margin))
 
 
 @njit(cache=True)
@@ -140,13 +135,23 @@ def polyline_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: 
     return True
 
 
-def _points_hit(p: np.ndarray, boxes: np.ndarray, r: float) -> np.ndarray:
-    if boxes.shape[0] == 0:
-        return np.zeros(p.shape[0], dtype=bool)
-    x, y = p[:, 0:1], p[:, 1:2]
-    dx = np.maximum(np.maximum(boxes[:, 0] - x, x - boxes[:, 2]), 0.0)
-    dy = np.maximum(np.maximum(boxes[:, 1] - y, y - boxes[:, 3]), 0.0)
-    return (dx * dx + dy * dy < r * r).any(axis=1)
+@njit("boolean[:](float64[:, :], float64[:], float64[:, :], float64, float64)", cache=True)
+def points_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: float,
+                margin: float) -> np.ndarray:
+    """`DiscWorld.points_free`: each centre within the bounds shrunk by `margin` and
+    farther than r from every box."""
+    out = np.empty(points.shape[0], dtype=np.bool_)
+    r2 = r * r
+    for i in range(points.shape[0]):
+        x, y = points[i, 0], points[i, 1]
+        free = (bounds[0] + margin <= x <= bounds[1] - margin
+                and bounds[2] + margin <= y <= bounds[3] - margin)
+        for k in range(boxes.shape[0]):
+            if not free:
+                break
+            free = _point_box_d2(x, y, boxes[k]) >= r2
+        out[i] = free
+    return out
 
 
 @njit("boolean[:](float64[:, :], float64[:, :], float64[:], float64[:, :], float64, float64)",
