@@ -101,15 +101,19 @@ def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarra
                    step: float) -> np.ndarray:
     """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
     of arc, each straight segment's end."""
-    marks = [0.0]
-    s0 = 0.0
+    pieces = np.empty(lengths.size, dtype=np.int64)
     for k in range(lengths.size):
-        if lengths[k] > 0:
-            n = int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
-            for j in range(1, n + 1):
-                marks.append(s0 + lengths[k] * j / n)
+        pieces[k] = 0 if not lengths[k] > 0 else \
+            int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
+    marks = np.empty(1 + pieces.sum())
+    marks[0] = 0.0
+    m, s0 = 1, 0.0
+    for k in range(lengths.size):
+        for j in range(1, pieces[k] + 1):
+            marks[m] = s0 + lengths[k] * j / pieces[k]
+            m += 1
         s0 += lengths[k]
-    return poses_along(start, curvatures, lengths, np.array(marks))[:, :2].copy()
+    return poses_along(start, curvatures, lengths, marks)[:, :2].copy()
 
 
 @njit("Tuple((float64[:, :], float64))(float64, float64, float64, float64, int64, float64[:],"
@@ -200,14 +204,15 @@ def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 @njit("void(float64, float64, float64, float64, float64, float64, float64, float64[:, :])",
       cache=True)
-def word_lengths_into(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
-                      radius: float, out: np.ndarray) -> None:
-    """`word_lengths` into a caller-owned (6, 3) array, for kernels that solve many."""
+def word_solutions_into(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                        radius: float, out: np.ndarray) -> None:
+    """Each word's segment lengths for a unit radius (6, 3) into `out`, NaN rows for
+    words with no solution, before the landing check (`word_lands`) and the scaling
+    to metres that `word_lengths` applies."""
     dx, dy = (x1 - x0) / radius, (y1 - y0) / radius
     d = math.hypot(dx, dy)
     phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
     a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
-    out[:] = np.nan
     for w in range(6):
         if w == 0:
             t, p, q = _lsl(a, b, d)
@@ -221,15 +226,35 @@ def word_lengths_into(x0: float, y0: float, th0: float, x1: float, y1: float, th
             t, p, q = _rlr(a, b, d)
         else:
             t, p, q = _lrl(a, b, d)
-        if math.isnan(t):
-            continue
-        # integrate the word to its end: it must land on the goal pose
-        x, y, th = x0, y0, th0
-        for k, seg in enumerate((t, p, q)):
-            x, y, th = _step(x, y, th, _SIGNS[w, k] / radius, radius * seg)
-        err = math.hypot(x - x1, y - y1) + abs(wrap_compiled(th - th1)) * radius
-        if err < 1e-6 * max(1.0, radius):
-            out[w, 0], out[w, 1], out[w, 2] = radius * t, radius * p, radius * q
+        out[w, 0], out[w, 1], out[w, 2] = t, p, q
+
+
+@njit("boolean(float64, float64, float64, float64, float64, float64, float64, int64,"
+      " float64[:])", cache=True)
+def word_lands(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+               radius: float, word: int, lengths: np.ndarray) -> bool:
+    """Whether the word's solution (segment lengths for a unit radius), integrated at
+    `radius`, lands on the goal."""
+    x, y, th = x0, y0, th0
+    for k in range(3):
+        x, y, th = _step(x, y, th, _SIGNS[word, k] / radius, radius * lengths[k])
+    err = math.hypot(x - x1, y - y1) + abs(wrap_compiled(th - th1)) * radius
+    return err < 1e-6 * max(1.0, radius)
+
+
+@njit("void(float64, float64, float64, float64, float64, float64, float64, float64[:, :])",
+      cache=True)
+def word_lengths_into(x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                      radius: float, out: np.ndarray) -> None:
+    """`word_lengths` into a caller-owned (6, 3) array, for kernels that solve many."""
+    word_solutions_into(x0, y0, th0, x1, y1, th1, radius, out)
+    for w in range(6):
+        if math.isnan(out[w, 0]) or not word_lands(x0, y0, th0, x1, y1, th1, radius, w,
+                                                   out[w]):
+            out[w] = np.nan
+        else:
+            out[w, 0], out[w, 1], out[w, 2] = radius * out[w, 0], radius * out[w, 1], \
+                radius * out[w, 2]
 
 
 @njit("float64[:, :](float64, float64, float64, float64, float64, float64, float64)",

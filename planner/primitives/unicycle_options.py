@@ -20,7 +20,13 @@ import numpy as np
 from numba import njit
 
 from planner.collision import polyline_free
-from planner.primitives.dubins import polyline_of, word_lengths_into, wrap_compiled
+from planner.primitives.dubins import (
+    polyline_of,
+    word_lands,
+    word_lengths_into,
+    word_solutions_into,
+    wrap_compiled,
+)
 from planner.primitives.speed_profile import phases, phases_into
 
 #: the word index of a turn on the spot (see the module docstring)
@@ -185,16 +191,15 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
 
 
 @njit(cache=True)
-def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, row: np.ndarray,
-                        lengths: np.ndarray, radii: np.ndarray, max_speed: float,
+def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
+                        segments: np.ndarray, radii: np.ndarray, max_speed: float,
                         turn_rate: float, accel: float, budget: float, max_sagitta: float,
                         bounds: np.ndarray, boxes: np.ndarray, radius: float,
                         work: np.ndarray) -> int:
-    """Whether the exact option `row` is cheaper than `budget` (1), free of the obstacles
-    as well (2), or neither (0): the edge the primitive would build, swept as
-    `Edge.geometry` sweeps it (a Dubins path cut to its profile's length; a turn's
-    straight drive onto z_to)."""
-    r, w = int(row[1]), int(row[2])
+    """Whether the exact option (r, w) (a word's `segments` in metres) is cheaper than
+    `budget` (1), free of the obstacles as well (2), or neither (0): the edge the
+    primitive would build, swept as `Edge.geometry` sweeps it (a Dubins path cut to its
+    profile's length; a turn's straight drive onto z_to)."""
     if w == TURN:
         _, _, _, turn1, turn2, _, drive, _ = point_turn_plan(z_from, z_to, max_speed, turn_rate,
                                                              accel, True)
@@ -204,7 +209,7 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, row: np.ndarray,
         pts = np.empty((2, 2))
         pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = z_from[0], z_from[1], z_to[0], z_to[1]
         return 2 if polyline_free(pts, bounds, boxes, radius, 0.0) else 1
-    seg = lengths[r, w].copy()
+    seg = segments.copy()
     arc_speed = min(max_speed, turn_rate * radii[r])
     cost, length = word_timing(seg, w, arc_speed, max_speed, z_from[3], z_to[3], accel, False,
                                work)
@@ -220,6 +225,42 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, row: np.ndarray,
     return 2 if polyline_free(pts, bounds, boxes, radius + sagitta, sagitta) else 1
 
 
+@njit(cache=True)
+def _first_exact_option(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
+                        max_speed: float, turn_rate: float, accel: float, turn_in_place: bool,
+                        unit: np.ndarray, segments: np.ndarray, work: np.ndarray
+                        ) -> tuple[float, int, int]:
+    """(rank, radius index, word index) of the first row of the exact `option_table`,
+    word NONE if it has none, without timing the words it would rank after it."""
+    best, best_r, best_w = math.inf, -1, NONE
+    for r in range(radii.size):
+        radius = radii[r]
+        word_solutions_into(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+                            radius, unit)
+        w_short, short = 0, math.inf
+        for w in range(N_WORDS):  # the shortest word that lands
+            segments[0], segments[1], segments[2] = radius * unit[w, 0], radius * unit[w, 1], \
+                radius * unit[w, 2]
+            total = segments[0] + segments[1] + segments[2]
+            if total < short and word_lands(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1],
+                                            z_to[2], radius, w, unit[w]):
+                w_short, short = w, total
+        if not math.isfinite(short):
+            continue
+        segments[0], segments[1], segments[2] = radius * unit[w_short, 0], \
+            radius * unit[w_short, 1], radius * unit[w_short, 2]
+        duration = word_timing(segments, w_short, min(max_speed, turn_rate * radius), max_speed,
+                               z_from[3], z_to[3], accel, False, work)[0]
+        if math.isfinite(duration) and duration < best:
+            best, best_r, best_w = duration, r, w_short
+    if turn_in_place:
+        ok, _, _, _, _, _, _, total = point_turn_plan(z_from, z_to, max_speed, turn_rate, accel,
+                                                      True)
+        if ok and total < best:
+            best, best_r, best_w = total, -1, TURN
+    return best, best_r, best_w
+
+
 @njit("UniTuple(int64, 2)(float64[:], float64[:], float64, float64[:], float64, float64,"
       " float64, boolean, int64, float64, float64[:], float64[:, :], float64)", cache=True)
 def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
@@ -232,19 +273,34 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     or one that is not cheaper comes first."""
     if z_from[4] != z_to[4]:
         return -1, NONE  # locomotion keeps tau
+    work, unit = np.empty((10, 10)), np.empty((N_WORDS, 3))
+    segments = np.empty(3)
+    # the first option alone, as `option_table` ranks it: most often it is taken
+    rank, r, w = _first_exact_option(z_from, z_to, radii, max_speed, turn_rate, accel,
+                                     turn_in_place, unit, segments, work)
+    if w == NONE or not rank < budget:
+        return -1, NONE
+    if w != TURN:
+        word_lengths_into(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+                          radii[r], unit)
+        segments[:] = unit[w]
+    verdict = _exact_option_valid(z_from, z_to, r, w, segments, radii, max_speed, turn_rate,
+                                  accel, budget, max_sagitta, bounds, boxes, radius, work)
+    if verdict != 1:
+        return (r, w) if verdict == 2 else (-1, NONE)
     rows, lengths = option_table(z_from, z_to, radii, max_speed, turn_rate, accel, True,
                                  turn_in_place, alternatives)
-    work = np.empty((10, 10))
-    for k in range(rows.shape[0]):
+    for k in range(1, rows.shape[0]):
         if not rows[k, 0] < budget:
             break
-        verdict = _exact_option_valid(z_from, z_to, rows[k], lengths, radii, max_speed,
-                                      turn_rate, accel, budget, max_sagitta, bounds, boxes,
-                                      radius, work)
+        r, w = int(rows[k, 1]), int(rows[k, 2])
+        verdict = _exact_option_valid(z_from, z_to, r, w, lengths[r, w] if w != TURN
+                                      else segments, radii, max_speed, turn_rate, accel,
+                                      budget, max_sagitta, bounds, boxes, radius, work)
         if verdict == 0:
             break
         if verdict == 2:
-            return int(rows[k, 1]), int(rows[k, 2])
+            return r, w
     return -1, NONE
 
 
@@ -296,16 +352,19 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
     is timed that cannot beat the budget at the top speed."""
     out = np.full(starts.shape[0], np.inf)
     work = np.empty((10, 10))
-    rows, totals = np.empty((N_WORDS, 3)), np.empty(N_WORDS)
+    unit, rows, totals = np.empty((N_WORDS, 3)), np.empty((N_WORDS, 3)), np.empty(N_WORDS)
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
         if not math.hypot(b[0] - a[0], b[1] - a[1]) / max_speed < budgets[i]:
             continue  # every path is at least the straight line
         for r in range(radii.size):
-            word_lengths_into(a[0], a[1], a[2], b[0], b[1], b[2], radii[r], rows)
+            radius = radii[r]
+            word_solutions_into(a[0], a[1], a[2], b[0], b[1], b[2], radius, unit)
             n = 0
-            for w in range(N_WORDS):  # the landing words, shortest first
+            for w in range(N_WORDS):  # the words with a solution, shortest first
+                rows[w, 0], rows[w, 1], rows[w, 2] = radius * unit[w, 0], \
+                    radius * unit[w, 1], radius * unit[w, 2]
                 totals[w] = rows[w, 0] + rows[w, 1] + rows[w, 2]
                 if math.isnan(totals[w]):
                     continue
@@ -315,11 +374,13 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
                     k -= 1
                 order[k] = w
                 n += 1
-            arc_speed = min(max_speed, max_turn_rate * radii[r])
+            arc_speed = min(max_speed, max_turn_rate * radius)
             for k in range(n):
                 w = order[k]
                 if not totals[w] / max_speed < min(out[i], budgets[i]):
                     break  # no longer word can be faster at the top speed
+                if not word_lands(a[0], a[1], a[2], b[0], b[1], b[2], radius, w, unit[w]):
+                    continue  # checked only for the words worth timing
                 out[i] = min(out[i], word_timing(rows[w], w, arc_speed, max_speed, a[3],
                                                  b[3], accel, False, work)[0])
     return out
