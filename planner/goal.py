@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.image_space import TAU, THETA, V, X, Y
 from planner.planar import wrap_angles
+from planner.state import TAU, THETA, V, X, Y, state
 
 
 class GoalRegion(ABC):
@@ -59,7 +59,7 @@ class PoseGoal(GoalRegion):
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         theta = self.theta if self.theta is not None else rng.uniform(-np.pi, np.pi)
-        return np.array([self.x, self.y, theta, 0.0, self.tau])
+        return state(self.x, self.y, theta, 0.0, self.tau)
 
     def connection_target(self, z: np.ndarray) -> np.ndarray | None:
         """The goal, stopped, from nodes nearby on the goal's tau; a free heading points
@@ -69,7 +69,7 @@ class PoseGoal(GoalRegion):
             return None
         theta = self.theta if self.theta is not None else float(
             np.arctan2(self.y - z[Y], self.x - z[X]))
-        return np.array([self.x, self.y, theta, 0.0, self.tau])
+        return state(self.x, self.y, theta, 0.0, self.tau)
 
 
 @dataclass

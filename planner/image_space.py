@@ -12,9 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.collision import DiscWorld
-
-STATE_DIMS = ("x", "y", "theta", "v", "tau")
-X, Y, THETA, V, TAU = range(5)
+from planner.state import TAU, THETA, X, Y  # noqa: F401 (TAU, re-exported: manipulation)
 
 
 @dataclass(frozen=True)
@@ -69,7 +67,7 @@ class ImageSpace:
         return np.sqrt(np.einsum("ij,ij->i", diff, diff))
 
     def sample_uniform(self, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        """Fill this space's dimensions of `out` (5,) uniformly within the bounds."""
+        """Fill this space's dimensions of `out` (a full state) uniformly within the bounds."""
         out[list(self.dims)] = rng.uniform(self.bounds[:, 0], self.bounds[:, 1])
         return out
 

@@ -20,6 +20,12 @@ import numpy as np
 
 from planner.image_space import ImageSpace
 from planner.planar import wrap_angle
+from planner.state import STATE_SIZE, TAU, THETA
+
+#: how closely a rewiring edge must reproduce a node's state: 1e-6 in the base's
+#: dimensions, 1e-9 in tau (whose thresholds, like engage_tau, are exact)
+_SAME_STATE_TOLERANCE = np.full(STATE_SIZE, 1e-6)
+_SAME_STATE_TOLERANCE[TAU] = 1e-9
 
 
 @dataclass
@@ -39,7 +45,7 @@ class Edge:
         raise NotImplementedError
 
     def sample(self, times: np.ndarray) -> np.ndarray:
-        """Full states (N, 5) at edge-local times in [0, duration]."""
+        """Full states (N, STATE_SIZE) at edge-local times in [0, duration]."""
         raise NotImplementedError
 
     def controls(self, times: np.ndarray) -> np.ndarray:
@@ -75,7 +81,7 @@ class Primitive(ABC):
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        """A full state (5,) whose image-space dimensions are drawn from chi."""
+        """A full state whose image-space dimensions are drawn from chi."""
 
     @abstractmethod
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
@@ -103,7 +109,7 @@ class Primitive(ABC):
     @abstractmethod
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Costs (or lower bounds, see `exact_cost_bound`) of edges from starts to ends,
-        (N, 5) against (1, 5) or (N, 5) either way round."""
+        (N, STATE_SIZE) against one state (1, STATE_SIZE) or N, either way round."""
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """A state worth connecting a fresh node z to directly, or None: e.g. the end of
@@ -177,6 +183,6 @@ class Primitive(ABC):
         """Whether an edge ending in `a` reproduces node `b` closely enough to rewire it
         without invalidating b's children (every dimension, not only the image space)."""
         d = np.abs(a - b)
-        d[2] = abs(wrap_angle(a[2] - b[2]))
-        return bool(np.all(d <= np.array([1e-6, 1e-6, 1e-6, 1e-6, 1e-9])))
+        d[THETA] = abs(wrap_angle(a[THETA] - b[THETA]))
+        return bool(np.all(d <= _SAME_STATE_TOLERANCE))
 

@@ -29,6 +29,7 @@ from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
 from planner.plan import Plan
 from planner.primitive import Edge, Primitive
+from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
@@ -118,8 +119,8 @@ class SearchResult:
             prims.extend([edge.primitive] * n)
             t0 += edge.duration
         z = np.concatenate(rows)
-        return Plan(t=np.concatenate(times), x=z[:, 0], y=z[:, 1], theta=z[:, 2], v=z[:, 3],
-                    tau=z[:, 4], primitive=prims, found=True, cost=self.cost, **stats)
+        return Plan(t=np.concatenate(times), x=z[:, X], y=z[:, Y], theta=z[:, THETA], v=z[:, V],
+                    tau=z[:, TAU], primitive=prims, found=True, cost=self.cost, **stats)
 
 
 class PSearch:
@@ -147,7 +148,7 @@ class PSearch:
         start = np.asarray(self.problem.start, dtype=float)
         self.tree = tree = Tree(start, len(self.prims), metrics=[p.space for p in self.prims])
         self._index_new(0)
-        if not any(p.space.world.points_free(start[None, :2])[0] for p in self.prims):
+        if not any(p.space.world.points_free(start[None, XY])[0] for p in self.prims):
             raise PlanningError("the start lies inside an (inflated) obstacle or out of bounds")
         if not any(tree.count(i) for i in range(len(self.prims))):
             raise PlanningError("the start lies in no primitive's image space")

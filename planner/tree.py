@@ -11,6 +11,7 @@ import numpy as np
 from planner.image_space import ImageSpace
 from planner.neighbour_index import NeighbourIndex
 from planner.primitive import Edge
+from planner.state import states
 
 ROOT = -1
 
@@ -20,7 +21,7 @@ class Tree:
                  metrics: list[ImageSpace] | None = None):
         """`metrics`: the image spaces, whose metric (circular angles) Near uses; plain
         Euclidean without."""
-        self.states = np.zeros((capacity, 5))
+        self.states = states(capacity)
         self.cost = np.zeros(capacity)
         self.edge_cost = np.zeros(capacity)
         self.parent = np.full(capacity, ROOT, dtype=np.int64)

@@ -11,6 +11,7 @@ import numpy as np
 
 from planner.image_space import ImageSpace
 from planner.primitive import Edge, Primitive
+from planner.state import states
 
 
 class LineEdge(Edge):
@@ -44,7 +45,7 @@ class StraightLine(Primitive):
             self._pool, self._pool_rng = [], rng
         if not self._pool:
             lo, hi = self.space.bounds[:, 0], self.space.bounds[:, 1]
-            block = np.zeros((256, 5))
+            block = states(256)
             block[:, self._dims] = rng.uniform(lo, hi, size=(256, len(self._dims)))
             self._pool = list(block[::-1])
         return self._pool.pop()

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.image_space import TAU, ImageSpace
+from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
@@ -34,6 +34,7 @@ from planner.primitives.unicycle_options import (
     turn_drive_turn_time,
     valid_option_each,
 )
+from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,10 @@ class UnicycleLimits:
             else (self.min_turn_radius, fast)
 
 
+@dataclass
 class UnicycleEdge(Edge):
+    """Along a Dubins path, at a time-optimal speed profile."""
+
     path: DubinsPath
     profile: SpeedProfile
     max_sagitta: float
@@ -60,11 +64,10 @@ class UnicycleEdge(Edge):
     def sample(self, times: np.ndarray) -> np.ndarray:
         s, v = self.profile.at_time(times)
         pose = self.path.pose_at(s)
-        out = np.empty((pose.shape[0], 5))
-        out[:, :3] = pose
-        out[:, 2] = wrap_angles(out[:, 2])
-        out[:, 3] = v
-        out[:, 4] = self.start[TAU]
+        out = states(pose.shape[0])
+        out[:, XY], out[:, THETA] = pose[:, :2], wrap_angles(pose[:, 2])
+        out[:, V] = v
+        out[:, TAU] = self.start[TAU]
         return out
 
     def controls(self, times: np.ndarray) -> np.ndarray:
@@ -79,6 +82,7 @@ class UnicycleEdge(Edge):
         return np.stack([v, v * curvature], axis=1)
 
 
+@dataclass
 class PointTurnEdge(Edge):
     """Turn on the spot (turn1), drive straight along `bearing`, turn on the spot (turn2)."""
 
@@ -90,17 +94,19 @@ class PointTurnEdge(Edge):
 
     @classmethod
     def build(cls, name: str, z_from: np.ndarray, bearing: float, turn1: float,
-              profile: SpeedProfile, turn2: float, omega: float) -> PointTurnEdge:
-        end = z_from.copy()
-        end[0] += profile.length * math.cos(bearing)
-        end[1] += profile.length * math.sin(bearing)
-        end[2] = wrap_angle(bearing + turn2)
-        end[3] = profile.end_speed
+              profile: SpeedProfile, turn2: float, omega: float,
+              end: np.ndarray | None = None) -> PointTurnEdge:
+        """The edge from z_from; `end`: the state it reaches if known exactly (a node's),
+        else the one its motion reaches."""
+        if end is None:
+            end = z_from.copy()
+            end[X] += profile.length * math.cos(bearing)
+            end[Y] += profile.length * math.sin(bearing)
+            end[THETA] = wrap_angle(bearing + turn2)
+            end[V] = profile.end_speed
         duration = turn_drive_turn_time(turn1, turn2, profile.duration, omega)
-        edge = cls(name, z_from.copy(), end, duration, duration)
-        edge.bearing, edge.turn1, edge.turn2 = bearing, turn1, turn2
-        edge.profile, edge.omega = profile, omega
-        return edge
+        return cls(name, z_from.copy(), end, duration, duration, bearing, turn1, turn2,
+                   profile, omega)
 
     def _phases(self, times: np.ndarray):
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
@@ -111,27 +117,27 @@ class PointTurnEdge(Edge):
     def sample(self, times: np.ndarray) -> np.ndarray:
         t, t1, t2 = self._phases(times)
         s, v = self.profile.at_time(t - t1)
-        out = np.empty((t.size, 5))
-        out[:, 0] = self.start[0] + s * math.cos(self.bearing)
-        out[:, 1] = self.start[1] + s * math.sin(self.bearing)
-        first = self.start[2] + np.sign(self.turn1) * self.omega * np.minimum(t, t1)
+        out = states(t.size)
+        out[:, X] = self.start[X] + s * math.cos(self.bearing)
+        out[:, Y] = self.start[Y] + s * math.sin(self.bearing)
+        first = self.start[THETA] + np.sign(self.turn1) * self.omega * np.minimum(t, t1)
         last = self.bearing + np.sign(self.turn2) * self.omega * np.maximum(t - t2, 0.0)
-        out[:, 2] = np.where(t < t1, first, np.where(t <= t2, self.bearing, last))
-        out[:, 2] = wrap_angles(out[:, 2])
-        out[:, 3] = np.where((t >= t1) & (t <= t2), v, np.where(t > t2, self.end[3], 0.0))
-        out[:, 4] = self.start[TAU]
+        out[:, THETA] = wrap_angles(np.where(t < t1, first,
+                                             np.where(t <= t2, self.bearing, last)))
+        out[:, V] = np.where((t >= t1) & (t <= t2), v, np.where(t > t2, self.end[V], 0.0))
+        out[:, TAU] = self.start[TAU]
         return out
 
     def controls(self, times: np.ndarray) -> np.ndarray:
         t, t1, t2 = self._phases(times)
-        v = self.sample(times)[:, 3]
+        v = self.sample(times)[:, V]
         omega = np.where(t < t1, np.sign(self.turn1) * self.omega,
                          np.where(t > t2, np.sign(self.turn2) * self.omega, 0.0))
         return np.stack([v, omega], axis=1)
 
     def geometry(self) -> tuple[np.ndarray, float]:
         """A disc turning on the spot sweeps nothing new: the straight part is all."""
-        return np.array([self.start[:2], self.end[:2]]), 0.0
+        return np.array([self.start[XY], self.end[XY]]), 0.0
 
 
 class UnicycleLocomotion(Primitive):
@@ -168,12 +174,12 @@ class UnicycleLocomotion(Primitive):
         return states[:, TAU] == z[TAU]
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        z = self.space.sample_uniform(rng, np.zeros(5))
+        z = self.space.sample_uniform(rng, state())
         u = rng.random()
         if u < self.stop_probability:
-            z[3] = 0.0  # stops are points of measure zero: draw them on purpose
+            z[V] = 0.0  # stops are points of measure zero: draw them on purpose
         elif u < self.stop_probability + self.cruise_probability:
-            z[3] = self.limits.max_speed  # so is cruising, where fast paths spend most time
+            z[V] = self.limits.max_speed  # so is cruising, where fast paths spend most time
         z[TAU] = np.nan  # the nearest node's tau carries on
         return z
 
@@ -182,9 +188,9 @@ class UnicycleLocomotion(Primitive):
         fastest run along a straight line from the start speed to the end speed (any
         path is at least that long, and at least as long as the speed change needs)."""
         lim = self.limits
-        d = np.hypot(ends[:, 0] - starts[:, 0], ends[:, 1] - starts[:, 1])
-        turn = np.abs((ends[:, 2] - starts[:, 2] + np.pi) % (2 * np.pi) - np.pi)
-        run = min_run_time(d, starts[:, 3], ends[:, 3], lim.max_speed, lim.max_accel)
+        d = np.hypot(ends[:, X] - starts[:, X], ends[:, Y] - starts[:, Y])
+        turn = np.abs((ends[:, THETA] - starts[:, THETA] + np.pi) % (2 * np.pi) - np.pi)
+        run = min_run_time(d, starts[:, V], ends[:, V], lim.max_speed, lim.max_accel)
         return np.maximum(run, turn / lim.max_turn_rate)
 
     def connect_costs(self, starts: np.ndarray, ends: np.ndarray,
@@ -202,7 +208,7 @@ class UnicycleLocomotion(Primitive):
                               self._radii, lim.max_speed, lim.max_turn_rate,
                               lim.max_accel, budgets)
         if self.turn_in_place:
-            standing = starts[:, 3] <= 1e-12
+            standing = starts[:, V] <= 1e-12
             costs[standing] = np.minimum(costs[standing],
                                          self.cost_many(starts[standing], ends[standing]))
         return costs
@@ -220,14 +226,7 @@ class UnicycleLocomotion(Primitive):
                         budget: float = math.inf) -> Iterator[Edge]:
         if z_from[TAU] != z_to[TAU]:
             return
-        rows, lengths = self._option_table(z_from, z_to, exact=True)
-        for rank, r, w in rows.tolist():
-            if rank >= budget:
-                return
-            r, w = int(r), int(w)
-            edge = self._build(z_from, z_to, r, w, None if w == TURN else lengths[r, w], True)
-            edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
-            yield edge
+        yield from self._options(z_from, z_to, exact=True, budget=budget)
 
     def _options(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool,
                  budget: float = math.inf) -> Iterator[Edge]:
@@ -276,27 +275,29 @@ class UnicycleLocomotion(Primitive):
                 self.alternatives, self.max_sagitta, bounds, boxes, radius)
 
     def _connection(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int) -> Edge:
-        """The exact edge of option (r, w) from z_from onto z_to, ending in z_to itself."""
+        """The exact edge of option (r, w) from z_from onto z_to."""
         segments = None if w == TURN else word_lengths(
-            z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2], self._radii[r])[w]
-        edge = self._build(z_from, z_to, r, w, segments, True)
-        edge.end = z_to.copy()  # equal up to round-off; keep the node's exact state
-        return edge
+            z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
+            self._radii[r])[w]
+        return self._build(z_from, z_to, r, w, segments, True)
 
     def _build(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
                segments: np.ndarray | None, exact: bool) -> Edge:
-        """The edge of option (r, w); `segments`: the word's lengths (None for a turn)."""
+        """The edge of option (r, w); `segments`: the word's lengths (None for a turn).
+        An exact edge ends in z_to itself, which its motion reaches up to round-off."""
+        end = z_to.copy() if exact else None
         if w == TURN:
-            return self._point_turn(z_from, z_to, exact)
+            return self._point_turn(z_from, z_to, exact, end)
         radius = float(self._radii[r])
-        path = DubinsPath((float(z_from[0]), float(z_from[1]), float(z_from[2])),
+        path = DubinsPath((float(z_from[X]), float(z_from[Y]), float(z_from[THETA])),
                           radius, WORDS[w], tuple(float(v) for v in segments))
         profile = self._profile(path, z_from, z_to, exact)
         if not exact and profile.length > self.max_length:
             profile = profile.truncated(self.max_length)
-        return self._edge(z_from, path, profile)
+        return self._edge(z_from, path, profile, end)
 
-    def _point_turn(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool) -> Edge:
+    def _point_turn(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool,
+                    end: np.ndarray | None) -> Edge:
         """Turn on the spot toward the target, drive straight, turn on the spot to its
         heading: how a walker (or a differential drive) turns around in a corridor.
         Only for an option `option_table` offered (so it exists)."""
@@ -308,33 +309,33 @@ class UnicycleLocomotion(Primitive):
         if not exact and d > self.max_length:
             profile, turn2 = profile.truncated(self.max_length), 0.0
         return PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
-                                   lim.max_turn_rate)
+                                   lim.max_turn_rate, end)
 
     def _profile(self, path: DubinsPath, z_from: np.ndarray, z_to: np.ndarray,
                  exact: bool) -> SpeedProfile | None:
         lim = self.limits
         arc_speed = min(lim.max_speed, lim.max_turn_rate * path.radius)
         limits = [arc_speed if c != "S" else lim.max_speed for c in path.word]
-        v_end = float(z_to[3]) if exact else min(float(z_to[3]), lim.max_speed)
-        profile = time_optimal(list(path.lengths), limits, float(z_from[3]), v_end,
+        v_end = float(z_to[V]) if exact else min(float(z_to[V]), lim.max_speed)
+        profile = time_optimal(list(path.lengths), limits, float(z_from[V]), v_end,
                                lim.max_accel)
         if profile is None and not exact:
-            profile = time_optimal(list(path.lengths), limits, float(z_from[3]), None,
+            profile = time_optimal(list(path.lengths), limits, float(z_from[V]), None,
                                    lim.max_accel)
         return profile
 
-    def _edge(self, z_from: np.ndarray, path: DubinsPath, profile: SpeedProfile) -> Edge:
+    def _edge(self, z_from: np.ndarray, path: DubinsPath, profile: SpeedProfile,
+              end: np.ndarray | None) -> Edge:
+        """The edge along `path` at `profile`, the path cut where the profile ends;
+        `end`: the state it reaches if known exactly, else the path's end."""
         if profile.length < path.length:
             path = DubinsPath(path.start, path.radius, path.word,
                               _cut(path.lengths, profile.length))
-        end = np.empty(5)
-        end[:3] = path.end()
-        end[2] = wrap_angle(end[2])
-        end[3] = profile.end_speed
-        end[TAU] = z_from[TAU]
-        edge = UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration)
-        edge.path, edge.profile, edge.max_sagitta = path, profile, self.max_sagitta
-        return edge
+        if end is None:
+            x, y, theta = path.end()
+            end = state(x, y, wrap_angle(theta), profile.end_speed, z_from[TAU])
+        return UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration,
+                            path, profile, self.max_sagitta)
 
 
 def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,

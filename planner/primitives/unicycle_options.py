@@ -28,6 +28,7 @@ from planner.primitives.dubins import (
     wrap_compiled,
 )
 from planner.primitives.speed_profile import phases, phases_into
+from planner.state import TAU, THETA, V, X, Y
 
 #: the word index of a turn on the spot (see the module docstring)
 TURN = -1
@@ -77,16 +78,16 @@ def point_turn_plan(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn
     speed (NaN: as fast as possible), the drive's duration, the untruncated duration).
     Exactly: arriving at speed needs the bearing to be z_to's heading. Toward a sample
     the end speed may be free."""
-    if z_from[3] > 1e-12:
+    if z_from[V] > 1e-12:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
-    dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
+    dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
     d = math.hypot(dx, dy)
-    bearing = math.atan2(dy, dx) if d > 1e-9 else z_from[2]
-    turn1 = _wrap(bearing - z_from[2])
-    v_end = z_to[3] if exact else min(z_to[3], max_speed)
-    if exact and v_end > 0 and abs(_wrap(z_to[2] - bearing)) > 1e-6:
+    bearing = math.atan2(dy, dx) if d > 1e-9 else z_from[THETA]
+    turn1 = _wrap(bearing - z_from[THETA])
+    v_end = z_to[V] if exact else min(z_to[V], max_speed)
+    if exact and v_end > 0 and abs(_wrap(z_to[THETA] - bearing)) > 1e-6:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
-    turn2 = _wrap(z_to[2] - bearing) if v_end == 0 else 0.0
+    turn2 = _wrap(z_to[THETA] - bearing) if v_end == 0 else 0.0
     lengths, limits = np.array([d]), np.array([max_speed])
     ok, _, t0, _, _, _ = phases(lengths, limits, 0.0, v_end, accel)
     if not ok and not exact:
@@ -114,13 +115,13 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
     work = np.empty((10, 10))
     for r in range(n_r):
         rows = lengths[r]
-        word_lengths_into(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+        word_lengths_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
                           radii[r], rows)
         arc_speed = min(max_speed, max_turn_rate * radii[r])
         for w in range(N_WORDS):
             if math.isnan(rows[w, 0]):
                 continue
-            durations[r, w] = word_timing(rows[w], w, arc_speed, max_speed, z_from[3],
+            durations[r, w] = word_timing(rows[w], w, arc_speed, max_speed, z_from[V],
                                           v_end, accel, free_end, work)[0]
     return lengths, durations
 
@@ -149,7 +150,7 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
     to `alternatives` more, fastest first, from the rest of those and every other word
     that has a profile. `exact`: onto z_to's speed, else toward it (capped at the top
     speed, free where it cannot be met)."""
-    v_end = z_to[3] if exact else min(z_to[3], max_speed)
+    v_end = z_to[V] if exact else min(z_to[V], max_speed)
     lengths, durations = word_table(z_from, z_to, radii, max_speed, turn_rate, accel, v_end,
                                     not exact)
     n_r = radii.size
@@ -207,11 +208,11 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
         if not cost < budget:
             return 0
         pts = np.empty((2, 2))
-        pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = z_from[0], z_from[1], z_to[0], z_to[1]
+        pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = z_from[X], z_from[Y], z_to[X], z_to[Y]
         return 2 if polyline_free(pts, bounds, boxes, radius, 0.0) else 1
     seg = segments.copy()
     arc_speed = min(max_speed, turn_rate * radii[r])
-    cost, length = word_timing(seg, w, arc_speed, max_speed, z_from[3], z_to[3], accel, False,
+    cost, length = word_timing(seg, w, arc_speed, max_speed, z_from[V], z_to[V], accel, False,
                                work)
     if not cost < budget:
         return 0
@@ -221,7 +222,7 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
             take = min(seg[k], max(left, 0.0))
             left -= take
             seg[k] = take
-    pts, sagitta = polyline_of(z_from[0], z_from[1], z_from[2], radii[r], w, seg, max_sagitta)
+    pts, sagitta = polyline_of(z_from[X], z_from[Y], z_from[THETA], radii[r], w, seg, max_sagitta)
     return 2 if polyline_free(pts, bounds, boxes, radius + sagitta, sagitta) else 1
 
 
@@ -235,22 +236,22 @@ def _first_exact_option(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
     best, best_r, best_w = math.inf, -1, NONE
     for r in range(radii.size):
         radius = radii[r]
-        word_solutions_into(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+        word_solutions_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
                             radius, unit)
         w_short, short = 0, math.inf
         for w in range(N_WORDS):  # the shortest word that lands
             segments[0], segments[1], segments[2] = radius * unit[w, 0], radius * unit[w, 1], \
                 radius * unit[w, 2]
             total = segments[0] + segments[1] + segments[2]
-            if total < short and word_lands(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1],
-                                            z_to[2], radius, w, unit[w]):
+            if total < short and word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
+                                            z_to[THETA], radius, w, unit[w]):
                 w_short, short = w, total
         if not math.isfinite(short):
             continue
         segments[0], segments[1], segments[2] = radius * unit[w_short, 0], \
             radius * unit[w_short, 1], radius * unit[w_short, 2]
         duration = word_timing(segments, w_short, min(max_speed, turn_rate * radius), max_speed,
-                               z_from[3], z_to[3], accel, False, work)[0]
+                               z_from[V], z_to[V], accel, False, work)[0]
         if math.isfinite(duration) and duration < best:
             best, best_r, best_w = duration, r, w_short
     if turn_in_place:
@@ -271,7 +272,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     """(radius index, word index) of the first exact option, in `option_table`'s order,
     that is cheaper than `budget` and collision-free; word NONE when the options run out
     or one that is not cheaper comes first."""
-    if z_from[4] != z_to[4]:
+    if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
     work, unit = np.empty((10, 10)), np.empty((N_WORDS, 3))
     segments = np.empty(3)
@@ -281,7 +282,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     if w == NONE or not rank < budget:
         return -1, NONE
     if w != TURN:
-        word_lengths_into(z_from[0], z_from[1], z_from[2], z_to[0], z_to[1], z_to[2],
+        word_lengths_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
                           radii[r], unit)
         segments[:] = unit[w]
     verdict = _exact_option_valid(z_from, z_to, r, w, segments, radii, max_speed, turn_rate,
@@ -356,11 +357,11 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
-        if not math.hypot(b[0] - a[0], b[1] - a[1]) / max_speed < budgets[i]:
+        if not math.hypot(b[X] - a[X], b[Y] - a[Y]) / max_speed < budgets[i]:
             continue  # every path is at least the straight line
         for r in range(radii.size):
             radius = radii[r]
-            word_solutions_into(a[0], a[1], a[2], b[0], b[1], b[2], radius, unit)
+            word_solutions_into(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radius, unit)
             n = 0
             for w in range(N_WORDS):  # the words with a solution, shortest first
                 rows[w, 0], rows[w, 1], rows[w, 2] = radius * unit[w, 0], \
@@ -379,9 +380,9 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
                 w = order[k]
                 if not totals[w] / max_speed < min(out[i], budgets[i]):
                     break  # no longer word can be faster at the top speed
-                if not word_lands(a[0], a[1], a[2], b[0], b[1], b[2], radius, w, unit[w]):
+                if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radius, w, unit[w]):
                     continue  # checked only for the words worth timing
-                out[i] = min(out[i], word_timing(rows[w], w, arc_speed, max_speed, a[3],
-                                                 b[3], accel, False, work)[0])
+                out[i] = min(out[i], word_timing(rows[w], w, arc_speed, max_speed, a[V],
+                                                 b[V], accel, False, work)[0])
     return out
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from planner.image_space import TAU
+from planner.state import TAU
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
 

@@ -4,8 +4,8 @@ deterministic, and the executed plan respects what the primitives promise."""
 import numpy as np
 import pytest
 
-from planner.image_space import TAU
 from planner.plan import Plan
+from planner.state import TAU
 from scenarios.problem import CLEARANCE, build_problem, plan_scenario
 from scenarios.schema import load_scenario
 

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.image_space import TAU
+from planner.state import TAU
 
 pose = st.tuples(st.floats(-2, 2), st.floats(-2, 2), st.floats(-3.1, 3.1), st.floats(0, 0.3))
 
