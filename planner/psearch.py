@@ -367,6 +367,7 @@ class PSearch:
         tree = self.tree
         z_new = tree.states[new]
         after = self._origin_name(new)
+        ancestors: set[int] | None = None  # of new, itself included: rewiring them loops
         for qi, q in enumerate(self.prims):
             if not member[qi]:
                 continue
@@ -384,7 +385,9 @@ class PSearch:
             budgets = tree.cost[improving] - c_new - EPS
             edges = q.valid_connections(z_new, tree.states[improving], budgets, after)
             for j, e, budget in zip(improving.tolist(), edges, budgets.tolist(), strict=True):
-                if j == new or j == tree.parent[new] or tree.is_ancestor(j, new):
+                if ancestors is None:
+                    ancestors = set(tree.path_to(new))
+                if j in ancestors:
                     continue
                 if tree.cost[j] - c_new - EPS != budget:  # an earlier rewire made j cheaper
                     e = q.valid_connections(z_new, tree.states[j:j + 1],

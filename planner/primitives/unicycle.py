@@ -27,6 +27,7 @@ from planner.primitives.speed_profile import SpeedProfile, time_optimal
 from planner.primitives.unicycle_options import (
     NONE,
     TURN,
+    WORK_SHAPE,
     fastest_words,
     first_valid_start,
     option_table,
@@ -303,7 +304,8 @@ class UnicycleLocomotion(Primitive):
         Only for an option `option_table` offered (so it exists)."""
         lim = self.limits
         _, d, bearing, turn1, turn2, v_end, _, _ = point_turn_plan(
-            z_from, z_to, lim.max_speed, lim.max_turn_rate, lim.max_accel, exact)
+            z_from, z_to, lim.max_speed, lim.max_turn_rate, lim.max_accel, exact,
+            np.empty(WORK_SHAPE))
         profile = time_optimal([d], [lim.max_speed], 0.0, None if math.isnan(v_end) else v_end,
                                lim.max_accel)
         if not exact and d > self.max_length:

@@ -27,7 +27,7 @@ from planner.primitives.dubins import (
     word_solutions_into,
     wrap_compiled,
 )
-from planner.primitives.speed_profile import phases, phases_into
+from planner.primitives.speed_profile import phases_into
 from planner.state import TAU, THETA, V, X, Y
 
 #: the word index of a turn on the spot (see the module docstring)
@@ -35,6 +35,8 @@ TURN = -1
 #: the word index of "no option"
 NONE = -2
 N_WORDS = 6
+#: scratch for timing one word (speed_profile.phases_into's rows and work, the limits)
+WORK_SHAPE = (10, 10)
 
 
 def turn_drive_turn_time(turn1: float, turn2: float, drive_time: float,
@@ -54,7 +56,7 @@ def word_timing(lengths: np.ndarray, word: int, arc_speed: float, max_speed: flo
                 work: np.ndarray) -> tuple[float, float]:
     """Time-optimal (duration, length) along one word (duration inf: no profile); the
     length is the profile's, which may differ from the word's by round-off. `work`
-    (10, 10) is scratch, reused for every word a kernel times."""
+    (WORK_SHAPE) is scratch, reused for every word a kernel times."""
     limits = work[9, :3]
     limits[:] = arc_speed
     if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
@@ -69,15 +71,15 @@ def word_timing(lengths: np.ndarray, word: int, arc_speed: float, max_speed: flo
 
 
 @njit("Tuple((boolean, float64, float64, float64, float64, float64, float64, float64))"
-      "(float64[:], float64[:], float64, float64, float64, boolean)", cache=True)
+      "(float64[:], float64[:], float64, float64, float64, boolean, float64[:, :])", cache=True)
 def point_turn_plan(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn_rate: float,
-                    accel: float, exact: bool
+                    accel: float, exact: bool, work: np.ndarray
                     ) -> tuple[bool, float, float, float, float, float, float, float]:
     """Turn on the spot toward z_to, drive straight, turn on the spot to its heading,
     from a standstill only. Returns (possible, distance, bearing, turn1, turn2, end
     speed (NaN: as fast as possible), the drive's duration, the untruncated duration).
     Exactly: arriving at speed needs the bearing to be z_to's heading. Toward a sample
-    the end speed may be free."""
+    the end speed may be free. `work` (WORK_SHAPE) is scratch."""
     if z_from[V] > 1e-12:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
     dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
@@ -88,14 +90,15 @@ def point_turn_plan(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn
     if exact and v_end > 0 and abs(_wrap(z_to[THETA] - bearing)) > 1e-6:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
     turn2 = _wrap(z_to[THETA] - bearing) if v_end == 0 else 0.0
-    lengths, limits = np.array([d]), np.array([max_speed])
-    ok, _, t0, _, _, _ = phases(lengths, limits, 0.0, v_end, accel)
+    lengths, limits = work[9, 0:1], work[9, 1:2]
+    lengths[0], limits[0] = d, max_speed
+    ok, rows, _ = phases_into(lengths, limits, 0.0, v_end, accel, work[:4], work[4:9])
     if not ok and not exact:
         v_end, turn2 = math.nan, 0.0
-        ok, _, t0, _, _, _ = phases(lengths, limits, 0.0, v_end, accel)
+        ok, rows, _ = phases_into(lengths, limits, 0.0, v_end, accel, work[:4], work[4:9])
     if not ok:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
-    drive = t0[-1] if t0.size else 0.0
+    drive = work[1, rows - 1] if rows else 0.0
     total = (abs(turn1) + abs(turn2)) / turn_rate + drive
     return True, d, bearing, turn1, turn2, v_end, drive, total
 
@@ -112,7 +115,7 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
     n_r = radii.size
     lengths = np.empty((n_r, N_WORDS, 3))
     durations = np.full((n_r, N_WORDS), np.inf)
-    work = np.empty((10, 10))
+    work = np.empty(WORK_SHAPE)
     for r in range(n_r):
         rows = lengths[r]
         word_lengths_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
@@ -166,7 +169,7 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
             n_first = _insert_sorted(first, n_first, durations[r, w_best], r, w_best)
     if turn_in_place:
         ok, _, _, _, _, _, _, total = point_turn_plan(z_from, z_to, max_speed, turn_rate, accel,
-                                                   exact)
+                                                      exact, np.empty(WORK_SHAPE))
         if ok:
             n_first = _insert_sorted(first, n_first, total, -1, TURN)
     out = np.empty((1 + alternatives, 3))
@@ -203,7 +206,7 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
     profile's length; a turn's straight drive onto z_to)."""
     if w == TURN:
         _, _, _, turn1, turn2, _, drive, _ = point_turn_plan(z_from, z_to, max_speed, turn_rate,
-                                                             accel, True)
+                                                             accel, True, work)
         cost = _turn_drive_turn_time(turn1, turn2, drive, turn_rate)
         if not cost < budget:
             return 0
@@ -256,7 +259,7 @@ def _first_exact_option(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
             best, best_r, best_w = duration, r, w_short
     if turn_in_place:
         ok, _, _, _, _, _, _, total = point_turn_plan(z_from, z_to, max_speed, turn_rate, accel,
-                                                      True)
+                                                      True, work)
         if ok and total < best:
             best, best_r, best_w = total, -1, TURN
     return best, best_r, best_w
@@ -274,7 +277,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     or one that is not cheaper comes first."""
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
-    work, unit = np.empty((10, 10)), np.empty((N_WORDS, 3))
+    work, unit = np.empty(WORK_SHAPE), np.empty((N_WORDS, 3))
     segments = np.empty(3)
     # the first option alone, as `option_table` ranks it: most often it is taken
     rank, r, w = _first_exact_option(z_from, z_to, radii, max_speed, turn_rate, accel,
@@ -352,7 +355,7 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
     least duration is at least budgets[i], the pair may stop early with inf: no word
     is timed that cannot beat the budget at the top speed."""
     out = np.full(starts.shape[0], np.inf)
-    work = np.empty((10, 10))
+    work = np.empty(WORK_SHAPE)
     unit, rows, totals = np.empty((N_WORDS, 3)), np.empty((N_WORDS, 3)), np.empty(N_WORDS)
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(starts.shape[0]):
