@@ -163,7 +163,10 @@ class UnicycleLocomotion(Primitive):
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
         tau = np.atleast_2d(states)[:, TAU]
-        return np.isin(tau, self.sheets)
+        inside = tau == self.sheets[0]
+        for sheet in self.sheets[1:]:
+            inside |= tau == sheet
+        return inside
 
     def trigger(self, states: np.ndarray) -> np.ndarray:
         return self.members(states, np.zeros(len(np.atleast_2d(states)), dtype=int))

@@ -157,7 +157,7 @@ def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn
 
     from planner.collision import DiscWorld
     from planner.primitive import Primitive
-    from planner.primitives.unicycle import UnicycleLocomotion
+    from planner.primitives.unicycle import PointTurnEdge, UnicycleLocomotion
 
     world = DiscWorld((-1.5, 1.5, -1.5, 1.5), np.array([[-0.2, -0.6, 0.1, 0.4],
                                                         [0.5, 0.2, 0.8, 0.5]]), 0.15)
@@ -167,11 +167,12 @@ def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn
     starts = np.c_[rng.uniform(-1.4, 1.4, (n, 2)), rng.uniform(-3, 3, n),
                    rng.uniform(0, 0.3, n) * (rng.random(n) < 0.6), np.zeros(n)]
     starts = starts[world.points_free(starts[:, :2])]
-    end = np.array([0.3, -0.9, 1.0, 0.1, 0.0])
     budgets = rng.uniform(2.0, 25.0, len(starts))
     after = [None] * len(starts)
     chosen = 0
-    for first in range(0, len(starts), 10):
+    # arriving at speed, and stopped (where a turn on the spot can be the option taken)
+    for end, first in [(np.array([0.3, -0.9, 1.0, v, 0.0]), first) for v in (0.1, 0.0)
+                       for first in range(0, len(starts), 10)]:
         fast = walker.first_valid_connection(starts[first:], end, budgets[first:], after)
         slow = Primitive.first_valid_connection(walker, starts[first:], end, budgets[first:],
                                                 after)
@@ -182,7 +183,7 @@ def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn
             assert fast[1].cost == slow[1].cost
             np.testing.assert_array_equal(fast[1].end, slow[1].end)
             np.testing.assert_array_equal(fast[1].geometry()[0], slow[1].geometry()[0])
-    fast = walker.valid_connections(end, starts, budgets, None)
+    fast = walker.valid_connections(end, starts, budgets, None)  # from the stopped end
     slow = Primitive.valid_connections(walker, end, starts, budgets, None)
     found = [(a is None, b is None) for a, b in zip(fast, slow, strict=True)]
     assert all(x == y for x, y in found) and sum(not x for x, _ in found) >= 5
@@ -190,3 +191,7 @@ def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn
         if a is not None:
             assert type(a) is type(b) and a.cost == b.cost
     assert chosen >= 5
+    if turn_in_place:
+        taken = [walker.first_valid_connection(starts[k:k + 1], end, budgets[k:k + 1], after)
+                 for k in range(len(starts))]
+        assert any(isinstance(t[1], PointTurnEdge) for t in taken if t is not None)
