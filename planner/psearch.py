@@ -316,7 +316,7 @@ class PSearch:
             if k >= ids.size:
                 sel = np.arange(ids.size)
             elif in_order:
-                sel = np.sort(np.argsort(dist, kind="stable")[:k])
+                sel = _k_smallest_in_order(dist, k)
             else:
                 sel = np.argpartition(dist, k - 1)[:k]
             if s.neighbour_range < math.inf:
@@ -339,7 +339,8 @@ class PSearch:
             return best_parent, best_edge
         bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :],
                                                   best_cost - tree.cost[near])
-        order = np.argsort(bound, kind="stable")
+        order = np.flatnonzero(bound < best_cost - EPS)  # (the rest cannot win)
+        order = order[np.argsort(bound[order], kind="stable")]
         if edge is not None:
             order = order[near[order] != i_near]
         while True:
@@ -412,3 +413,13 @@ class PSearch:
             if inside:
                 tree.index(qi, node, self.prims[qi].space.weighted(tree.states[node]))
         return member
+
+
+def _k_smallest_in_order(dist: np.ndarray, k: int) -> np.ndarray:
+    """Positions of the k smallest distances, ties at the k-th taken in position order,
+    sorted: what a stable argsort's first k are, in linear time."""
+    kth = np.partition(dist, k - 1)[k - 1]
+    keep = dist < kth
+    ties = np.flatnonzero(dist == kth)
+    keep[ties[: k - np.count_nonzero(keep)]] = True
+    return np.flatnonzero(keep)
