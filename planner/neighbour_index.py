@@ -65,10 +65,11 @@ class NeighbourIndex:
         few just beyond it), in insertion order."""
         self._refresh()
         r = radius * (1 + MARGIN) + MARGIN
-        inside = np.asarray(self._kd.query_ball_point(self._wrap(coord), r), dtype=np.int64)
+        inside = np.asarray(self._kd.query_ball_point(self._wrap(coord), r, return_sorted=True),
+                            dtype=np.int64)
         tail = self._n_kd + np.flatnonzero(self._distance(self.coords[self._n_kd:self.n],
                                                           coord) <= r)
-        pos = np.concatenate([np.sort(inside), tail])
+        pos = np.concatenate([inside, tail])
         return self.ids[pos], self.coords[pos]
 
     def nearest(self, coord: np.ndarray, k: int,
