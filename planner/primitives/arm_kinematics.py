@@ -6,6 +6,7 @@ receives the numbers as an ArmModel so it never imports the robot models.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,6 +61,7 @@ class ArmModel:
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         return ~np.isnan(self.inverse_many(targets, pitch)).any(axis=1)
 
+    @functools.lru_cache(maxsize=64)  # noqa: B019 (few, immutable models; asked per check)
     def horizontal_reach(self, height: float, pitch: float = 0.0) -> float:
         """Largest distance from the yaw axis at which a point at `height` is reachable."""
         z = height - self.shoulder_height - self.hand * np.sin(pitch)
