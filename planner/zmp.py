@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.state import TAU, THETA, XY, V, X, Y
+
 GRAVITY = 9.81
 
 
@@ -103,32 +105,31 @@ class BalanceCheck:
 
     def error(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> np.ndarray:
         """ZMP error (N, 2) along and across the heading."""
-        c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
-        dx, dy = self.obj[0] - states[:, 0], self.obj[1] - states[:, 1]
+        c, s = np.cos(states[:, THETA]), np.sin(states[:, THETA])
+        dx, dy = self.obj[0] - states[:, X], self.obj[1] - states[:, Y]
         local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
         side = self.arms.side(local.mean(axis=0))
         arm, grid, stow = self.arms.arms[side], self.arms.grids[side], self.arms.stow[side]
-        blend = np.clip(states[:, 4] / self.engage_tau, 0.0, 1.0)
+        blend = np.clip(states[:, TAU] / self.engage_tau, 0.0, 1.0)
         blend = blend * blend * (3 - 2 * blend)  # smoothstep: the arm starts and stops gently
         q = stow + blend[:, None] * (grid.joints(local) - stow)
-        pts, masses = arm.centres_of_mass(q)                     # base frame
-        hand = arm.forward(q)
+        pts, masses, hand = arm.centres_of_mass_and_grip(q)      # base frame
         rot = np.stack([np.stack([c, -s], 1), np.stack([s, c], 1)], 1)  # (N, 2, 2)
 
         def to_world(p: np.ndarray) -> np.ndarray:
             xy = np.einsum("nij,n...j->n...i", rot, p[..., :2])
-            shift = states[:, None, :2] if p.ndim == 3 else states[:, :2]
+            shift = states[:, None, XY] if p.ndim == 3 else states[:, XY]
             return np.concatenate([xy + shift, p[..., 2:]], axis=-1)
 
-        tau = states[:, 4]
+        tau = states[:, TAU]
         held = np.where(tau >= self.close_tau, self.object_mass, 0.0)
         lift = np.clip((tau - self.close_tau) / (1.0 - self.close_tau), 0.0, 1.0)
         carried = to_world(hand)
         carried[:, 2] += self.lift_height * lift * lift * (3 - 2 * lift)
-        return zmp_error(states[:, :3], to_world(pts), masses, self.robot_mass,
+        return zmp_error(states[:, [X, Y, THETA]], to_world(pts), masses, self.robot_mass,
                          self.com_height, carried, held, dt, quasi_static)
 
     def __call__(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> bool:
         """True when balanced all along."""
         err = np.abs(self.error(states, dt, quasi_static))
-        return bool(np.all(err <= self.support.limits(states[:, 3] <= 1e-9)))
+        return bool(np.all(err <= self.support.limits(states[:, V] <= 1e-9)))

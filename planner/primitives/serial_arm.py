@@ -55,12 +55,23 @@ class SerialArm:
 
     def forward(self, q: np.ndarray) -> np.ndarray:
         """Grip points (N, 3) in the base frame."""
-        f = self.frames(q)[:, -1]
-        return (f[:, :3, :3] @ self.hand + f[:, :3, 3])
+        return self._grip(self.frames(q))
 
     def centres_of_mass(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Link and hand centres of mass (N, n + 1, 3) in the base frame, and the masses."""
+        return self._centres_of_mass(self.frames(q))
+
+    def centres_of_mass_and_grip(self, q: np.ndarray
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`centres_of_mass` and `forward` at once, from one pass of the kinematics."""
         f = self.frames(q)
+        return (*self._centres_of_mass(f), self._grip(f))
+
+    def _grip(self, frames: np.ndarray) -> np.ndarray:
+        f = frames[:, -1]
+        return (f[:, :3, :3] @ self.hand + f[:, :3, 3])
+
+    def _centres_of_mass(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         coms = np.concatenate([self.coms, self.hand_com[None]], axis=0)  # (n + 1, 3)
         pts = np.einsum("nkij,kj->nki", f[:, :, :3, :3], coms) + f[:, :, :3, 3]
         return pts, np.append(self.masses, self.hand_mass)
