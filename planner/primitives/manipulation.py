@@ -17,10 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.collision import DiscWorld
-from planner.image_space import TAU, ImageSpace
+from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.arm_kinematics import ArmModel
+from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 MIN_PROGRESS = 1e-3
 
@@ -54,6 +55,7 @@ class ManipulationTask:
         return self.reach_margin * self.arm.horizontal_reach(self.object_position[2])
 
 
+@dataclass
 class ArcEdge(Edge):
     """Constant speed v and curvature k for `duration`, tau rising linearly."""
 
@@ -77,10 +79,10 @@ class ArcEdge(Edge):
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        out = np.empty((t.size, 5))
-        out[:, :3] = arc_pose(self.start, self.v, self.curvature, t)
-        out[:, 2] = wrap_angles(out[:, 2])
-        out[:, 3] = self.v
+        out = states(t.size)
+        pose = arc_pose(self.start, self.v, self.curvature, t)
+        out[:, XY], out[:, THETA] = pose[:, :2], wrap_angles(pose[:, 2])
+        out[:, V] = self.v
         out[:, TAU] = np.minimum(self.start[TAU] + self.tau_rate * t, 1.0)
         return out
 
@@ -90,7 +92,7 @@ class ArcEdge(Edge):
 
 
 def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
-    x, y, th = start[0], start[1], start[2]
+    x, y, th = start[X], start[Y], start[THETA]
     s = v * t
     if abs(k) < 1e-12:
         return np.stack([x + s * np.cos(th), y + s * np.sin(th), np.full_like(s, th)], axis=1)
@@ -127,7 +129,7 @@ class Manipulation(Primitive):
     # -- where the primitive lives ---------------------------------------------------
     def trigger(self, states: np.ndarray) -> np.ndarray:
         s = np.atleast_2d(states)
-        ok = (s[:, TAU] == 0.0) & (s[:, 3] <= self._speed_cap() + 1e-12)
+        ok = (s[:, TAU] == 0.0) & (s[:, V] <= self._speed_cap() + 1e-12)
         mount = self._mount_world(s)
         return ok & (np.hypot(*(self._obj[:2] - mount).T) <= self.task.reach)
 
@@ -144,13 +146,13 @@ class Manipulation(Primitive):
 
     def sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
         """chi_M: base positions around the object (free ones, by rejection), any tau."""
-        z = np.zeros(5)
+        z = state()
         for _ in range(tries):
             r = (self.task.reach + math.hypot(*self.task.arm.mount_xy)) * math.sqrt(rng.random())
             a = rng.uniform(-math.pi, math.pi)
-            z[0] = self._obj[0] + r * math.cos(a)
-            z[1] = self._obj[1] + r * math.sin(a)
-            if self.space.world.points_free(z[None, :2])[0]:
+            z[X] = self._obj[0] + r * math.cos(a)
+            z[Y] = self._obj[1] + r * math.sin(a)
+            if self.space.world.points_free(z[None, XY])[0]:
                 break
         z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
         return z
@@ -241,16 +243,16 @@ class Manipulation(Primitive):
         return np.maximum(ends[:, TAU] - starts[:, TAU], 0.0) / self.task.rate
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
-        v = float(z_from[3])
+        v = float(z_from[V])
         tau0, target = float(z_from[TAU]), min(float(z_to[TAU]), 1.0)
         if target - tau0 < MIN_PROGRESS or v > self._speed_cap() + 1e-12:
             return None
         t_tau = (target - tau0) / self.task.rate
         if v <= 1e-9:
             return self._edge(z_from, 0.0, 0.0, min(t_tau, self.max_duration), self.task.rate)
-        dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
+        dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
         d = math.hypot(dx, dy)
-        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2]) if d > 1e-9 else 0.0
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[THETA]) if d > 1e-9 else 0.0
         k = 2.0 * math.sin(alpha) / d if d > 1e-9 else 0.0
         k_max = self._max_curvature(v)
         arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
@@ -262,11 +264,11 @@ class Manipulation(Primitive):
         return self._edge(z_from, v, k, duration, self.task.rate)
 
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
-        v = float(z_from[3])
+        v = float(z_from[V])
         progress = float(z_to[TAU] - z_from[TAU])
         if progress < 1e-9 or z_to[TAU] > 1.0 or v > self._speed_cap() + 1e-12:
             return None
-        dx, dy = z_to[0] - z_from[0], z_to[1] - z_from[1]
+        dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
         d = math.hypot(dx, dy)
         if v <= 1e-9:
             if d > 1e-9:
@@ -275,7 +277,7 @@ class Manipulation(Primitive):
                               end_tau=float(z_to[TAU]))
         if d < 1e-9:
             return None
-        alpha = wrap_angle(math.atan2(dy, dx) - z_from[2])
+        alpha = wrap_angle(math.atan2(dy, dx) - z_from[THETA])
         k = 2.0 * math.sin(alpha) / d
         if abs(k) > self._max_curvature(v):
             return None
@@ -284,7 +286,7 @@ class Manipulation(Primitive):
         if progress / duration > self.task.rate * (1 + 1e-9):
             return None  # tau cannot keep up with the base: the arm is too slow
         return self._edge(z_from, v, k, duration, progress / duration, end_tau=float(z_to[TAU]),
-                          end_xy=(float(z_to[0]), float(z_to[1])))
+                          end_xy=(float(z_to[X]), float(z_to[Y])))
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """From an entry (where the trigger holds), the whole task at the full rate, the
@@ -293,16 +295,16 @@ class Manipulation(Primitive):
         entry had it already."""
         if not self.trigger(z)[0]:
             return None
-        run = float(z[3]) * self.task.duration
+        run = float(z[V]) * self.task.duration
         target = z.copy()
-        target[0] += run * math.cos(z[2])
-        target[1] += run * math.sin(z[2])
+        target[X] += run * math.cos(z[THETA])
+        target[Y] += run * math.sin(z[THETA])
         target[TAU] = 1.0
         return target
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
-        if edge.start[3] > self._speed_cap() + 1e-12:
+        if edge.start[V] > self._speed_cap() + 1e-12:
             return True
         n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
         states = edge.sample(np.linspace(0.0, edge.duration, n))
@@ -331,8 +333,8 @@ class Manipulation(Primitive):
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""
-        c, s = np.cos(states[:, 2]), np.sin(states[:, 2])
-        dx, dy = self._obj[0] - states[:, 0], self._obj[1] - states[:, 1]
+        c, s = np.cos(states[:, THETA]), np.sin(states[:, THETA])
+        dx, dy = self._obj[0] - states[:, X], self._obj[1] - states[:, Y]
         return np.stack([c * dx + s * dy, -s * dx + c * dy, np.full(len(states), self._obj[2])],
                         axis=1)
 
@@ -345,19 +347,15 @@ class Manipulation(Primitive):
 
     def _mount_world(self, s: np.ndarray) -> np.ndarray:
         mx, my = self.task.arm.mount_xy
-        c, sn = np.cos(s[:, 2]), np.sin(s[:, 2])
-        return np.stack([s[:, 0] + c * mx - sn * my, s[:, 1] + sn * mx + c * my], axis=1)
+        c, sn = np.cos(s[:, THETA]), np.sin(s[:, THETA])
+        return np.stack([s[:, X] + c * mx - sn * my, s[:, Y] + sn * mx + c * my], axis=1)
 
     def _edge(self, z_from: np.ndarray, v: float, k: float, duration: float, tau_rate: float,
               end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
-        end = np.empty(5)
-        end[:3] = arc_pose(z_from, v, k, np.array([duration]))[0]
-        end[2] = wrap_angle(end[2])
-        end[3] = v
-        end[TAU] = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
+        x, y, theta = arc_pose(z_from, v, k, np.array([duration]))[0]
         if end_xy is not None:
-            end[0], end[1] = end_xy
-        edge = ArcEdge(self.name, z_from.copy(), end, duration, duration)
-        edge.v, edge.curvature, edge.tau_rate = v, k, tau_rate
-        edge.max_sagitta = self.max_sagitta
-        return edge
+            x, y = end_xy
+        tau = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
+        end = state(x, y, wrap_angle(theta), v, tau)
+        return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
+                       self.max_sagitta)
