@@ -13,13 +13,19 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from planner.image_space import ImageSpace
 from planner.planar import wrap_angle
+from planner.state import STATE_SIZE, TAU, THETA
+
+#: how closely a rewiring edge must reproduce a node's state: 1e-6 in the base's
+#: dimensions, 1e-9 in tau (whose thresholds, like engage_tau, are exact)
+_SAME_STATE_TOLERANCE = np.full(STATE_SIZE, 1e-6)
+_SAME_STATE_TOLERANCE[TAU] = 1e-9
 
 
 @dataclass
@@ -39,7 +45,7 @@ class Edge:
         raise NotImplementedError
 
     def sample(self, times: np.ndarray) -> np.ndarray:
-        """Full states (N, 5) at edge-local times in [0, duration]."""
+        """Full states (N, STATE_SIZE) at edge-local times in [0, duration]."""
         raise NotImplementedError
 
     def controls(self, times: np.ndarray) -> np.ndarray:
@@ -60,9 +66,6 @@ class Primitive(ABC):
     filters_candidates: bool = False
     #: True when candidate_mask and end_mask agree, so Near can serve both directions.
     symmetric_candidates: bool = True
-    #: True when every edge is one straight planar segment from start to end, so the
-    #: search may sweep many of them against the obstacles in one vectorised call.
-    straight_edges: bool = False
     #: Share of the rounds in which this primitive is sampled (a small image space
     #: saturates long before a large one).
     sampling_share: float = 1.0
@@ -78,7 +81,7 @@ class Primitive(ABC):
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        """A full state (5,) whose image-space dimensions are drawn from chi."""
+        """A full state whose image-space dimensions are drawn from chi."""
 
     @abstractmethod
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
@@ -106,7 +109,7 @@ class Primitive(ABC):
     @abstractmethod
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Costs (or lower bounds, see `exact_cost_bound`) of edges from starts to ends,
-        (N, 5) against (1, 5) or (N, 5) either way round."""
+        (N, STATE_SIZE) against one state (1, STATE_SIZE) or N, either way round."""
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """A state worth connecting a fresh node z to directly, or None: e.g. the end of
@@ -128,6 +131,46 @@ class Primitive(ABC):
         (None for the start): speed while manipulating, reach, ZMP..."""
         return False
 
+    def valid(self, edge: Edge, parent_primitive: str | None) -> bool:
+        """Unfeasible and ObstacleFree: the dynamic checks, then the swept disc."""
+        if self.unfeasible(edge, parent_primitive):
+            return False
+        return self.space.world.polyline_free(*edge.geometry())
+
+    def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
+                               budgets: np.ndarray, after: Sequence[str | None]
+                               ) -> tuple[int, Edge] | None:
+        """ChooseParent's candidates in the caller's order: the first k with a valid
+        exact connection from starts[k] onto z_to cheaper than budgets[k], and that edge
+        (`after[k]`: the primitive that made starts[k]). Per start the options are tried
+        as `connect_options` offers them, and none after one that is not cheaper."""
+        for k in range(len(starts)):
+            edge = self._first_valid(self.connect_options(starts[k], z_to, budgets[k]),
+                                     budgets[k], after[k])
+            if edge is not None:
+                return k, edge
+        return None
+
+    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                          after: str | None) -> list[Edge | None]:
+        """Rewire's candidates: per end, the first valid exact connection from z_from
+        cheaper than its budget that reproduces the end's full state (`same_state`), or
+        None (`after`: the primitive that made z_from)."""
+        return [self._first_valid(self.connect_options(z_from, end, budget), budget, after,
+                                  target=end)
+                for end, budget in zip(ends, budgets, strict=True)]
+
+    def _first_valid(self, options: Iterator[Edge], budget: float, after: str | None,
+                     target: np.ndarray | None = None) -> Edge | None:
+        for edge in options:
+            if edge.cost >= budget:
+                return None
+            if target is not None and not self.same_state(edge.end, target):
+                continue
+            if self.valid(edge, after):
+                return edge
+        return None
+
     def candidate_mask(self, states: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Among members, which may start an edge to z (e.g. locomotion keeps tau)."""
         return np.ones(len(states), dtype=bool)
@@ -140,6 +183,6 @@ class Primitive(ABC):
         """Whether an edge ending in `a` reproduces node `b` closely enough to rewire it
         without invalidating b's children (every dimension, not only the image space)."""
         d = np.abs(a - b)
-        d[2] = abs(wrap_angle(a[2] - b[2]))
-        return bool(np.all(d <= np.array([1e-6, 1e-6, 1e-6, 1e-6, 1e-9])))
+        d[THETA] = abs(wrap_angle(a[THETA] - b[THETA]))
+        return bool(np.all(d <= _SAME_STATE_TOLERANCE))
 
