@@ -25,11 +25,13 @@ import numpy as np
 from models.mobile_manipulator import BASE_BODY, FINGER_PADS, base_pose
 from models.scene import Scenario
 from models.world import OBJECT_BODY, OBJECT_GEOM, OBSTACLE_PREFIX, contact_sensor_name
+from sim.contacts import contacts_between
 from sim.result import ExecutionResult
 
 LIFT_THRESHOLD = 0.02    # m above the object's initial height
 MAX_QACC = 1e5           # beyond this the integration is not physics any more
 FALL_TILT = 0.5          # rad of base tilt that counts as tipped over
+HOLD_DIST = 1e-3         # m: a pad listed nearer than this to the object touches it
 _WARNINGS = np.array([int(w) for w in (
     mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
     mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADCTRL)])
@@ -165,18 +167,9 @@ class RunMonitor:
 
 def object_held(model: mujoco.MjModel, data: mujoco.MjData) -> bool:
     """Both finger pads touch the object right now."""
-    obj = model.geom(OBJECT_GEOM).id
     pads = {model.geom(p).id for p in FINGER_PADS}
-    touched = set()
-    for i in range(data.ncon):
-        g1, g2 = int(data.contact.geom[i, 0]), int(data.contact.geom[i, 1])
-        if data.contact.dist[i] > 1e-3:
-            continue
-        if g1 == obj and g2 in pads:
-            touched.add(g2)
-        elif g2 == obj and g1 in pads:
-            touched.add(g1)
-    return touched == pads
+    touched = contacts_between(data, (model.geom(OBJECT_GEOM).id,), pads, max_dist=HOLD_DIST)
+    return {pad for _, pad in touched} == pads
 
 
 def base_tilt(model: mujoco.MjModel, data: mujoco.MjData) -> float:

@@ -14,6 +14,7 @@ from models.mobile_manipulator_params import MOBILE_MANIPULATOR
 from models.scene import Scenario
 from models.world import OBJECT_BODY
 from planner.plan import Plan
+from sim.contacts import contacts_between
 from sim.metrics import object_held
 from sim.replanning import PlanFunction, Replanner, ReplanSettings
 
@@ -64,12 +65,7 @@ class MobileManipulatorReplanTarget:
         return self._touched or self.controller.arm.tau >= self._engage_tau
 
     def _touching_object(self) -> bool:
-        contact, robot, obj = self.data.contact, self._robot_geoms, self._object_geoms
-        for i in range(self.data.ncon):
-            g1, g2 = int(contact.geom[i, 0]), int(contact.geom[i, 1])
-            if (g1 in obj and g2 in robot) or (g2 in obj and g1 in robot):
-                return True
-        return False
+        return bool(contacts_between(self.data, self._object_geoms, self._robot_geoms))
 
     def object_position(self) -> np.ndarray | None:
         return None if self._obj is None else self.data.xpos[self._obj].copy()
