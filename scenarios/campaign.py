@@ -179,7 +179,8 @@ def run_campaign_job(job: CampaignJob) -> dict:
         events = campaign_events(scenario, plan, job.kind, job.magnitude, job.seed)
         scenario = dataclasses.replace(scenario, events=(*scenario.events, *events))
         execution = execute_plan(scenario, plan,
-                                 replan=replan_function(job.seed) if job.replan else None)
+                                 replan=(replan_function(job.seed, warm_for=scenario)
+                                         if job.replan else None))
     result = RunResult(scenario, job.seed, plan, execution).to_dict()
     return {"seed": job.seed, "magnitude": job.magnitude,
             "replan": "on" if job.replan else "off", "result": result}

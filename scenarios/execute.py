@@ -115,7 +115,7 @@ def _execute(scenario: Scenario, seed: int, plan: Plan, search: SearchResult,
         if not plan.found:
             execution = ExecutionResult(success=False, failure="no_plan")
         else:
-            replanner = replan_function(seed) if replan else None
+            replanner = replan_function(seed, warm_for=scenario) if replan else None
             execution = execute_plan(scenario, plan, recorder, events=events,
                                      replan=replanner)
         result = RunResult(scenario, seed, plan, execution, rrd)

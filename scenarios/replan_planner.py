@@ -2,17 +2,24 @@
 problem as a scenario's first plan, built from the measured scenario, with a budget small
 enough to plan while the robot stands.
 
-The budget is iterations first (so the same run replans the same way), with a wall-clock
-cap as a guard. The attempts of SCHEDULE run in turn, each with its own seed, until one
-finds a plan: a short one first (a drive round a new box is found in a few iterations,
-and the search would go on improving it for the whole budget), then full ones (a fresh
-tree escapes a bad first one, and a sequential grasp, standing still, is found more
-often where the object is hard to reach). All of it counts in the replan's latency.
+The budget is iterations (so the same measured state replans the same way), with a
+wall-clock cap over all attempts as a guard. The attempts of SCHEDULE run in turn, each
+with its own seed, until one finds a plan. Short ones come first: a replan's first
+solution comes within 60 iterations nine times in ten (a drive round a new box within a
+dozen), while every iteration the robot stands costs it time, so a second short tree is
+a better bet than growing a bad first one. Full ones follow (a fresh big tree escapes
+what short ones miss, and a sequential grasp, standing still, is found more often where
+the object is hard to reach). All of it counts in the replan's latency.
+
+A fresh process's first search loads the compiled kernels (about a second): `warm_up`
+pays that before the run, as a robot's planner is started before the robot moves.
 A measured state the problem refuses (the robot braked inside an inflated obstacle, the
 object out of reach) is a replan that found nothing.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -24,32 +31,41 @@ from scenarios.problem import plan_scenario
 from scenarios.schema import ScenarioError
 from sim.replanning import PlanFunction, Replanned
 
-REPLAN_ITERATIONS = 600   # of the search, per full attempt
-REPLAN_TIME_LIMIT = 8.0   # s of wall clock at most, per attempt
+REPLAN_ITERATIONS = 600   # of the search, in a full attempt
+REPLAN_TIME_LIMIT = 4.0   # s of wall clock at most, over all attempts of one replan
 #: (mode, share of REPLAN_ITERATIONS) of each attempt, until one finds a plan
-SCHEDULE = (("parallel", 0.25), ("parallel", 1.0), ("sequential", 1.0))
+SCHEDULE = (("parallel", 0.1), ("parallel", 0.1), ("parallel", 0.25), ("parallel", 1.0),
+            ("sequential", 1.0))
 SEED_STRIDE = 7919        # replan k of a run with seed s plans with seed s + (k+1)*stride
+WARM_UP_ITERATIONS = 5
 
 
 def replan_function(seed: int, iterations: int = REPLAN_ITERATIONS,
-                    time_limit: float = REPLAN_TIME_LIMIT, attempts: int = len(SCHEDULE)
-                    ) -> PlanFunction:
+                    time_limit: float = REPLAN_TIME_LIMIT, attempts: int = len(SCHEDULE),
+                    warm_for: Scenario | None = None) -> PlanFunction:
     """A PlanFunction for a run planned with `seed`: up to `attempts` of SCHEDULE, with
-    `iterations` for a full one. (A sequential-mode scenario stays sequential.)"""
+    `iterations` for a full one, within `time_limit` s in all. (A sequential-mode scenario
+    stays sequential.) With `warm_for`, the planner is warmed up on that scenario now."""
+    if warm_for is not None:
+        warm_up(warm_for)
 
     def replan(scenario: Scenario, index: int) -> Replanned:
-        nothing = Replanned(Plan.not_found(), np.zeros((0, 5)), np.zeros(0, dtype=int))
+        found = Replanned(Plan.not_found(), np.zeros((0, 5)), np.zeros(0, dtype=int))
+        deadline = time.perf_counter() + time_limit
         for attempt in range(attempts):
+            left = deadline - time.perf_counter()
+            if left <= 0.0:
+                break
             mode, share = SCHEDULE[attempt % len(SCHEDULE)]
             if scenario.planner.mode == "sequential":
                 mode = "sequential"
             try:
                 plan, search = plan_scenario(
                     scenario, seed=seed + (index * attempts + attempt + 1) * SEED_STRIDE,
-                    mode=mode, time_limit=time_limit,
+                    mode=mode, time_limit=left,
                     max_iterations=max(1, round(share * iterations)))
             except (ScenarioError, PlanningError, DisconnectedPrimitiveGraph):
-                return nothing
+                break
             n = len(search.tree)
             found = Replanned(plan, search.tree.states[:n].copy(),
                               search.tree.parent[:n].copy())
@@ -58,3 +74,12 @@ def replan_function(seed: int, iterations: int = REPLAN_ITERATIONS,
         return found
 
     return replan
+
+
+def warm_up(scenario: Scenario) -> None:
+    """A few iterations of the scenario's own problem, thrown away; a scenario the
+    planner refuses warms nothing (its run will say why)."""
+    try:
+        plan_scenario(scenario, max_iterations=WARM_UP_ITERATIONS)
+    except (ScenarioError, PlanningError, DisconnectedPrimitiveGraph):
+        pass
