@@ -18,21 +18,26 @@ from the seed by `campaign_events`, from the scenario and the plan:
   middle of the manipulation (tau = 0.5, so during the grasp);
 - `object_slip` of `magnitude` m: downwards in the hand, 1.5 s after the grasp closes.
 
-Every run goes through `run_campaign_job`, one picklable job in, one result file out, so
-any backend that maps a function over jobs can run a campaign (a spawn process pool
-with one task per child here, as scenarios/batch.py does).
+Every run goes through `run_campaign_job`, one picklable job in, one result file out, on
+one of the batch's backends (scenarios/backends.py: a fresh local process per run, or
+Ray), and each finished run goes into the batch's JSON-lines run log (scenarios/runlog.py)
+the moment it ends: a campaign started again runs only what the log lacks (the seeds
+with runs left are planned again, which gives the same plans).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import math
-import multiprocessing as mp
 import sys
+import traceback
 import zlib
 from collections import Counter
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -40,10 +45,12 @@ from tqdm import tqdm
 from models.events import AddObstacle, MoveObject, ObjectSlip, Push, ScenarioEvent, Trigger
 from models.scene import Scenario
 from planner.plan import Plan
-from scenarios.batch import format_failures, format_seconds
+from scenarios.backends import Backend, LocalBackend, WorkerDied
+from scenarios.batch import LOGS, format_failures, format_seconds
 from scenarios.execute import RunResult
-from scenarios.problem import plan_scenario
+from scenarios.problem import build_problem, plan_scenario
 from scenarios.replan_planner import replan_function
+from scenarios.runlog import RunKey, RunLog, finite_json, scenario_digest
 from scenarios.stats import wilson_interval
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
@@ -168,6 +175,10 @@ def plan_seed(scenario: Scenario, seed: int) -> dict:
     return plan.to_dict()
 
 
+def _plan_seed_job(job: tuple[Scenario, int]) -> dict:
+    return plan_seed(*job)
+
+
 def run_campaign_job(job: CampaignJob) -> dict:
     """One campaign run: the seed's plan executed under its disturbance; the result file
     (scenarios/execute.RunResult) plus what was done to it."""
@@ -186,52 +197,114 @@ def run_campaign_job(job: CampaignJob) -> dict:
             "replan": "on" if job.replan else "off", "result": result}
 
 
+def campaign_key(row: dict) -> RunKey:
+    """A campaign row's key in the run log: (scenario sha256, disturbance, magnitude,
+    replan, seed)."""
+    return (row["scenario_sha256"], row["disturbance"], float(row["magnitude"]),
+            row["replan"], int(row["seed"]))
+
+
+def campaign_log_path(out: Path | None, scenario: Scenario, kind: str) -> Path:
+    """Where a campaign's finished runs are logged: beside the table (table.json ->
+    table.runs.jsonl), else in logs/ under a name fixed by the scenario and the
+    disturbance, so the same command started again finds its runs."""
+    if out is not None and (not Path(out).exists() or Path(out).is_file()):
+        out = Path(out)
+        return out.with_name(out.name.removesuffix(".json") + ".runs.jsonl")
+    digest = hashlib.sha256(f"{scenario_digest(scenario)}|{kind}".encode()).hexdigest()
+    return LOGS / f"campaign-{digest[:12]}.runs.jsonl"
+
+
+def _guarded(run_job: Callable[[CampaignJob], dict], job: CampaignJob) -> dict:
+    """`run_job(job)`, or the row of a run that raised (with its traceback)."""
+    try:
+        return run_job(job)
+    except Exception as err:
+        return _failure_row(job, "error", f"{type(err).__name__}: {err}",
+                            traceback.format_exc())
+
+
+def _failure_row(job: CampaignJob, failure: str, reason: str, trace: str | None = None
+                 ) -> dict:
+    execution = {"success": False, "failure": failure, "completion_time_s": None,
+                 "replans": [], "events": []}
+    return {"seed": job.seed, "magnitude": job.magnitude,
+            "replan": "on" if job.replan else "off",
+            "result": {"scenario": job.scenario.name, "robot": job.scenario.robot,
+                       "seed": job.seed, "plan": None, "execution": execution},
+            "error": reason, "traceback": trace}
+
+
 def run_campaign(scenario: Scenario, kind: str, magnitudes: Sequence[float], seeds: Iterable[int],
                  replan: str = "both", workers: int = 1, progress: bool = True,
-                 run_job: Callable[[CampaignJob], dict] = run_campaign_job) -> dict:
+                 run_job: Callable[[CampaignJob], dict] = run_campaign_job,
+                 backend: Backend | None = None, run_log: Path | None = None) -> dict:
     """The campaign table (the shared design's schema): rows per (magnitude, replan), and
-    every run. Every disturbance is drawn (and refused if impossible) before any run."""
+    every run, in table order, with "resumed": how many came from `run_log`. Every
+    disturbance is drawn (and refused if impossible) before any run. Runs (and the plans
+    of the seeds with runs left) go to `backend` (`workers` local processes unless
+    given); with a `run_log`, each finished run is appended as it ends, and the runs
+    already there are not run again. A run that raises is a failure row ("error"), one
+    whose worker dies a "worker_died" row."""
     if kind not in KINDS:
         raise CampaignError(f"--disturb must be one of {', '.join(KINDS)}, got {kind!r}")
     seeds = list(seeds)
+    magnitudes = [float(m) for m in magnitudes]
     if kind == "move_object":  # refused before any planning: it needs no plan
         for m in magnitudes:
             _move_object(scenario, m, np.random.default_rng(0))
-    plans = _map(plan_seed, [(scenario, s) for s in seeds], workers, progress, "plans")
-    for seed, plan in zip(seeds, plans, strict=True):
+    build_problem(scenario)  # a scenario the planner refuses is bad input, here
+    backend = backend or LocalBackend(workers)
+    digest = scenario_digest(scenario)
+    log = RunLog(run_log, key=campaign_key) if run_log is not None else None
+    pairs = [(m, on) for m in magnitudes for on in REPLAN_CHOICES[replan]]
+    keys = {(m, on, s): (digest, kind, m, "on" if on else "off", s)
+            for m, on in pairs for s in seeds}
+    logged = log.read() if log is not None else {}
+    done = {k: logged[k] for k in keys.values() if k in logged}
+    left = [s for s in seeds if any(keys[m, on, s] not in done for m, on in pairs)]
+    plans = dict(zip(left, _map(backend, _plan_seed_job, [(scenario, s) for s in left],
+                                progress, "plans"), strict=True))
+    for seed, plan in plans.items():
+        if isinstance(plan, WorkerDied):
+            raise RuntimeError(f"seed {seed}: the planning worker died: {plan.reason}")
         if plan["found"]:
             for m in magnitudes:
                 campaign_events(scenario, Plan.from_dict(plan), kind, m, seed)
-    jobs = [CampaignJob(scenario, seed, kind, float(m), on, plan)
-            for m in magnitudes for on in REPLAN_CHOICES[replan]
-            for seed, plan in zip(seeds, plans, strict=True)]
-    runs = _map(run_job, [(job,) for job in jobs], workers, progress, "runs")
-    return {"scenario": scenario.name, "disturbance": kind, "rows": summarise(kind, runs),
-            "runs": runs}
-
-
-def _map(function: Callable, args: list[tuple], workers: int, progress: bool, desc: str
-         ) -> list:
-    """`function(*a)` for each a, in order; `function` must be picklable (module level)."""
-    bar = tqdm(total=len(args), desc=desc, unit="run", disable=not progress, file=sys.stderr)
-    out = []
-    if workers == 1:
-        for a in args:
-            out.append(function(*a))
+    todo = [CampaignJob(scenario, s, kind, m, on, plans[s]) for m, on in pairs
+            for s in left if keys[m, on, s] not in done]
+    bar = tqdm(total=len(keys), initial=len(done), desc="runs", unit="run",
+               disable=not progress, file=sys.stderr)
+    outcomes = backend.map_unordered(functools.partial(_guarded, run_job), todo)
+    try:
+        for i, outcome in outcomes:
+            job = todo[i]
+            if isinstance(outcome, WorkerDied):
+                outcome = _failure_row(job, "worker_died", outcome.reason)
+            row = finite_json({**outcome, "disturbance": kind, "scenario_sha256": digest})
+            if log is not None:
+                log.append(row)
+            done[keys[job.magnitude, job.replan, job.seed]] = row
             bar.update()
-    else:
-        # one task per child: each run starts from a fresh process (MuJoCo, Rerun state)
-        with mp.get_context("spawn").Pool(workers, maxtasksperchild=1) as pool:
-            for r in pool.imap(_call, [(function, a) for a in args]):
-                out.append(r)
-                bar.update()
-    bar.close()
+    finally:
+        getattr(outcomes, "close", lambda: None)()
+        bar.close()
+    runs = [done[keys[m, on, s]] for m, on in pairs for s in seeds]
+    return {"scenario": scenario.name, "disturbance": kind, "rows": summarise(kind, runs),
+            "runs": runs, "resumed": len(keys) - len(todo)}
+
+
+def _map(backend: Backend, function: Callable, jobs: list, progress: bool, desc: str
+         ) -> list:
+    """`function(job)` for each job on `backend`, in order (a dead worker's WorkerDied in
+    its place)."""
+    out: list = [None] * len(jobs)
+    with tqdm(total=len(jobs), desc=desc, unit="run", disable=not progress,
+              file=sys.stderr) as bar:
+        for i, outcome in backend.map_unordered(function, jobs):
+            out[i] = outcome
+            bar.update()
     return out
-
-
-def _call(packed: tuple[Callable, tuple]) -> object:
-    function, args = packed
-    return function(*args)
 
 
 def summarise(kind: str, runs: list[dict]) -> list[dict]:
@@ -246,6 +319,7 @@ def summarise(kind: str, runs: list[dict]) -> list[dict]:
         ex = [r["result"]["execution"] for r in rs]
         ok = [e for e in ex if e["success"]]
         latencies = [p["planning_time_s"] for e in ex for p in e["replans"]]
+        cpu = [p["planning_cpu_s"] for e in ex for p in e["replans"] if "planning_cpu_s" in p]
         times = [e["completion_time_s"] for e in ok if e["completion_time_s"] is not None]
         rows.append({
             "kind": kind, "magnitude": magnitude, "replan": replan, "runs": len(rs),
@@ -255,13 +329,14 @@ def summarise(kind: str, runs: list[dict]) -> list[dict]:
             "mean_completion_time_s": float(np.mean(times)) if times else None,
             "replans": len(latencies),
             "median_replan_latency_s": float(np.median(latencies)) if latencies else None,
+            "median_replan_cpu_s": float(np.median(cpu)) if cpu else None,
         })
     return rows
 
 
 def format_campaign(table: dict) -> str:
     head = (f"{'disturbance':<13} {'size':>6} {'replan':>6} {'runs':>4} {'success':>8} "
-            f"{'95% CI':>11} {'done s':>7} {'replans':>7} {'latency':>7}  failures")
+            f"{'95% CI':>11} {'done s':>7} {'replans':>7} {'latency':>7} {'cpu':>7}  failures")
     lines = [f"{table['scenario']}: {table['disturbance']}", head, "-" * len(head)]
     for r in table["rows"]:
         lo, hi = r["success_ci"]
@@ -270,6 +345,7 @@ def format_campaign(table: dict) -> str:
         lines.append(
             f"{r['kind']:<13} {r['magnitude']:>6.3g} {r['replan']:>6} {r['runs']:>4} "
             f"{r['success_rate']:>8.0%} {f'{lo:.2f}-{hi:.2f}':>11} "
-            f"{format_seconds(done)} {r['replans']:>7} {format_seconds(lat)}  "
+            f"{format_seconds(done)} {r['replans']:>7} {format_seconds(lat)} "
+            f"{format_seconds(r.get('median_replan_cpu_s'))}  "
             + format_failures(r["failures"]))
     return "\n".join(lines)

@@ -121,7 +121,13 @@ def _parser() -> argparse.ArgumentParser:
     campaign.add_argument("--seeds", type=int, required=True, help="seeds 0..N-1")
     campaign.add_argument("--replan", choices=("on", "off", "both"), default="both")
     campaign.add_argument("--workers", type=int, default=1)
-    campaign.add_argument("--out", type=Path, default=None, help="write the table (JSON)")
+    campaign.add_argument("--out", type=Path, default=None, help="write the table (JSON); "
+                          "finished runs go to TABLE.runs.jsonl beside it, and a re-run "
+                          "resumes from there")
+    campaign.add_argument("--backend", choices=("local", "ray"), default="local",
+                          help="where runs execute (default: local processes)")
+    campaign.add_argument("--address", default=None,
+                          help="Ray cluster address (default: RAY_ADDRESS, else a local Ray)")
     campaign.set_defaults(handler=_cmd_campaign)
 
     inspect = sub.add_parser("inspect", help="what a recording holds")
@@ -192,12 +198,7 @@ def _cmd_batch(args: argparse.Namespace) -> int:
     if not 0 < args.seeds <= MAX_BATCH_SEEDS:
         raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
                        f"got {args.seeds}")
-    cpus = os.cpu_count() or 1
-    if not 0 < args.workers <= WORKERS_PER_CPU * cpus:
-        raise BadInput(f"--workers must be in 1..{WORKERS_PER_CPU * cpus} (local processes: "
-                       f"{WORKERS_PER_CPU} per CPU of this machine's {cpus}), got {args.workers}")
-    if args.address is not None and args.backend != "ray":
-        raise BadInput("--address is for --backend ray")
+    _check_workers(args)
     scenarios = [load_scenario(name) for name in args.scenarios]
     out = _output(args.out, "--out")
     runs = run_log_path(args.out, scenarios, args.mode)
@@ -233,7 +234,14 @@ def _cmd_batch(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
-    from scenarios.campaign import KINDS, CampaignError, format_campaign, run_campaign
+    from scenarios.backends import BackendUnavailable, make_backend
+    from scenarios.campaign import (
+        KINDS,
+        CampaignError,
+        campaign_log_path,
+        format_campaign,
+        run_campaign,
+    )
 
     if args.disturb not in KINDS:
         raise BadInput(f"--disturb must be one of {', '.join(KINDS)}, got {args.disturb!r}")
@@ -244,22 +252,41 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
                        f"{args.magnitudes!r}") from None
     if not magnitudes or not all(m > 0 and m < float("inf") for m in magnitudes):
         raise BadInput("--magnitudes must be positive finite numbers")
-    if args.seeds <= 0:
-        raise BadInput("--seeds must be a positive number of seeds")
-    if args.workers <= 0:
-        raise BadInput("--workers must be positive")
+    if not 0 < args.seeds <= MAX_BATCH_SEEDS:
+        raise BadInput(f"--seeds must be a number of seeds in 1..{MAX_BATCH_SEEDS}, "
+                       f"got {args.seeds}")
+    _check_workers(args)
     scenario = load_scenario(args.scenario)
     out = _output(args.out, "--out")
-    check_distinct([out], [Path(scenario.path)])
+    runs = campaign_log_path(args.out, scenario, args.disturb)
+    runs_output = _output(runs, "the run log")
+    check_distinct([out, runs_output], [Path(scenario.path)])
+    try:
+        backend = make_backend(args.backend, args.workers, args.address)
+    except BackendUnavailable as err:
+        raise BadInput(str(err)) from None
     try:
         table = run_campaign(scenario, args.disturb, magnitudes, range(args.seeds),
-                             replan=args.replan, workers=args.workers)
+                             replan=args.replan, workers=args.workers, backend=backend,
+                             run_log=runs)
     except CampaignError as err:
         raise BadInput(str(err)) from None
     print(format_campaign(table))
+    print(f"runs: {runs}" + (f" ({table['resumed']} resumed)" if table["resumed"] else ""),
+          file=sys.stderr)
     if out is not None:
         write_text(out, json.dumps(table, indent=1))
     return EXIT_OK
+
+
+def _check_workers(args: argparse.Namespace) -> None:
+    """--workers within what this machine can run, and --address only for Ray."""
+    cpus = os.cpu_count() or 1
+    if not 0 < args.workers <= WORKERS_PER_CPU * cpus:
+        raise BadInput(f"--workers must be in 1..{WORKERS_PER_CPU * cpus} (local processes: "
+                       f"{WORKERS_PER_CPU} per CPU of this machine's {cpus}), got {args.workers}")
+    if args.address is not None and args.backend != "ray":
+        raise BadInput("--address is for --backend ray")
 
 
 def _cmd_inspect(args: argparse.Namespace) -> int:

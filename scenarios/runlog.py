@@ -2,7 +2,8 @@
 
 Each finished run is one line, written and flushed to disk the moment it ends. A batch
 started again with the same log reads it back and skips every (scenario file content,
-seed, mode) already there. A line cut short by a kill is ignored (and the file is ended
+seed, mode) already there (a campaign's rows add the disturbance, its size and whether
+it replans to that key). A line cut short by a kill is ignored (and the file is ended
 with a newline before the next append), so the log stays valid JSON lines.
 """
 
@@ -12,12 +13,13 @@ import hashlib
 import json
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
 from scenarios.schema import Scenario
 
-RunKey = tuple[str, int, str]  # (scenario sha256, seed, mode)
+RunKey = tuple[object, ...]  # a batch's (scenario sha256, seed, mode); a campaign's has more
 
 
 def scenario_digest(scenario: Scenario) -> str:
@@ -32,14 +34,17 @@ def scenario_digest(scenario: Scenario) -> str:
 
 
 def run_key(row: dict) -> RunKey:
+    """A batch row's key: (scenario sha256, seed, mode)."""
     return row["scenario_sha256"], int(row["seed"]), row["mode"]
 
 
 class RunLog:
-    """Append-only JSON-lines file of run rows (each a result dict plus its key)."""
+    """Append-only JSON-lines file of run rows (each a result dict plus its key), keyed
+    by `key` (a batch's run_key unless told)."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, key: Callable[[dict], RunKey] = run_key) -> None:
         self.path = Path(path)
+        self.key = key
 
     def read(self) -> dict[RunKey, dict]:
         """Every complete row in the file by key (the first of duplicates wins)."""
@@ -52,7 +57,7 @@ class RunLog:
                     continue
                 try:
                     row = json.loads(line)
-                    key = run_key(row)
+                    key = self.key(row)
                 except (ValueError, KeyError, TypeError):
                     print(f"locoman: {self.path}:{number}: skipping a line that is not a "
                           "complete run (cut short by a kill?)", file=sys.stderr)

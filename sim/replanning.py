@@ -220,14 +220,15 @@ class Replanner:
         self._tau_done_at = self._plan_done_at = None
         tau = 1.0 if held else 0.0
         scenario = self._measured_scenario((x, y, theta, max(v, 0.0)), held)
-        wall = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         replanned = self.plan_function(scenario, len(self.replans))
-        latency = time.perf_counter() - wall
+        latency, cpu = time.perf_counter() - wall, time.process_time() - cpu
         plan = replanned.plan
         if plan.found and held:
             plan.tau = np.ones_like(plan.tau)  # the task stays done: the object is held
         record = {"time": pending["time"], "reason": pending["reason"],
                   "brake_time_s": t - pending["time"], "planning_time_s": latency,
+                  "planning_cpu_s": cpu,  # this process's CPU: wall time less the waits
                   "found": plan.found, "cost": plan.cost if plan.found else None,
                   "start": [x, y, theta, v, tau], "resume_time": t + latency,
                   "iterations": plan.iterations,
