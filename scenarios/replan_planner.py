@@ -4,10 +4,11 @@ enough to plan while the robot stands.
 
 The budget is iterations (so the same measured state replans the same way), with a
 wall-clock cap over all attempts as a guard. The attempts of SCHEDULE run in turn, each
-with its own seed, until one finds a plan. Short ones come first: a replan's first
-solution comes within 60 iterations nine times in ten (a drive round a new box within a
-dozen), while every iteration the robot stands costs it time, so a second short tree is
-a better bet than growing a bad first one. Full ones follow (a fresh big tree escapes
+with its own seed, until one finds a plan. Short ones come first, because the robot
+stands while it plans: after a moved object, 27 of 28 measured replans (mm_table_grasp and
+its wide table) had their first solution within 60 iterations, a drive round a new box
+within a dozen. (The price: a 60-iteration plan is 1-2 s longer on average than a
+150-iteration one, at a third of the latency.) Full ones follow (a fresh big tree escapes
 what short ones miss, and a sequential grasp, standing still, is found more often where
 the object is hard to reach). All of it counts in the replan's latency.
 
