@@ -16,7 +16,8 @@ it compares the measured world with what the current plan assumed:
   where it now is.
 
 On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
-`stop_speed` (or `max_brake_time` passed), then the planner runs from the **measured**
+`stop_speed` and an object not in the hand moves slower than `settle_speed` (or
+`max_brake_time` passed), then the planner runs from the **measured**
 state (x, y, theta, v, and the task's tau: 1 once the object is held, else 0, the arm
 starting over), with the measured object and every obstacle seen so far. **Latency is
 counted in simulated time**: the robot holds still for the planner's wall time, and the
@@ -66,6 +67,7 @@ class ReplanSettings:
     grasp_check_delay: float = 0.6   # s after tau = 1 before an unheld object is a failure
     grasp_overdue: float = 3.0       # s after the plan's tau = 1 with the hand not there
     stop_speed: float = 0.02         # m/s: braked enough to plan
+    settle_speed: float = 0.02       # m/s: an object out of the hand at rest enough to plan
     max_brake_time: float = 2.0      # s of braking at most
     max_replans: int = 4
 
@@ -211,7 +213,8 @@ class Replanner:
     def _continue_braking(self, t: float) -> None:
         pending, target, s = self._braking, self.target, self.settings
         x, y, theta, v = target.base_state()
-        if abs(v) > s.stop_speed and t - pending["time"] < s.max_brake_time:
+        settling = self._object_settling(pending)
+        if (abs(v) > s.stop_speed or settling) and t - pending["time"] < s.max_brake_time:
             return
         self._braking = None
         held = target.holding()
@@ -249,6 +252,18 @@ class Replanner:
         elif held:
             self._planned_object = None  # nothing left to watch on the object
         target.switch_plan(plan, t + latency)
+
+    def _object_settling(self, pending: dict) -> bool:
+        """An object not in the hand still moves (it slipped out and falls, or was just
+        put down): planning for where it is this tick would only see it move again."""
+        obj = self.target.object_position()
+        last, pending["object"] = pending.get("object"), obj
+        if obj is None or self.target.holding():
+            return False
+        if last is None:
+            return True  # one more tick to see whether it moves
+        step = float(np.linalg.norm(obj - last))
+        return step > self.settings.settle_speed * self.control_dt
 
     def _measured_scenario(self, state: tuple[float, float, float, float],
                            held: bool) -> Scenario:

@@ -166,3 +166,20 @@ def test_the_recording_shows_the_event_and_the_replan(tmp_path) -> None:
     line = str(np.ravel(text[0])[0])
     assert "obstacle_on_path" in line and "planning" in line
     assert float(times[0]) == pytest.approx(sim.result.replans[0]["time"], abs=1e-6)
+
+
+def test_a_slipped_object_is_planned_for_once_it_lies_still() -> None:
+    from models.events import ObjectSlip
+
+    def stand(scenario, index):  # a plan to stand where the robot is, watching
+        s, t = scenario.start, np.array([0.0, 5.0])
+        plan = Plan(t=t, x=np.full(2, s.x), y=np.full(2, s.y), theta=np.full(2, s.theta),
+                    v=np.zeros(2), tau=np.zeros(2), primitive=["start", "hold"])
+        return Replanned(plan, np.zeros((0, 5)), np.zeros(0, dtype=int))
+
+    slip = ObjectSlip(Trigger(at_time=GRASPED_AT + 1.5), dx=0.0, dy=0.0, dz=-0.05)
+    sim = simulate(ROBOT, scenario_with(slip), PLAN, replan=stand)
+    first, *more = sim.result.replans
+    assert first["reason"] == "grasp_failed" and first["start"][4] == 0.0
+    # planned for where the fallen object came to rest, it is not seen to move again
+    assert [r["reason"] for r in more] == []
