@@ -18,10 +18,10 @@ it compares the measured world with what the current plan assumed:
 
 On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
 `stop_speed` (a target with a `stopped(t)` of its own, a walker that must end its gait
-at a double support, says itself when it stands) or `max_brake_time` passed, then the
-planner runs from the **measured** state (x, y, theta, v, and the task's tau: 1 once the
-object is held, else 0, the arm starting over), with the measured object and every
-obstacle seen so far. **Latency is
+at a double support, says itself when it stands) and an object not in the hand moves
+slower than `settle_speed` (or `max_brake_time` passed), then the planner runs from the
+**measured** state (x, y, theta, v, and the task's tau: 1 once the object is held, else 0,
+the arm starting over), with the measured object and every obstacle seen so far. **Latency is
 counted in simulated time**: the robot holds still for the planner's wall time, and the
 new plan starts that much later (its first waypoint is the state it was planned from, so
 the references do not jump). A replan that finds no plan leaves the robot standing and
@@ -71,6 +71,7 @@ class ReplanSettings:
     grasp_check_delay: float = 0.6   # s after tau = 1 before an unheld object is a failure
     grasp_overdue: float = 3.0       # s after the plan's tau = 1 with the hand not there
     stop_speed: float = 0.02         # m/s: braked enough to plan
+    settle_speed: float = 0.02       # m/s: an object out of the hand at rest enough to plan
     max_brake_time: float = 2.0      # s of braking at most
     max_replans: int = 4
 
@@ -225,7 +226,8 @@ class Replanner:
         x, y, theta, v = target.base_state()
         stopped = getattr(target, "stopped", None)
         still = stopped(t) if stopped is not None else abs(v) <= s.stop_speed
-        if not still and t - pending["time"] < s.max_brake_time:
+        settling = self._object_settling(pending)
+        if (not still or settling) and t - pending["time"] < s.max_brake_time:
             return
         self._braking = None
         held = target.holding()
@@ -234,14 +236,15 @@ class Replanner:
         self._tau_done_at = self._plan_done_at = None
         tau = 1.0 if held else 0.0
         scenario = self._measured_scenario((x, y, theta, max(v, 0.0)), held)
-        wall = time.perf_counter()
+        wall, cpu = time.perf_counter(), time.process_time()
         replanned = self.plan_function(scenario, len(self.replans))
-        latency = time.perf_counter() - wall
+        latency, cpu = time.perf_counter() - wall, time.process_time() - cpu
         plan = replanned.plan
         if plan.found and held:
             plan.tau = np.ones_like(plan.tau)  # the task stays done: the object is held
         record = {"time": pending["time"], "reason": pending["reason"],
                   "brake_time_s": t - pending["time"], "planning_time_s": latency,
+                  "planning_cpu_s": cpu,  # this process's CPU: wall time less the waits
                   "found": plan.found, "cost": plan.cost if plan.found else None,
                   "start": [x, y, theta, v, tau], "resume_time": t + latency,
                   "iterations": plan.iterations,
@@ -264,6 +267,18 @@ class Replanner:
         elif held:
             self._planned_object = None  # nothing left to watch on the object
         target.switch_plan(plan, t + latency)
+
+    def _object_settling(self, pending: dict) -> bool:
+        """An object not in the hand still moves (it slipped out and falls, or was just
+        put down): planning for where it is this tick would only see it move again."""
+        obj = self.target.object_position()
+        last, pending["object"] = pending.get("object"), obj
+        if obj is None or self.target.holding():
+            return False
+        if last is None:
+            return True  # one more tick to see whether it moves
+        step = float(np.linalg.norm(obj - last))
+        return step > self.settings.settle_speed * self.control_dt
 
     def _measured_scenario(self, state: tuple[float, float, float, float],
                            held: bool) -> Scenario:
