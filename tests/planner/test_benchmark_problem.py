@@ -28,7 +28,8 @@ def load_benchmark() -> ModuleType:
 def test_reference_problem_path_is_free_reaches_goal_and_costs_its_length() -> None:
     bench = load_benchmark()
     problem = bench.reference_problem()
-    settings = SearchSettings(seed=1, time_limit=0.5, max_iterations=10**9,
+    # a budget in iterations, not seconds: the same tree on a loaded machine
+    settings = SearchSettings(seed=1, time_limit=600.0, max_iterations=2000,
                               neighbours="k_nearest", goal_bias=bench.GOAL_BIAS,
                               rewire_factor=bench.REWIRE_FACTOR)
     result = PSearch(problem, settings).solve()
