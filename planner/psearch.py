@@ -27,6 +27,7 @@ import numpy as np
 
 from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
+from planner.informed import InformedSearch, time_bounds
 from planner.plan import Plan
 from planner.primitive import Edge, Primitive
 from planner.tree import ROOT, Tree
@@ -49,6 +50,10 @@ class SearchSettings:
     max_neighbours: int = 100      # a cap for primitives whose exact steering is costly
     neighbour_range: float = math.inf  # Near ignores nodes farther than this (OMPL's range)
     mode: str = "parallel"
+    #: after the first solution, sample only where a cheaper plan could pass, prune
+    #: what cannot lead to one, and stop goal biasing (planner/informed.py); problems
+    #: without time bounds (not unicycle + manipulation to a pose) search as without
+    informed: bool = True
 
 
 @dataclass(frozen=True)
@@ -138,6 +143,10 @@ class PSearch:
         ]
         # OMPL's k-nearest constant: k_rrt = s 2^(d+1) e (1 + 1/d)
         self._k_rrt = settings.rewire_factor * 2 ** (d + 1) * math.e * (1 + 1 / d)
+        bounds = time_bounds(problem.start, self.prims, problem.goal) \
+            if settings.informed else None
+        self.informed = InformedSearch(bounds, self.prims) if bounds is not None else None
+        self.best_cost = math.inf
 
     # -- Algorithm 1 --------------------------------------------------------------------
     def solve(self) -> SearchResult:
@@ -166,16 +175,18 @@ class PSearch:
                     continue  # xi holds nowhere in the tree yet
                 if p.sampling_share < 1.0 and self.rng.random() >= p.sampling_share:
                     continue
-                z_rand, exact = self._sample(pi, p)
-                self._local_rrt_star(pi, z_rand, exact)
+                drawn = self._sample(pi, p)
+                if drawn is not None:  # (None: no informed sample was found)
+                    self._local_rrt_star(pi, *drawn)
             if self.goal_nodes:
                 c = float(tree.cost[self.goal_nodes].min())
                 if c < best - EPS:
                     elapsed = time.perf_counter() - t0
                     if not history:
                         first_time = elapsed
-                    best = c
+                    best = self.best_cost = c
                     history.append((elapsed, it, c))
+                    tree = self._prune()
         elapsed = time.perf_counter() - t0
         best_node = None
         if self.goal_nodes:
@@ -185,16 +196,40 @@ class PSearch:
         return SearchResult(tree, self.prims, best_node, it, elapsed, first_time, history,
                             stopped_by)
 
-    def _sample(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool]:
-        """A sample for primitive pi, and whether to reach it exactly."""
+    def _sample(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool] | None:
+        """A sample for primitive pi, and whether to reach it exactly; once a plan
+        exists, an informed search draws only where a cheaper one could pass (None if
+        its tries found no such sample)."""
         goal, rng = self.problem.goal, self.rng
+        informed = self.informed is not None and bool(self.goal_nodes)
         if pi == goal.primitive and len(self.goal_nodes) < goal.max_goal_samples \
-                and rng.random() < self.settings.goal_bias:
+                and not informed and rng.random() < self.settings.goal_bias:
             return goal.sample(rng), False
+        if informed:
+            return self.informed.sample(pi, lambda: self._draw(pi, p), self.best_cost)
+        return self._draw(pi, p)
+
+    def _draw(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool]:
+        """A bias sample (with its probability) or a uniform one of primitive pi."""
+        rng = self.rng
         for bias in self.problem.bias:
             if bias.primitive == pi and rng.random() < bias.probability:
                 return bias.sample(rng), bias.reach_exactly
         return p.sample(rng), False
+
+    def _prune(self) -> Tree:
+        """After an improvement, drop the nodes that cannot lead to a cheaper plan
+        (informed search only) and register the rest anew; returns the tree."""
+        if self.informed is None:
+            return self.tree
+        ids = np.asarray(self.goal_nodes)
+        best_node = int(ids[np.argmin(self.tree.cost[ids])])
+        pruned = self.informed.prune(self.tree, self.goal_nodes, best_node)
+        if pruned is not None:
+            self.tree, self.goal_nodes = pruned
+            for node in range(len(self.tree)):
+                self._index_new(node)
+        return self.tree
 
     # -- LocalRRT* ----------------------------------------------------------------------
     def _local_rrt_star(self, pi: int, z_rand: np.ndarray, exact: bool = False) -> None:

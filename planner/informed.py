@@ -1,0 +1,249 @@
+"""Informed search after the first solution (Informed RRT*, Gammell et al. 2014), for
+time-cost plans over the locomotion and manipulation image spaces.
+
+Once a plan of cost c_best exists, only states through which a cheaper plan could pass
+are worth sampling or keeping: those with g_lb(z) + h_lb(z) < c_best, where g_lb bounds
+the time from the start to z and h_lb the time from z to the goal from below. Both are
+admissible (never above the true time) and built from what every plan must do:
+
+- drive at least the straight-line distance, no faster than the top speed, with the
+  speed changes the acceleration limit allows (`unicycle.min_run_time`);
+- pass within reach of the object before tau can rise (the manipulation's trigger
+  holds only there), so a state before the task must still detour by the object and a
+  state after it has detoured already;
+- spend the manipulation time still owed by tau, (1 - tau) times the task's duration:
+  in sequential mode standing still, so it adds to the driving time; in parallel mode
+  at most at the trim speed, so it overlaps the driving but every second of it covers
+  at most trim-speed metres: time >= owed + (distance - trim * owed) / top speed.
+
+The informed sampler draws the primitive's ordinary samples (bias samples included)
+and keeps the first that lies in the informed set, a bounded number of tries, from the
+search's seeded generator (so the search stays deterministic). Pruning drops nodes
+whose cost-to-come plus h_lb cannot beat c_best and which lead to no node that can,
+never the best plan's, and rebuilds the tree from the rest so that every invariant
+(cost = parent's cost + edge cost, children lists, image-space indices) holds anew.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.goal import GoalRegion, PoseGoal
+from planner.image_space import TAU, V, X, Y
+from planner.primitive import Primitive
+from planner.primitives.manipulation import Manipulation
+from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
+from planner.tree import ROOT, Tree
+
+EPS = 1e-9
+#: draws per informed sample before the round gives up (the set may be tiny)
+SAMPLE_TRIES = 50
+#: the tree is rebuilt only when at least this share of its nodes can go
+PRUNE_SHARE = 0.05
+
+
+@dataclass(frozen=True)
+class TaskBounds:
+    """What the bounds need from the manipulation: where the base must pass (a disc
+    around the object) and how long the task takes, at what base speed."""
+
+    object_xy: tuple[float, float]
+    radius: float        # the base's centre is this near the object when tau rises
+    duration: float      # s for tau 0 -> 1 at the full rate
+    trim_speed: float    # the base's top speed while manipulating (0: sequential)
+
+    @classmethod
+    def of(cls, manipulation: Manipulation) -> TaskBounds:
+        task = manipulation.task
+        mount = math.hypot(*task.arm.mount_xy)
+        trim = 0.0 if task.sequential else task.max_base_speed
+        return cls((task.object_position[0], task.object_position[1]), task.reach + mount,
+                   task.duration, trim)
+
+
+@dataclass(frozen=True)
+class TimeBounds:
+    """Admissible bounds on the time from the start to a state and from a state to the
+    goal. States are (N, 5); a NaN speed means "any speed" (a sample whose image space
+    leaves the speed open), bounded by distance over top speed alone."""
+
+    start: np.ndarray
+    goal_xy: tuple[float, float]
+    goal_tolerance: float
+    goal_tau: float
+    top_speed: float
+    accel: float
+    task: TaskBounds | None
+
+    def cost_to_come(self, states: np.ndarray) -> np.ndarray:
+        s = np.atleast_2d(states)
+        tau = s[:, TAU]
+        direct = _distance(s, self.start[X], self.start[Y])
+        v0 = np.full(len(s), self.start[V])
+        if self.task is None:
+            return self._run(direct, v0, s[:, V])
+        via = np.maximum(direct, self._to_disc(self.start[X], self.start[Y])
+                         + self._to_disc(s[:, X], s[:, Y]))
+        length = np.where(tau >= 1.0, via, direct)  # done: it detoured by the object
+        return self._with_task(length, v0, s[:, V], tau * self.task.duration)
+
+    def cost_to_go(self, states: np.ndarray) -> np.ndarray:
+        s = np.atleast_2d(states)
+        tau = s[:, TAU]
+        gx, gy = self.goal_xy
+        direct = np.maximum(_distance(s, gx, gy) - self.goal_tolerance, 0.0)
+        stop = np.zeros(len(s))
+        if self.task is None:
+            return self._run(direct, s[:, V], stop)
+        via = np.maximum(direct, self._to_disc(s[:, X], s[:, Y])
+                         + np.maximum(self._to_disc(gx, gy) - self.goal_tolerance, 0.0))
+        length = np.where(tau <= 0.0, via, direct)  # not begun: it must detour by it
+        owed = np.maximum(self.goal_tau - tau, 0.0) * self.task.duration
+        return self._with_task(length, s[:, V], stop, owed)
+
+    def through(self, states: np.ndarray) -> np.ndarray:
+        """Lower bound on the cost of any plan through each state."""
+        return self.cost_to_come(states) + self.cost_to_go(states)
+
+    def _to_disc(self, x, y):
+        ox, oy = self.task.object_xy
+        return np.maximum(np.hypot(np.asarray(x) - ox, np.asarray(y) - oy)
+                          - self.task.radius, 0.0)
+
+    def _run(self, length: np.ndarray, v0: np.ndarray, v1: np.ndarray) -> np.ndarray:
+        """Least driving time over `length` from speed v0 to v1 (NaN: any speed)."""
+        known = ~(np.isnan(v0) | np.isnan(v1))
+        out = length / self.top_speed
+        if known.any():
+            out[known] = min_run_time(length[known], v0[known], v1[known], self.top_speed,
+                                      self.accel)
+        return out
+
+    def _with_task(self, length: np.ndarray, v0: np.ndarray, v1: np.ndarray,
+                   owed: np.ndarray) -> np.ndarray:
+        """Least time to drive `length` and manipulate for `owed` seconds meanwhile."""
+        run = self._run(length, v0, v1)
+        trim = self.task.trim_speed
+        if trim <= 0.0:
+            return run + owed  # standing still while manipulating
+        slowed = owed + np.maximum(length - trim * owed, 0.0) / self.top_speed
+        return np.maximum(run, slowed)
+
+
+def time_bounds(start: np.ndarray, primitives: list[Primitive],
+                goal: GoalRegion) -> TimeBounds | None:
+    """The bounds of a problem made of unicycle locomotion (and at most one
+    manipulation) toward a pose goal; None for any other problem (no informed search)."""
+    loco = [p for p in primitives if isinstance(p, UnicycleLocomotion)]
+    manip = [p for p in primitives if isinstance(p, Manipulation)]
+    if not isinstance(goal, PoseGoal) or len(loco) != 1 or len(manip) > 1 \
+            or len(loco) + len(manip) != len(primitives):
+        return None
+    if goal.tau not in (0.0, 1.0) or (goal.tau == 1.0) != bool(manip):
+        return None
+    lim = loco[0].limits
+    task = TaskBounds.of(manip[0]) if manip else None
+    return TimeBounds(np.asarray(start, dtype=float).copy(), (goal.x, goal.y),
+                      goal.tolerance, goal.tau, lim.max_speed, lim.max_accel, task)
+
+
+class InformedSearch:
+    """The informed sampler and the pruning rule of one search."""
+
+    def __init__(self, bounds: TimeBounds, primitives: list[Primitive]):
+        self.bounds = bounds
+        self.prims = primitives
+        #: tau values a sample with tau left open (NaN) may take: the locomotion sheets
+        self._sheets = np.array(sorted({0.0, bounds.goal_tau}))
+        self._open = [np.array([d for d in (V,) if d not in p.space.dims], dtype=int)
+                      for p in primitives]
+
+    # -- the informed sampler ------------------------------------------------------------
+    def sample(self, pi: int, draw: Callable[[], tuple[np.ndarray, bool]],
+               best: float) -> tuple[np.ndarray, bool] | None:
+        """The first of up to SAMPLE_TRIES draws through which a plan cheaper than
+        `best` could pass (a sample with tau open is pinned to the only sheet where it
+        can, if only one), or None."""
+        for _ in range(SAMPLE_TRIES):
+            z, exact = draw()
+            kept = self.admit(pi, z, exact, best)
+            if kept is not None:
+                return kept, exact
+        return None
+
+    def admit(self, pi: int, z: np.ndarray, exact: bool, best: float) -> np.ndarray | None:
+        """z if a plan cheaper than `best` could pass through it, with tau pinned where
+        only one sheet can; else None. Dimensions outside the primitive's image space
+        are left open unless the sample is to be reached exactly (a full state)."""
+        probe = z.copy()
+        if not exact:
+            probe[self._open[pi]] = np.nan
+        if not np.isnan(probe[TAU]):
+            return z if self.bounds.through(probe)[0] < best - EPS else None
+        rows = np.repeat(probe[None, :], self._sheets.size, axis=0)
+        rows[:, TAU] = self._sheets
+        ok = self.bounds.through(rows) < best - EPS
+        if not ok.any():
+            return None
+        if ok.all():
+            return z
+        pinned = z.copy()
+        pinned[TAU] = self._sheets[np.argmax(ok)]
+        return pinned
+
+    # -- pruning ---------------------------------------------------------------------
+    def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
+        """(n,) mask of nodes whose cost-to-come plus h_lb cannot beat the best plan and
+        that lead to no node that can; never the best plan's nodes."""
+        n = len(tree)
+        best = float(tree.cost[best_node])
+        hopeless = tree.cost[:n] + self.bounds.cost_to_go(tree.states[:n]) >= best - EPS
+        keep = ~hopeless
+        keep[0] = True
+        for k in tree.path_to(best_node):
+            keep[k] = True
+        # a kept node keeps its ancestors: walk each kept node up until a kept one
+        parent = tree.parent
+        for k in np.flatnonzero(keep).tolist():
+            j = int(parent[k])
+            while j != ROOT and not keep[j]:
+                keep[j] = True
+                j = int(parent[j])
+        return ~keep
+
+    def prune(self, tree: Tree, goal_nodes: list[int],
+              best_node: int) -> tuple[Tree, list[int]] | None:
+        """The tree without its prunable nodes, and the goal nodes renumbered; None when
+        fewer than PRUNE_SHARE of the nodes could go. The new tree's image-space indices
+        are empty: the search registers its nodes."""
+        drop = self.prunable(tree, best_node)
+        if np.count_nonzero(drop) < PRUNE_SHARE * len(tree):
+            return None
+        rebuilt, renumber = rebuild(tree, ~drop, [p.space for p in self.prims])
+        return rebuilt, [int(renumber[g]) for g in goal_nodes if not drop[g]]
+
+
+def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarray]:
+    """A new tree of the kept nodes (a kept node's parent must be kept), parents before
+    children, each cost recomputed as its parent's plus its edge cost; and the map from
+    old node ids to new ones (-1 for a dropped node). Image-space indices start empty."""
+    new = Tree(tree.states[0].copy(), len(spaces), metrics=spaces)
+    renumber = np.full(len(tree), -1, dtype=np.int64)
+    renumber[0] = 0
+    queue = [0]
+    for k in queue:  # breadth first: the queue grows as it is walked
+        for c in tree.children[k]:
+            if keep[c]:
+                renumber[c] = new.add(tree.states[c].copy(), int(renumber[k]),
+                                      int(tree.origin[c]), tree.edges[c],
+                                      float(tree.edge_cost[c]))
+                queue.append(c)
+    return new, renumber
+
+
+def _distance(states: np.ndarray, x: float, y: float) -> np.ndarray:
+    return np.hypot(states[:, X] - x, states[:, Y] - y)
