@@ -1,0 +1,181 @@
+"""Informed search: the time bounds are admissible against the exact costs of the plans
+the search finds, pruning keeps the tree's invariants and the best plan, the sampler
+draws only where a cheaper plan could pass, and the search stays deterministic."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from planner.informed import InformedSearch, TaskBounds, TimeBounds, time_bounds
+from planner.primitives.unicycle import min_run_time
+from planner.psearch import PSearch
+from planner.tree import Tree
+from scenarios.problem import build_problem
+from scenarios.schema import load_scenario
+
+ITERATIONS = 700
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("mm_table_grasp")
+
+
+def search(scenario, mode: str, informed: bool, seed: int = 0,
+           iterations: int = ITERATIONS) -> tuple[PSearch, object]:
+    problem, s = build_problem(scenario, seed=seed, mode=mode, max_iterations=iterations,
+                               time_limit=1e9)
+    planner = PSearch(problem, dataclasses.replace(s, informed=informed))
+    return planner, planner.solve()
+
+
+@pytest.fixture(scope="module", params=["parallel", "sequential"])
+def uninformed(request, scenario):
+    return search(scenario, request.param, informed=False)
+
+
+def test_cost_to_come_bound_is_below_every_nodes_cost(uninformed):
+    planner, result = uninformed
+    bounds = time_bounds(planner.problem.start, planner.prims, planner.problem.goal)
+    n = len(result.tree)
+    lower = bounds.cost_to_come(result.tree.states[:n])
+    assert np.all(lower <= result.tree.cost[:n] + 1e-9)
+    assert lower[0] == 0.0
+
+
+def test_cost_to_go_bound_is_below_the_rest_of_the_plan(uninformed):
+    planner, result = uninformed
+    bounds = time_bounds(planner.problem.start, planner.prims, planner.problem.goal)
+    path = result.path_nodes()
+    rest = result.cost - result.tree.cost[path]
+    assert np.all(bounds.cost_to_go(result.tree.states[path]) <= rest + 1e-9)
+    assert np.all(bounds.through(result.tree.states[path]) <= result.cost + 1e-9)
+    # and not vacuous: the bound through the start is most of the plan's cost
+    assert bounds.through(planner.problem.start[None])[0] > 0.6 * result.cost
+
+
+def _bounds(trim: float) -> TimeBounds:
+    task = TaskBounds(object_xy=(1.0, 0.0), radius=0.4, duration=3.0, trim_speed=trim)
+    return TimeBounds(np.zeros(5), (3.0, 0.0), 0.05, 1.0, top_speed=0.3, accel=0.4,
+                      task=task)
+
+
+def test_owed_manipulation_adds_when_sequential_and_overlaps_when_parallel():
+    at_goal = np.array([[3.0, 0.0, 0.0, 0.0, 0.5]])
+    assert _bounds(0.0).cost_to_go(at_goal)[0] == pytest.approx(1.5)
+    assert _bounds(0.29).cost_to_go(at_goal)[0] == pytest.approx(1.5)
+    # 1 m to go with 1.5 s of task owed: standing still adds it, a trim speed near the
+    # top speed hides most of it behind the driving
+    away = np.array([[2.0, 0.0, 0.0, 0.3, 0.5]])
+    drive = min_run_time(np.array([0.95]), 0.3, 0.0, 0.3, 0.4)[0]
+    assert _bounds(0.0).cost_to_go(away)[0] == pytest.approx(drive + 1.5)
+    parallel = _bounds(0.29).cost_to_go(away)[0]
+    assert drive <= parallel < drive + 0.1
+    # a state before the task must still detour by the object's disc
+    before = np.array([[2.0, 1.5, 0.0, 0.0, 0.0]])
+    assert _bounds(0.0).cost_to_go(before)[0] > _bounds(0.0).cost_to_go(
+        before * [1, 1, 1, 1, 0] + [0, 0, 0, 0, 1])[0] + 3.0
+
+
+def test_an_open_speed_is_bounded_by_distance_over_top_speed():
+    z = np.array([[2.0, 0.0, 0.0, np.nan, 1.0]])
+    assert _bounds(0.0).cost_to_go(z)[0] == pytest.approx(0.95 / 0.3)
+
+
+class _FixedToGo:
+    """Bounds whose cost-to-go is stored in each state's first coordinate."""
+
+    def cost_to_go(self, states):
+        return states[:, 0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 10**6), st.floats(0.01, 3.0), st.floats(0, 6.0),
+                          st.booleans()), min_size=2, max_size=60),
+       st.integers(0, 10**6))
+def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(ops, pick):
+    tree = Tree(np.zeros(5), 1, capacity=4)
+    for parent, cost, to_go, rewire in ops:
+        if rewire and len(tree) > 2:
+            node = 1 + parent % (len(tree) - 1)
+            options = [j for j in range(len(tree)) if not tree.is_ancestor(node, j)]
+            tree.rewire(node, options[parent % len(options)], None, cost)
+        else:
+            tree.add(np.array([to_go, len(tree), 0.0, 0.0, 0.0]), parent % len(tree), 0, None, cost)
+    goals = sorted({1 + pick % (len(tree) - 1), 1 + (pick // 7) % (len(tree) - 1)})
+    for g in goals:
+        tree.states[g, 0] = 0.0  # solved: nothing left to go
+    best_node = min(goals, key=lambda g: tree.cost[g])
+    best = tree.cost[best_node]
+    informed = InformedSearch.__new__(InformedSearch)
+    informed.bounds, informed.prims = _FixedToGo(), []
+    drop = informed.prunable(tree, best_node)
+    n = len(tree)
+    hopeless = tree.cost[:n] + tree.states[:n, 0] >= best - 1e-9
+    assert not drop[tree.path_to(best_node)].any() and not drop[0]
+    assert np.all(hopeless[drop])  # only nodes that cannot beat the best plan go
+    for k in np.flatnonzero(~drop):  # a kept node's parent is kept
+        assert k == 0 or not drop[tree.parent[k]]
+    pruned = informed.prune(tree, goals, best_node)
+    if pruned is None:
+        assert np.count_nonzero(drop) < 0.05 * n
+        return
+    new, new_goals = pruned
+    new.check_invariants(atol=1e-9)  # cost = parent's + edge; one tree from the root
+    assert len(new) == n - np.count_nonzero(drop)
+    kept_ids = sorted(new.states[:len(new), 1].astype(int).tolist())
+    assert kept_ids == sorted(np.flatnonzero(~drop).tolist())  # no dropped node is left
+    assert all(0 <= g < len(new) for g in new_goals)
+    assert [int(new.states[g, 1]) for g in new_goals] == [g for g in goals if not drop[g]]
+    assert min(new.cost[g] for g in new_goals) == pytest.approx(best, abs=1e-9)
+    for k in range(1, len(new)):  # the same edges: each old cost is reproduced
+        assert new.cost[k] == pytest.approx(tree.cost[int(new.states[k, 1])], abs=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_informed_search_stays_consistent_and_deterministic(scenario, mode):
+    planner, result = search(scenario, mode, informed=True, seed=1)
+    assert result.found
+    result.tree.check_invariants(atol=1e-9)
+    costs = [c for _, _, c in result.cost_history]
+    assert costs == sorted(costs, reverse=True)
+    bounds = planner.informed.bounds
+    n = len(result.tree)
+    assert np.all(bounds.cost_to_come(result.tree.states[:n]) <= result.tree.cost[:n] + 1e-9)
+    again = search(scenario, mode, informed=True, seed=1)[1]
+    assert again.cost == result.cost and len(again.tree) == n
+    assert np.array_equal(again.tree.states[:n], result.tree.states[:n])
+
+
+def test_after_the_first_plan_samples_can_improve_it_and_goal_bias_stops(scenario):
+    problem, s = build_problem(scenario, seed=2, max_iterations=400, time_limit=1e9)
+    planner = PSearch(problem, s)
+    drawn, goal_samples = [], []
+    sample, goal_sample = planner._sample, problem.goal.sample
+
+    def record(pi, p):
+        out = sample(pi, p)
+        if planner.goal_nodes and out is not None:
+            drawn.append((pi, out, planner.best_cost))
+        return out
+
+    def record_goal(rng):
+        goal_samples.append(bool(planner.goal_nodes))
+        return goal_sample(rng)
+
+    planner._sample = record
+    problem.goal.sample = record_goal
+    result = planner.solve()
+    assert result.found and drawn and goal_samples and not any(goal_samples)
+    bounds = planner.informed.bounds
+    for pi, (z, exact), best in drawn:
+        probe = z.copy()
+        if not exact and pi == 1:
+            probe[3] = np.nan  # the manipulation's samples leave the speed open
+        if np.isnan(probe[4]):
+            probe = np.array([probe, probe])
+            probe[:, 4] = [0.0, 1.0]
+        assert bounds.through(np.atleast_2d(probe)).min() < best
