@@ -5,6 +5,7 @@ composition against its analytic ideal.
 
     python benchmarks/convergence.py                  # 4 seeds, bundled budgets x 2
     python benchmarks/convergence.py --seeds 20 --iterations-factor 4
+    python benchmarks/convergence.py --no-informed    # without informed search
 
 Writes logs/convergence.csv (one row per run and cost improvement) and
 logs/convergence.png (matplotlib, the `bench` extra).
@@ -21,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import math
 from pathlib import Path
 
@@ -36,7 +38,7 @@ def ideal_saving(top: float, accel: float, trim: float, duration: float) -> floa
     return trim * duration / top + (top * top - (top - trim) ** 2) / (accel * top)
 
 
-def run(name: str, seeds: int, factor: float) -> list[dict]:
+def run(name: str, seeds: int, factor: float, informed: bool = True) -> list[dict]:
     from planner.psearch import PSearch
     from scenarios.problem import build_problem
     from scenarios.schema import load_scenario
@@ -48,6 +50,7 @@ def run(name: str, seeds: int, factor: float) -> list[dict]:
         for seed in range(seeds):
             problem, settings = build_problem(scenario, seed=seed, mode=mode,
                                               max_iterations=iterations, time_limit=1e9)
+            settings = dataclasses.replace(settings, informed=informed)
             result = PSearch(problem, settings).solve()
             runs.append(dict(scenario=name, mode=mode, seed=seed, iterations=iterations,
                              history=result.cost_history, cost=result.cost,
@@ -77,9 +80,13 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--iterations-factor", type=float, default=2.0,
                         help="iterations as a multiple of the scenario's bundled budget")
+    parser.add_argument("--no-informed", dest="informed", action="store_false",
+                        help="search without informed sampling and pruning "
+                             "(SearchSettings.informed)")
     args = parser.parse_args()
     LOGS.mkdir(exist_ok=True)
-    all_runs = {name: run(name, args.seeds, args.iterations_factor) for name in SCENARIOS}
+    all_runs = {name: run(name, args.seeds, args.iterations_factor, args.informed)
+                for name in SCENARIOS}
     with open(LOGS / "convergence.csv", "w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["scenario", "mode", "seed", "time_s", "iteration", "cost_s"])
