@@ -40,8 +40,10 @@ from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
-#: draws per informed sample before the round gives up (the set may be tiny)
-SAMPLE_TRIES = 50
+#: draws per informed sample before the round gives up (the set may be tiny), and
+#: how many are judged at once: one, then batches
+SAMPLE_TRIES = 16
+SAMPLE_BATCHES = (1, 5, 5, 5)
 #: the tree is rebuilt only when at least this share of its nodes can go
 PRUNE_SHARE = 0.05
 
@@ -166,34 +168,48 @@ class InformedSearch:
     def sample(self, pi: int, draw: Callable[[], tuple[np.ndarray, bool]],
                best: float) -> tuple[np.ndarray, bool] | None:
         """The first of up to SAMPLE_TRIES draws through which a plan cheaper than
-        `best` could pass (a sample with tau open is pinned to the only sheet where it
-        can, if only one), or None."""
-        for _ in range(SAMPLE_TRIES):
-            z, exact = draw()
-            kept = self.admit(pi, z, exact, best)
-            if kept is not None:
-                return kept, exact
+        `best` could pass (a sample with tau open pinned to the only sheet where it
+        can, if only one), or None. Draws are judged one, then a batch at a time: most
+        are admitted while the set is large, and the bounds cost one call per batch
+        once it is small."""
+        tried = 0
+        for size in SAMPLE_BATCHES:
+            size = min(size, SAMPLE_TRIES - tried)
+            batch = [draw() for _ in range(size)]
+            tried += size
+            admitted = self.admit(pi, batch, best)
+            if admitted is not None:
+                return admitted
         return None
 
-    def admit(self, pi: int, z: np.ndarray, exact: bool, best: float) -> np.ndarray | None:
-        """z if a plan cheaper than `best` could pass through it, with tau pinned where
-        only one sheet can; else None. Dimensions outside the primitive's image space
-        are left open unless the sample is to be reached exactly (a full state)."""
-        probe = z.copy()
-        if not exact:
-            probe[self._open[pi]] = np.nan
-        if not np.isnan(probe[TAU]):
-            return z if self.bounds.through(probe)[0] < best - EPS else None
-        rows = np.repeat(probe[None, :], self._sheets.size, axis=0)
-        rows[:, TAU] = self._sheets
-        ok = self.bounds.through(rows) < best - EPS
+    def admit(self, pi: int, batch: list[tuple[np.ndarray, bool]],
+              best: float) -> tuple[np.ndarray, bool] | None:
+        """The first sample of `batch` (state, reach exactly) through which a plan
+        cheaper than `best` could pass, with tau pinned where only one sheet can; None if
+        none. Dimensions outside the primitive's image space are left open unless the
+        sample is to be reached exactly (a full state)."""
+        rows, owner = [], []
+        for k, (z, exact) in enumerate(batch):
+            probe = z.copy()
+            if not exact:
+                probe[self._open[pi]] = np.nan
+            for tau in (self._sheets if np.isnan(probe[TAU]) else (probe[TAU],)):
+                probe = probe.copy()
+                probe[TAU] = tau
+                rows.append(probe)
+                owner.append(k)
+        ok = self.bounds.through(np.array(rows)) < best - EPS
+        owner = np.array(owner)
         if not ok.any():
             return None
-        if ok.all():
-            return z
+        k = int(owner[np.argmax(ok)])
+        z, exact = batch[k]
+        mine = ok[owner == k]
+        if mine.size == 1 or mine.all():
+            return z, exact
         pinned = z.copy()
-        pinned[TAU] = self._sheets[np.argmax(ok)]
-        return pinned
+        pinned[TAU] = self._sheets[np.argmax(mine)]
+        return pinned, exact
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
