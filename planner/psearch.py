@@ -8,7 +8,9 @@ ObstacleFree (swept disc with the clearance delta), Near (Karaman-Frazzoli radiu
 the largest dimension over the primitives, or its k-nearest form), ChooseParent over
 every candidate that can reach the new node, and Rewire through every primitive that
 can start at the new node. Costs are cached and propagated after each rewire. The loop
-is anytime: it keeps improving after the first solution and records cost over time.
+is anytime: it keeps improving after the first solution and records cost over time;
+from then on an informed search (planner/informed.py) samples only where a cheaper plan
+could pass, prunes what cannot lead to one, and stops goal biasing.
 
 Two shortcuts serve what RRT* would otherwise find only through many lucky samples:
 bias samples that must be reached exactly (manipulation entries, placed so the task can
