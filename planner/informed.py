@@ -19,9 +19,10 @@ admissible (never above the true time) and built from what every plan must do:
 The informed sampler draws the primitive's ordinary samples (bias samples included)
 and keeps the first that lies in the informed set, a bounded number of tries, from the
 search's seeded generator (so the search stays deterministic). Pruning drops nodes
-whose cost-to-come plus h_lb cannot beat c_best and which lead to no node that can,
-never the best plan's, and rebuilds the tree from the rest so that every invariant
-(cost = parent's cost + edge cost, children lists, image-space indices) holds anew.
+outside the informed set which lead to no node inside it, never the best plan's: no
+cheaper plan can pass through them, whatever rewiring follows. It rebuilds the tree
+from the rest so that every invariant (cost = parent's cost + edge cost, children
+lists, image-space indices) holds anew.
 """
 
 from __future__ import annotations
@@ -213,11 +214,14 @@ class InformedSearch:
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
-        """(n,) mask of nodes whose cost-to-come plus h_lb cannot beat the best plan and
-        that lead to no node that can; never the best plan's nodes."""
+        """(n,) mask of nodes outside the informed set (g_lb + h_lb cannot beat the best
+        plan) that lead to no node inside it; never the best plan's nodes. Judged by
+        the bound on the cost-to-come rather than the node's cost: a node that a later
+        rewire could bring cheaply is kept (its state may be hard to find again, e.g.
+        a moving manipulation entry)."""
         n = len(tree)
         best = float(tree.cost[best_node])
-        hopeless = tree.cost[:n] + self.bounds.cost_to_go(tree.states[:n]) >= best - EPS
+        hopeless = self.bounds.through(tree.states[:n]) >= best - EPS
         keep = ~hopeless
         keep[0] = True
         for k in tree.path_to(best_node):

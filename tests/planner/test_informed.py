@@ -85,36 +85,37 @@ def test_an_open_speed_is_bounded_by_distance_over_top_speed():
     assert _bounds(0.0).cost_to_go(z)[0] == pytest.approx(0.95 / 0.3)
 
 
-class _FixedToGo:
-    """Bounds whose cost-to-go is stored in each state's first coordinate."""
+class _StoredBound:
+    """Bounds on the cost of a plan through each state, stored in its first coordinate."""
 
-    def cost_to_go(self, states):
+    def through(self, states):
         return states[:, 0]
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.tuples(st.integers(0, 10**6), st.floats(0.01, 3.0), st.floats(0, 6.0),
+@given(st.lists(st.tuples(st.integers(0, 10**6), st.floats(0.01, 3.0), st.floats(0, 12.0),
                           st.booleans()), min_size=2, max_size=60),
        st.integers(0, 10**6))
 def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(ops, pick):
     tree = Tree(np.zeros(5), 1, capacity=4)
-    for parent, cost, to_go, rewire in ops:
+    for parent, cost, bound, rewire in ops:
         if rewire and len(tree) > 2:
             node = 1 + parent % (len(tree) - 1)
             options = [j for j in range(len(tree)) if not tree.is_ancestor(node, j)]
             tree.rewire(node, options[parent % len(options)], None, cost)
         else:
-            tree.add(np.array([to_go, len(tree), 0.0, 0.0, 0.0]), parent % len(tree), 0, None, cost)
+            tree.add(np.array([bound, len(tree), 0.0, 0.0, 0.0]), parent % len(tree), 0, None,
+                     cost)
     goals = sorted({1 + pick % (len(tree) - 1), 1 + (pick // 7) % (len(tree) - 1)})
     for g in goals:
-        tree.states[g, 0] = 0.0  # solved: nothing left to go
+        tree.states[g, 0] = tree.cost[g]  # solved: the bound through it is at most its cost
     best_node = min(goals, key=lambda g: tree.cost[g])
     best = tree.cost[best_node]
     informed = InformedSearch.__new__(InformedSearch)
-    informed.bounds, informed.prims = _FixedToGo(), []
+    informed.bounds, informed.prims = _StoredBound(), []
     drop = informed.prunable(tree, best_node)
     n = len(tree)
-    hopeless = tree.cost[:n] + tree.states[:n, 0] >= best - 1e-9
+    hopeless = tree.states[:n, 0] >= best - 1e-9
     assert not drop[tree.path_to(best_node)].any() and not drop[0]
     assert np.all(hopeless[drop])  # only nodes that cannot beat the best plan go
     for k in np.flatnonzero(~drop):  # a kept node's parent is kept
