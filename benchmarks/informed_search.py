@@ -7,8 +7,9 @@ scenario's bundled iteration budget.
 One run per (mode, seed, setting) at the largest factor; the cost at a smaller budget is
 read from its cost history (a search's first N iterations do not depend on how many
 follow). Prints, per budget, the mean cost, its spread over seeds ((max - min) / mean)
-and the parallel/sequential ratio; writes logs/informed_search_<scenario>.csv. The cost
-after 1 s of planning depends on the machine's load: compare it within one run only.
+and the parallel/sequential ratio; writes logs/informed_search_<scenario>_<settings>.csv.
+The cost after 1 s of planning depends on the machine's load: compare it within one run
+only.
 """
 
 from __future__ import annotations
@@ -71,7 +72,7 @@ def main() -> None:
                   f"{cost_at(r['history']):.3f} s, {r['nodes']} nodes, "
                   f"{r['planning_time_s']:.1f} s", flush=True)
     LOGS.mkdir(exist_ok=True)
-    out = LOGS / f"informed_search_{args.scenario}.csv"
+    out = LOGS / f"informed_search_{args.scenario}_{args.settings}.csv"
     budgets = [int(round(f * budget)) for f in args.factors]
     with open(out, "w", newline="") as f:
         w = csv.writer(f)
