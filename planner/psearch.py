@@ -53,8 +53,8 @@ class SearchSettings:
     neighbour_range: float = math.inf  # Near ignores nodes farther than this (OMPL's range)
     mode: str = "parallel"
     #: after the first solution, sample only where a cheaper plan could pass, prune
-    #: what cannot lead to one, and stop goal biasing (planner/informed.py); problems
-    #: without time bounds (not unicycle + manipulation to a pose) search as without
+    #: what cannot lead to one, and stop goal biasing (planner/informed.py); a problem
+    #: the bounds do not cover (not unicycle locomotion to a pose goal) searches as if off
     informed: bool = True
 
 
