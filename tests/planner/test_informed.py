@@ -57,6 +57,19 @@ def test_cost_to_go_bound_is_below_the_rest_of_the_plan(uninformed):
     assert bounds.through(planner.problem.start[None])[0] > 0.6 * result.cost
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_bounds_are_admissible_on_the_humanoid(mode):
+    planner, result = search(load_scenario("humanoid_remove_object"), mode, informed=False,
+                             iterations=600)
+    bounds = time_bounds(planner.problem.start, planner.prims, planner.problem.goal)
+    n, path = len(result.tree), result.path_nodes()
+    assert np.all(bounds.cost_to_come(result.tree.states[:n]) <= result.tree.cost[:n] + 1e-9)
+    rest = result.cost - result.tree.cost[path]
+    assert np.all(bounds.cost_to_go(result.tree.states[path]) <= rest + 1e-9)
+    assert bounds.through(planner.problem.start[None])[0] > 0.9 * result.cost
+
+
 def _bounds(trim: float) -> TimeBounds:
     task = TaskBounds(object_xy=(1.0, 0.0), radius=0.4, duration=3.0, trim_speed=trim)
     return TimeBounds(np.zeros(5), (3.0, 0.0), 0.05, 1.0, top_speed=0.3, accel=0.4,
