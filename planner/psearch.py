@@ -8,7 +8,9 @@ ObstacleFree (swept disc with the clearance delta), Near (Karaman-Frazzoli radiu
 the largest dimension over the primitives, or its k-nearest form), ChooseParent over
 every candidate that can reach the new node, and Rewire through every primitive that
 can start at the new node. Costs are cached and propagated after each rewire. The loop
-is anytime: it keeps improving after the first solution and records cost over time.
+is anytime: it keeps improving after the first solution and records cost over time;
+from then on an informed search (planner/informed.py) samples only where a cheaper plan
+could pass, prunes what cannot lead to one, and stops goal biasing.
 
 Two shortcuts serve what RRT* would otherwise find only through many lucky samples:
 bias samples that must be reached exactly (manipulation entries, placed so the task can
@@ -27,6 +29,7 @@ import numpy as np
 
 from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
+from planner.informed import InformedSearch, time_bounds
 from planner.plan import Plan
 from planner.primitive import Edge, Primitive
 from planner.state import TAU, THETA, XY, V, X, Y
@@ -50,6 +53,10 @@ class SearchSettings:
     max_neighbours: int = 100      # a cap for primitives whose exact steering is costly
     neighbour_range: float = math.inf  # Near ignores nodes farther than this (OMPL's range)
     mode: str = "parallel"
+    #: after the first solution, sample only where a cheaper plan could pass, prune
+    #: what cannot lead to one, and stop goal biasing (planner/informed.py); a problem
+    #: the bounds do not cover (not unicycle locomotion to a pose goal) searches as if off
+    informed: bool = True
 
 
 @dataclass(frozen=True)
@@ -141,6 +148,10 @@ class PSearch:
         self._names = np.array([p.name for p in self.prims] + [None], dtype=object)
         # OMPL's k-nearest constant: k_rrt = s 2^(d+1) e (1 + 1/d)
         self._k_rrt = settings.rewire_factor * 2 ** (d + 1) * math.e * (1 + 1 / d)
+        bounds = time_bounds(problem.start, self.prims, problem.goal) \
+            if settings.informed else None
+        self.informed = InformedSearch(bounds, self.prims) if bounds is not None else None
+        self.best_cost = math.inf
 
     # -- Algorithm 1 --------------------------------------------------------------------
     def solve(self) -> SearchResult:
@@ -169,16 +180,18 @@ class PSearch:
                     continue  # xi holds nowhere in the tree yet
                 if p.sampling_share < 1.0 and self.rng.random() >= p.sampling_share:
                     continue
-                z_rand, exact = self._sample(pi, p)
-                self._local_rrt_star(pi, z_rand, exact)
+                drawn = self._sample(pi, p)
+                if drawn is not None:  # (None: no informed sample was found)
+                    self._local_rrt_star(pi, *drawn)
             if self.goal_nodes:
                 c = float(tree.cost[self.goal_nodes].min())
                 if c < best - EPS:
                     elapsed = time.perf_counter() - t0
                     if not history:
                         first_time = elapsed
-                    best = c
+                    best = self.best_cost = c
                     history.append((elapsed, it, c))
+                    tree = self._prune()
         elapsed = time.perf_counter() - t0
         best_node = None
         if self.goal_nodes:
@@ -188,16 +201,40 @@ class PSearch:
         return SearchResult(tree, self.prims, best_node, it, elapsed, first_time, history,
                             stopped_by)
 
-    def _sample(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool]:
-        """A sample for primitive pi, and whether to reach it exactly."""
+    def _sample(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool] | None:
+        """A sample for primitive pi, and whether to reach it exactly; once a plan
+        exists, an informed search draws only where a cheaper one could pass (None if
+        its tries found no such sample)."""
         goal, rng = self.problem.goal, self.rng
+        informed = self.informed is not None and bool(self.goal_nodes)
         if pi == goal.primitive and len(self.goal_nodes) < goal.max_goal_samples \
-                and rng.random() < self.settings.goal_bias:
+                and not informed and rng.random() < self.settings.goal_bias:
             return goal.sample(rng), False
+        if informed:
+            return self.informed.sample(pi, lambda: self._draw(pi, p), self.best_cost)
+        return self._draw(pi, p)
+
+    def _draw(self, pi: int, p: Primitive) -> tuple[np.ndarray, bool]:
+        """A bias sample (with its probability) or a uniform one of primitive pi."""
+        rng = self.rng
         for bias in self.problem.bias:
             if bias.primitive == pi and rng.random() < bias.probability:
                 return bias.sample(rng), bias.reach_exactly
         return p.sample(rng), False
+
+    def _prune(self) -> Tree:
+        """After an improvement, drop the nodes that cannot lead to a cheaper plan
+        (informed search only) and register the rest anew; returns the tree."""
+        if self.informed is None:
+            return self.tree
+        ids = np.asarray(self.goal_nodes)
+        best_node = int(ids[np.argmin(self.tree.cost[ids])])
+        pruned = self.informed.prune(self.tree, self.goal_nodes, best_node)
+        if pruned is not None:
+            self.tree, self.goal_nodes = pruned
+            for node in range(len(self.tree)):
+                self._index_new(node)
+        return self.tree
 
     # -- LocalRRT* ----------------------------------------------------------------------
     def _local_rrt_star(self, pi: int, z_rand: np.ndarray, exact: bool = False) -> None:
