@@ -50,7 +50,7 @@ def test_indexed_search_grows_the_same_tree_as_brute_force(monkeypatch):
     from test_benchmark_problem import load_benchmark
 
     bench = load_benchmark()
-    settings = SearchSettings(seed=2, time_limit=60.0, max_iterations=1500,
+    settings = SearchSettings(seed=2, time_limit=1e9, max_iterations=1500,
                               neighbours="k_nearest", goal_bias=bench.GOAL_BIAS,
                               rewire_factor=bench.REWIRE_FACTOR, max_neighbours=10**9,
                               neighbour_range=0.05 * bench.max_extent())

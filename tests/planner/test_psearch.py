@@ -10,6 +10,8 @@ from scenarios.problem import CLEARANCE, build_problem, plan_scenario
 from scenarios.schema import load_scenario
 
 ITERATIONS = 1500
+#: the tests compare trees grown by iterations; no time limit may cut one on a loaded machine
+NO_CLOCK = 1e9
 
 
 @pytest.fixture(scope="module")
@@ -19,7 +21,7 @@ def scenario():
 
 @pytest.fixture(scope="module")
 def solved(scenario):
-    return plan_scenario(scenario, seed=0, max_iterations=ITERATIONS)
+    return plan_scenario(scenario, seed=0, max_iterations=ITERATIONS, time_limit=NO_CLOCK)
 
 
 def test_plan_is_found_and_improves_with_iterations(solved):
@@ -59,7 +61,8 @@ def test_plan_respects_the_primitives(scenario, solved):
 
 def test_same_seed_same_plan(scenario, solved):
     plan, result = solved
-    again, result_again = plan_scenario(scenario, seed=0, max_iterations=ITERATIONS)
+    again, result_again = plan_scenario(scenario, seed=0, max_iterations=ITERATIONS,
+                                        time_limit=NO_CLOCK)
     n = len(result.tree)
     assert len(result_again.tree) == n
     assert np.array_equal(result.tree.states[:n], result_again.tree.states[:n])
@@ -106,7 +109,8 @@ def test_parallel_plans_are_faster_than_sequential(scenario):
     a single RRT* run is noisy."""
     costs = {}
     for mode in ("parallel", "sequential"):
-        costs[mode] = [plan_scenario(scenario, seed=s, mode=mode, max_iterations=2000)[0].cost
+        costs[mode] = [plan_scenario(scenario, seed=s, mode=mode, max_iterations=2000,
+                                      time_limit=NO_CLOCK)[0].cost
                        for s in range(3)]
     assert all(np.isfinite(c) for cs in costs.values() for c in cs)
     assert np.mean(costs["parallel"]) < np.mean(costs["sequential"])
