@@ -34,10 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.goal import GoalRegion, PoseGoal
-from planner.image_space import TAU, V, X, Y
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
+from planner.state import TAU, V, X, Y
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
