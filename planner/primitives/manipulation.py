@@ -13,7 +13,7 @@ In sequential mode the trim speed must be zero: stop, manipulate, drive on.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -98,13 +98,27 @@ class ArcEdge(Edge):
 
 
 def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
-    x, y, th = start[X], start[Y], start[THETA]
+    """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
     s = v * t
+    out = np.empty((s.size, 3))
+    out[:, 0], out[:, 1], out[:, 2] = _arc(start[X], start[Y], start[THETA], k, s, np.sin,
+                                           np.cos)
+    return out
+
+
+def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
+    """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
+    x, y, th = start[:THETA + 1].tolist()
+    return _arc(x, y, th, k, v * t, math.sin, math.cos)
+
+
+def _arc(x, y, th, k: float, s, sin, cos):
+    """x, y, heading s metres along an arc of curvature k from (x, y, th); `sin` and
+    `cos` from numpy for arrays s, from math for floats."""
     if abs(k) < 1e-12:
-        return np.stack([x + s * np.cos(th), y + s * np.sin(th), np.full_like(s, th)], axis=1)
+        return x + s * cos(th), y + s * sin(th), th
     th1 = th + k * s
-    return np.stack([x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k,
-                     th1], axis=1)
+    return x + (sin(th1) - sin(th)) / k, y - (cos(th1) - cos(th)) / k, th1
 
 
 def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -121,6 +135,14 @@ def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
     out[:, :, Y] += dy
     out[:, :, THETA] = wrap_angles(th)
     return out
+
+
+def _mount(x, y, theta, mount_xy: tuple[float, float], sin, cos):
+    """World x, y of the arm's yaw axis, mount_xy in the base frame at (x, y, theta);
+    `sin` and `cos` from numpy for arrays, from math for floats."""
+    mx, my = mount_xy
+    c, sn = cos(theta), sin(theta)
+    return x + c * mx - sn * my, y + sn * mx + c * my
 
 
 class Manipulation(Primitive):
@@ -140,6 +162,8 @@ class Manipulation(Primitive):
         self.max_sagitta = max_sagitta
         self.check_step = check_step
         self._obj = np.asarray(task.object_position, dtype=float)
+        self._obj_xy = (float(self._obj[0]), float(self._obj[1]))
+        self._reach = task.reach
         #: where the robot heads after the manipulation (the goal), for entry samples
         self.toward = toward
         #: share of entry samples standing still (the rest split between the fastest
@@ -150,15 +174,29 @@ class Manipulation(Primitive):
 
     # -- where the primitive lives ---------------------------------------------------
     def trigger(self, states: np.ndarray) -> np.ndarray:
-        s = np.atleast_2d(states)
+        states = np.asarray(states, dtype=float)
+        if states.ndim == 1:
+            return np.array([self._triggers(states)])
+        s = states
         ok = (s[:, TAU] == 0.0) & (s[:, V] <= self._speed_cap() + 1e-12)
         mount = self._mount_world(s)
-        reach = self.task.reach + self.task.lead(np.maximum(s[:, V], 0.0))
+        reach = self._reach + self.task.lead(np.maximum(s[:, V], 0.0))
         return ok & (np.hypot(*(self._obj[:2] - mount).T) <= reach)
 
+    def _triggers(self, z: np.ndarray) -> bool:
+        """`trigger` of one state, in plain floats."""
+        x, y, theta, v, tau = z.tolist()
+        if tau != 0.0 or v > self._speed_cap() + 1e-12:
+            return False
+        mount_x, mount_y = _mount(x, y, theta, self.task.arm.mount_xy, math.sin, math.cos)
+        reach = self._reach + self.task.lead(max(v, 0.0))
+        return bool(np.hypot(self._obj_xy[0] - mount_x, self._obj_xy[1] - mount_y) <= reach)
+
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
-        tau = np.atleast_2d(states)[:, TAU]
-        return self.trigger(states) | (tau > 0.0)
+        states = np.asarray(states, dtype=float)
+        if states.ndim == 1:
+            return np.array([states[TAU] > 0.0 or self._triggers(states)])
+        return self.trigger(states) | (states[:, TAU] > 0.0)
 
     def candidate_mask(self, states: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Nodes with less progress than z may lead to it (tau only rises)."""
@@ -297,20 +335,34 @@ class Manipulation(Primitive):
         return self._edge(z_from, v, k, duration, self.task.rate)
 
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
-        v = float(z_from[V])
-        progress = float(z_to[TAU] - z_from[TAU])
-        if progress < 1e-9 or z_to[TAU] > 1.0 or v > self._speed_cap() + 1e-12:
+        arc = self._connection(z_from, z_to)
+        return None if arc is None else self._connection_edge(z_from, z_to, *arc)
+
+    def connect_options(self, z_from: np.ndarray, z_to: np.ndarray,
+                        budget: float = math.inf) -> Iterator[Edge]:
+        """`connect`'s edge when cheaper than `budget`; its cost (the duration) is known
+        before the edge is built, so dearer ones are never built."""
+        arc = self._connection(z_from, z_to)
+        if arc is not None and arc[2] < budget:
+            yield self._connection_edge(z_from, z_to, *arc)
+
+    def _connection(self, z_from: np.ndarray, z_to: np.ndarray
+                    ) -> tuple[float, float, float, float] | None:
+        """The exact arc onto z_to: v, curvature, duration and tau's rate, or None."""
+        x0, y0, th0, v, tau0 = z_from.tolist()
+        x1, y1, _, _, tau1 = z_to.tolist()
+        progress = tau1 - tau0
+        if progress < 1e-9 or tau1 > 1.0 or v > self._speed_cap() + 1e-12:
             return None
-        dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
+        dx, dy = x1 - x0, y1 - y0
         d = math.hypot(dx, dy)
         if v <= 1e-9:
             if d > 1e-9:
                 return None
-            return self._edge(z_from, 0.0, 0.0, progress / self.task.rate, self.task.rate,
-                              end_tau=float(z_to[TAU]))
+            return 0.0, 0.0, progress / self.task.rate, self.task.rate
         if d < 1e-9:
             return None
-        alpha = wrap_angle(math.atan2(dy, dx) - z_from[THETA])
+        alpha = wrap_angle(math.atan2(dy, dx) - th0)
         k = 2.0 * math.sin(alpha) / d
         if abs(k) > self._max_curvature(v):
             return None
@@ -318,8 +370,15 @@ class Manipulation(Primitive):
         duration = arc / v
         if progress / duration > self.task.rate * (1 + 1e-9):
             return None  # tau cannot keep up with the base: the arm is too slow
-        return self._edge(z_from, v, k, duration, progress / duration, end_tau=float(z_to[TAU]),
-                          end_xy=(float(z_to[X]), float(z_to[Y])))
+        return v, k, duration, progress / duration
+
+    def _connection_edge(self, z_from: np.ndarray, z_to: np.ndarray, v: float, k: float,
+                         duration: float, tau_rate: float) -> Edge:
+        """The edge of `_connection`'s arc, ending exactly at z_to (its tau; its position
+        too when the base moves)."""
+        end_xy = (float(z_to[X]), float(z_to[Y])) if v > 1e-9 else None
+        return self._edge(z_from, v, k, duration, tau_rate, end_tau=float(z_to[TAU]),
+                          end_xy=end_xy)
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """From an entry (where the trigger holds), the whole task at the full rate, the
@@ -376,7 +435,7 @@ class Manipulation(Primitive):
             return True
         local = self.object_in_base(engaged)
         mount = np.asarray(self.task.arm.mount_xy)
-        if np.any(np.hypot(*(local[:, :2] - mount).T) > self.task.reach):
+        if np.any(np.hypot(*(local[:, :2] - mount).T) > self._reach):
             return False  # the same margin on the reach as the trigger trusts
         if not self.task.arm.reachable(local).all():
             return False
@@ -400,13 +459,14 @@ class Manipulation(Primitive):
         return min(self.task.max_turn_rate / v, 1.0 / self.task.min_turn_radius)
 
     def _mount_world(self, s: np.ndarray) -> np.ndarray:
-        mx, my = self.task.arm.mount_xy
-        c, sn = np.cos(s[:, THETA]), np.sin(s[:, THETA])
-        return np.stack([s[:, X] + c * mx - sn * my, s[:, Y] + sn * mx + c * my], axis=1)
+        out = np.empty((s.shape[0], 2))
+        out[:, 0], out[:, 1] = _mount(s[:, X], s[:, Y], s[:, THETA], self.task.arm.mount_xy,
+                                      np.sin, np.cos)
+        return out
 
     def _edge(self, z_from: np.ndarray, v: float, k: float, duration: float, tau_rate: float,
               end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
-        x, y, theta = arc_pose(z_from, v, k, np.array([duration]))[0]
+        x, y, theta = arc_end(z_from, v, k, duration)
         if end_xy is not None:
             x, y = end_xy
         tau = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
