@@ -47,8 +47,9 @@ class SerialArm:
         n = q.shape[0]
         out = np.empty((n, self.dof + 1, 4, 4))
         t = np.broadcast_to(self.mount, (n, 4, 4))
+        rotations = _rotations(self.axes, q)
         for i in range(self.dof):
-            t = t @ self.origins[i] @ _rotation(self.axes[i], q[:, i])
+            t = t @ self.origins[i] @ rotations[:, i]
             out[:, i] = t
         out[:, -1] = t
         return out
@@ -104,22 +105,23 @@ class SerialArm:
         return q, ok
 
 
-def _rotation(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """(N, 4, 4) rotations about a unit axis (Rodrigues)."""
-    x, y, z = axis
-    c, s = np.cos(angle), np.sin(angle)
+def _rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """(N, n, 4, 4) rotations about unit axes (n, 3) by angles (N, n) (Rodrigues), all
+    joints at once."""
+    x, y, z = axes[:, 0], axes[:, 1], axes[:, 2]
+    c, s = np.cos(angles), np.sin(angles)
     v = 1 - c
-    r = np.zeros((angle.shape[0], 4, 4))
-    r[:, 0, 0] = c + x * x * v
-    r[:, 0, 1] = x * y * v - z * s
-    r[:, 0, 2] = x * z * v + y * s
-    r[:, 1, 0] = y * x * v + z * s
-    r[:, 1, 1] = c + y * y * v
-    r[:, 1, 2] = y * z * v - x * s
-    r[:, 2, 0] = z * x * v - y * s
-    r[:, 2, 1] = z * y * v + x * s
-    r[:, 2, 2] = c + z * z * v
-    r[:, 3, 3] = 1.0
+    r = np.zeros((*angles.shape, 4, 4))
+    r[..., 0, 0] = c + x * x * v
+    r[..., 0, 1] = x * y * v - z * s
+    r[..., 0, 2] = x * z * v + y * s
+    r[..., 1, 0] = y * x * v + z * s
+    r[..., 1, 1] = c + y * y * v
+    r[..., 1, 2] = y * z * v - x * s
+    r[..., 2, 0] = z * x * v - y * s
+    r[..., 2, 1] = z * y * v + x * s
+    r[..., 2, 2] = c + z * z * v
+    r[..., 3, 3] = 1.0
     return r
 
 
