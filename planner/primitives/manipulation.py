@@ -386,11 +386,13 @@ class Manipulation(Primitive):
         is closest to the object halfway through the engaged window: the motion moving
         entries are placed for (straight for a straight entry). Nodes inside a
         manipulation get no shortcut: their entry had it already."""
-        if not self.trigger(z)[0]:
+        if not self._triggers(z):
             return None
-        target = _arc_points(z[None], np.array([self._completion_curvature(z)]),
-                             np.array([float(z[V]) * self.task.duration]))[0, 0]
-        target[TAU] = 1.0
+        x, y, theta = _arc(float(z[X]), float(z[Y]), float(z[THETA]),
+                           self._completion_curvature(z), float(z[V]) * self.task.duration,
+                           math.sin, math.cos)
+        target = z.copy()
+        target[X], target[Y], target[THETA], target[TAU] = x, y, wrap_angle(theta), 1.0
         return target
 
     def _completion_curvature(self, z: np.ndarray) -> float:

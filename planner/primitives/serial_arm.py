@@ -154,7 +154,9 @@ class ReachGrid:
 
     def reachable(self, xy: np.ndarray) -> np.ndarray:
         """Conservative: a point counts only if all four corners of its cell reach."""
-        ix, iy, inside = self._cells(np.atleast_2d(xy))
+        return self._reachable(*self._cells(np.atleast_2d(xy)))
+
+    def _reachable(self, ix: np.ndarray, iy: np.ndarray, inside: np.ndarray) -> np.ndarray:
         ok = self.ok
         return inside & ok[ix, iy] & ok[ix + 1, iy] & ok[ix, iy + 1] & ok[ix + 1, iy + 1]
 
@@ -168,5 +170,5 @@ class ReachGrid:
         fy = np.clip((xy[:, 1] - self.ys[iy]) / self.step, 0.0, 1.0)[:, None]
         q = ((1 - fx) * (1 - fy) * self.q[ix, iy] + fx * (1 - fy) * self.q[ix + 1, iy]
              + (1 - fx) * fy * self.q[ix, iy + 1] + fx * fy * self.q[ix + 1, iy + 1])
-        ok = self.reachable(xy) & inside
+        ok = self._reachable(ix, iy, inside)
         return np.where(ok[:, None], q, self.arm.rest)
