@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.state import TAU, THETA, XY, V, X, Y
+from planner.state import TAU, THETA, V, X, Y
 
 GRAVITY = 9.81
 
@@ -114,12 +114,15 @@ class BalanceCheck:
         blend = blend * blend * (3 - 2 * blend)  # smoothstep: the arm starts and stops gently
         q = stow + blend[:, None] * (grid.joints(local) - stow)
         pts, masses, hand = arm.centres_of_mass_and_grip(q)      # base frame
-        rot = np.stack([np.stack([c, -s], 1), np.stack([s, c], 1)], 1)  # (N, 2, 2)
 
         def to_world(p: np.ndarray) -> np.ndarray:
-            xy = np.einsum("nij,n...j->n...i", rot, p[..., :2])
-            shift = states[:, None, XY] if p.ndim == 3 else states[:, XY]
-            return np.concatenate([xy + shift, p[..., 2:]], axis=-1)
+            """Base-frame points (N, 3) or (N, K, 3) in the world."""
+            rows = (-1,) + (1,) * (p.ndim - 2)  # broadcast each state over its points
+            cc, ss = c.reshape(rows), s.reshape(rows)
+            out = p.copy()
+            out[..., 0] = cc * p[..., 0] - ss * p[..., 1] + states[:, X].reshape(rows)
+            out[..., 1] = ss * p[..., 0] + cc * p[..., 1] + states[:, Y].reshape(rows)
+            return out
 
         tau = states[:, TAU]
         held = np.where(tau >= self.close_tau, self.object_mass, 0.0)

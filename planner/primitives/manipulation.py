@@ -164,6 +164,10 @@ class Manipulation(Primitive):
         self._obj = np.asarray(task.object_position, dtype=float)
         self._obj_xy = (float(self._obj[0]), float(self._obj[1]))
         self._reach = task.reach
+        # per-task constants of the hot single-state checks
+        self._rate = task.rate
+        self._fastest = self._speed_cap() + 1e-12    # trim speeds up to this manipulate
+        self._tightest = 1.0 / task.min_turn_radius  # curvature limit at low speed
         #: where the robot heads after the manipulation (the goal), for entry samples
         self.toward = toward
         #: share of entry samples standing still (the rest split between the fastest
@@ -186,7 +190,7 @@ class Manipulation(Primitive):
     def _triggers(self, z: np.ndarray) -> bool:
         """`trigger` of one state, in plain floats."""
         x, y, theta, v, tau = z.tolist()
-        if tau != 0.0 or v > self._speed_cap() + 1e-12:
+        if tau != 0.0 or v > self._fastest:
             return False
         mount_x, mount_y = _mount(x, y, theta, self.task.arm.mount_xy, math.sin, math.cos)
         reach = self._reach + self.task.lead(max(v, 0.0))
@@ -352,14 +356,14 @@ class Manipulation(Primitive):
         x0, y0, th0, v, tau0 = z_from.tolist()
         x1, y1, _, _, tau1 = z_to.tolist()
         progress = tau1 - tau0
-        if progress < 1e-9 or tau1 > 1.0 or v > self._speed_cap() + 1e-12:
+        if progress < 1e-9 or tau1 > 1.0 or v > self._fastest:
             return None
         dx, dy = x1 - x0, y1 - y0
         d = math.hypot(dx, dy)
         if v <= 1e-9:
             if d > 1e-9:
                 return None
-            return 0.0, 0.0, progress / self.task.rate, self.task.rate
+            return 0.0, 0.0, progress / self._rate, self._rate
         if d < 1e-9:
             return None
         alpha = wrap_angle(math.atan2(dy, dx) - th0)
@@ -368,7 +372,7 @@ class Manipulation(Primitive):
             return None
         arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
         duration = arc / v
-        if progress / duration > self.task.rate * (1 + 1e-9):
+        if progress / duration > self._rate * (1 + 1e-9):
             return None  # tau cannot keep up with the base: the arm is too slow
         return v, k, duration, progress / duration
 
@@ -458,7 +462,7 @@ class Manipulation(Primitive):
         return 0.0 if self.task.sequential else self.task.max_base_speed
 
     def _max_curvature(self, v: float) -> float:
-        return min(self.task.max_turn_rate / v, 1.0 / self.task.min_turn_radius)
+        return min(self.task.max_turn_rate / v, self._tightest)
 
     def _mount_world(self, s: np.ndarray) -> np.ndarray:
         out = np.empty((s.shape[0], 2))
