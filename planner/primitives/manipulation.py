@@ -454,8 +454,9 @@ class Manipulation(Primitive):
         """The object's centre in the base frame of each state (N, 3)."""
         c, s = np.cos(states[:, THETA]), np.sin(states[:, THETA])
         dx, dy = self._obj[0] - states[:, X], self._obj[1] - states[:, Y]
-        return np.stack([c * dx + s * dy, -s * dx + c * dy, np.full(len(states), self._obj[2])],
-                        axis=1)
+        out = np.empty((len(states), 3))
+        out[:, 0], out[:, 1], out[:, 2] = c * dx + s * dy, -s * dx + c * dy, self._obj[2]
+        return out
 
     # -- helpers ---------------------------------------------------------------------
     def _speed_cap(self) -> float:
