@@ -129,10 +129,10 @@ class RayBackend:
                 ray.init(address=address, **quiet)
             else:
                 ray.init(num_cpus=self.workers, include_dashboard=False, **quiet)
-        task = ray.remote(num_cpus=1, max_retries=0, max_calls=1)(fn)
+        task = ray.remote(num_cpus=1, max_retries=0, max_calls=1)(_apply)
         refs: dict[Any, int] = {}
         try:
-            refs = {task.remote(job): i for i, job in enumerate(jobs)}
+            refs = {task.remote(fn, job): i for i, job in enumerate(jobs)}
             while refs:
                 ready, _ = ray.wait(list(refs), num_returns=1)
                 for ref in ready:
@@ -148,6 +148,12 @@ class RayBackend:
                 ray.cancel(ref, force=True)
             if started_here:
                 ray.shutdown()
+
+
+def _apply(fn: Callable[[Any], Any], job: Any) -> Any:
+    """The one Ray task: `fn` travels as an argument, so any picklable callable (a
+    functools.partial too, which ray.remote itself refuses) runs as a job."""
+    return fn(job)
 
 
 def import_ray() -> Any:
