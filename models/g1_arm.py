@@ -41,14 +41,16 @@ class G1ManipulationParams:
     """How a humanoid grasp unfolds in tau and what the planner allows while it does."""
 
     duration: float = 4.0          # s for tau 0 -> 1 at the full rate
-    # m/s walking while manipulating. benchmarks/g1_grasp_speed_sweep.py, 2026-12-15,
-    # straight passes of humanoid_remove_object, tau timed to the box +-5 cm, box +-2 cm:
-    #   speed 0.10: 6/6 | 0.15: 16/16 | 0.18: 16/16 (no falls; the walker's cap is 0.19)
-    # The hand takes the box at 0.15 m/s (tests/sim/test_humanoid_grasp.py), but at 0.15
-    # P-Search* finds no parallel plan for humanoid_remove_object seed 0 in its 2500
-    # iterations (seeds 0-5: 4/6 found against 5/6 at 0.10; common seeds 1.8% cheaper),
-    # so the limit waits on the planner's convergence.
-    max_base_speed: float = 0.10
+    # m/s walking while manipulating. benchmarks/g1_grasp_speed_sweep.py, 2026-12-15, the
+    # push-recovering 0.35 m/s gait, straight passes of humanoid_remove_object, tau timed to
+    # the box +-5 cm, box +-2 cm (seeds 0-3 of the sweep pooled):
+    #   0.10: 6/6 | 0.15: 24/26 (2 falls) | 0.18: 12/12 | 0.20: 26/26 | 0.22: 10/10 |
+    #   0.25: 5/6 (1 dropped)
+    # `batch humanoid_remove_object --seeds 10 --mode parallel` (done s; sequential 14.57):
+    #   0.10: 10/10, 13.10 | 0.18: 10/10, 11.98 | 0.20: 9/10 (seed 4: grasp_failed, then
+    #   replan_failed), 11.67. The limit stays below 0.20, where the planner's own passes
+    #   lost a grasp that the hand-built ones never did.
+    max_base_speed: float = 0.18
     engage_tau: float = 0.55       # from here on the hand must reach the object
     close_tau: float = 0.80        # the grasp closes between close_tau and 1
     lift_height: float = 0.08      # m the object rises as tau reaches 1 (balance check)

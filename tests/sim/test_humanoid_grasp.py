@@ -19,7 +19,7 @@ from sim.humanoid_runner import simulate_humanoid
 
 SPEED, ACCEL = 0.15, 0.3
 GRASP_SPEED = 0.08          # m/s past the table while tau rises (parallel mode)
-SWEPT_GRASP_SPEED = 0.15    # m/s: 16/16 in benchmarks/g1_grasp_speed_sweep.py (models/g1_arm.py)
+LIMIT = G1_MANIPULATION.max_base_speed    # m/s the planner may grasp at, read from the sweep
 
 
 class FrameLog:
@@ -121,11 +121,11 @@ def test_planned_grasp_executes(scenario, mode, seed):
     _assert_taken(run, scenario)
 
 
-def test_grasp_while_walking_at_the_swept_speed(scenario):
-    """At SWEPT_GRASP_SPEED, timed like benchmarks/g1_grasp_speed_sweep.py: tau starts so
-    that the pelvis passes the box as tau reaches close_tau."""
+def test_grasp_while_walking_at_the_planner_limit(scenario):
+    """At the planner's limit (models/g1_arm.py), timed like benchmarks/g1_grasp_speed_sweep.py:
+    tau starts so that the pelvis passes the box as tau reaches close_tau."""
     m = G1_MANIPULATION
-    v = SWEPT_GRASP_SPEED
+    v = LIMIT
     x_tau = scenario.object.position[0] - scenario.start.x - v * m.close_tau * m.duration
     plan = manipulation_walk_plan(scenario.goal.x, x_tau, v, v, ACCEL, m.duration)
     run = simulate_humanoid(scenario, plan)
