@@ -13,8 +13,9 @@ from scenarios.schema import load_scenario
 
 TINY = Path(__file__).parent / "data" / "tiny_drive.toml"
 
-TIMINGS = {"planning_time_s", "first_solution_time_s", "wall_time_s", "cost_history",
-           "mean_planning_time_s"}
+#: what a machine's speed decides; a batch or campaign row is the same without them
+TIMINGS = {"planning_time_s", "planning_cpu_s", "first_solution_time_s", "wall_time_s",
+           "cost_history", "mean_planning_time_s"}
 
 
 def tenfold_or_die(job: int) -> int:

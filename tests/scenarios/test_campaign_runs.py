@@ -10,6 +10,7 @@ import os
 import signal
 
 import pytest
+from test_backends import without_timings
 
 from models.scene import PlannerSettings
 from scenarios.backends import LocalBackend, RayBackend
@@ -26,16 +27,6 @@ from sim.episodes.mm_hand_cases import table_scenario
 
 SCENE = dataclasses.replace(table_scenario(goal_x=2.6), name="campaign_runs",
                             planner=PlannerSettings(max_iterations=60))
-TIMINGS = {"planning_time_s", "planning_cpu_s", "first_solution_time_s", "wall_time_s",
-           "cost_history"}
-
-
-def without_timings(value):
-    if isinstance(value, dict):
-        return {k: without_timings(v) for k, v in value.items() if k not in TIMINGS}
-    if isinstance(value, list):
-        return [without_timings(v) for v in value]
-    return value
 
 
 def must_not_run(job: CampaignJob) -> dict:
