@@ -24,6 +24,7 @@ SIGNAL_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("tau planned / achieved", ("tau/*",)),
     ("grasp (m)", ("arm/grip_error", "gripper/*", "arm/hand_error", "arm/hand_object_distance",
                    "grasp/stretch")),
+    ("hand vs object speed (m/s)", ("arm/hand_object_speed", "arm/closing_speed")),
     ("G1 CoM / ZMP / DCM x (m)", ("walk/com_x", "walk/com_planned_x", "walk/zmp_planned_x",
                                   "walk/dcm_x")),
     ("G1 CoM / ZMP / DCM y (m)", ("walk/com_y", "walk/com_planned_y", "walk/zmp_planned_y",
@@ -34,6 +35,7 @@ SIGNAL_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
                                             "walk/trunk_tilt", "walk/pelvis_height")),
     ("phases (codes)", ("walk/support", "arm/phase", "grasp/welded")),
     ("collisions (count)", ("collisions",)),
+    ("replanning (braking flag, replans)", ("replan/*",)),
 )
 OTHER = "other signals"
 WORLD_EXCLUDES = ("- /image_space/**", "- /signals/**", "- /planner/**", "- /video/**",

@@ -356,8 +356,8 @@ def test_signals_get_one_plot_per_subsystem_and_unit(tmp_path: Path) -> None:
     path = tmp_path / "groups.rrd"
     names = ["base/along_error", "base/heading_error", "base/v_cmd", "tau/planned",
              "tau/achieved", "arm/yaw_target", "arm/yaw_measured", "arm/grip_error",
-             "walk/com_x", "walk/zmp_planned_x", "walk/dcm_y", "arm/phase", "collisions",
-             "mystery"]
+             "arm/hand_object_speed", "walk/com_x", "walk/zmp_planned_x", "walk/dcm_y",
+             "arm/phase", "collisions", "replan/count", "mystery"]
     with RunRecorder(path, "groups") as rec:
         rec.frame(0.0, {}, {n: 0.0 for n in names})
     assert dict(signal_groups(names)) == {
@@ -366,10 +366,12 @@ def test_signals_get_one_plot_per_subsystem_and_unit(tmp_path: Path) -> None:
         "arm joints (rad)": ["arm/yaw_target", "arm/yaw_measured"],
         "tau planned / achieved": ["tau/planned", "tau/achieved"],
         "grasp (m)": ["arm/grip_error"],
+        "hand vs object speed (m/s)": ["arm/hand_object_speed"],
         "G1 CoM / ZMP / DCM x (m)": ["walk/com_x", "walk/zmp_planned_x"],
         "G1 CoM / ZMP / DCM y (m)": ["walk/dcm_y"],
         "phases (codes)": ["arm/phase"],
         "collisions (count)": ["collisions"],
+        "replanning (braking flag, replans)": ["replan/count"],
         "other signals": ["mystery"],
     }
     views = blueprint_views(path)
