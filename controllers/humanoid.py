@@ -41,6 +41,8 @@ class HumanoidController:
     position); `manipulate` adds the arm and the grasp.
     """
 
+    added_sim_time = 0.0  # s added to the run's time limit (sim/run_loop.Controller): none
+
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, plan: Plan, *,
                  manipulate: bool, params: G1WalkParams = G1_WALK, closed_loop: bool = True,
                  feedback: tuple[str, ...] | None = None, settle_time: float = SETTLE_TIME,

@@ -30,6 +30,8 @@ class MobileManipulatorController:
     Construction puts the arm in its stowed pose in `data` (the run's initial state).
     """
 
+    added_sim_time = 0.0  # s added to the run's time limit (sim/run_loop.Controller): none
+
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, plan: Plan,
                  params: MobileManipulatorParams = MOBILE_MANIPULATOR, *,
                  control_rate: float = CONTROL_RATE, settle_time: float = SETTLE_TIME):

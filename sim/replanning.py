@@ -5,8 +5,9 @@ it compares the measured world with what the current plan assumed:
 
 - `object_moved`: before the hand reaches in for it, the measured object is more than
   `object_threshold` (in the plane, or below its planned height) from where it was
-  planned (and, for a target with a `plan_reaches(object, t)` of its own, a hand that
-  re-targets the measured object, the rest of the plan no longer brings it in reach);
+  planned, and the target says the rest of the plan no longer takes it there
+  (`plan_reaches`: a mobile manipulator's never does; a G1 hand that re-targets the
+  measured object does while the plan still brings it in reach);
 - `tracking_error`: the measured base is more than `tracking_bound` from the reference;
 - `obstacle_on_path`: a box appeared (an `add_obstacle` event, which the robot learns of
   when it happens) and the disc of the robot's footprint swept along the rest of the plan
@@ -16,10 +17,10 @@ it compares the measured world with what the current plan assumed:
   `grasp_overdue` while the hand never got there; the retry is a replan with the object
   where it now is.
 
-On a deviation the robot **brakes** (it holds its measured pose) until its speed is below
-`stop_speed` (a target with a `stopped(t)` of its own, a walker that must end its gait
-at a double support, says itself when it stands) and an object not in the hand moves
-slower than `settle_speed` (or `max_brake_time` passed), then the planner runs from the
+On a deviation the robot **brakes** (it holds its measured pose) until the target says
+it stands (`stopped`: a wheeled base below its stop speed, a walker at the double support
+that ends its gait) and an object not in the hand moves slower than `settle_speed` (or
+`max_brake_time` passed), then the planner runs from the
 **measured** state (x, y, theta, v, and the task's tau: 1 once the object is held, else 0,
 the arm starting over), with the measured object and every obstacle seen so far. **Latency is
 counted in simulated time**: the robot holds still for the planner's wall time, and the
@@ -70,7 +71,6 @@ class ReplanSettings:
     tracking_bound: float = 0.30     # m between the measured base and its reference
     grasp_check_delay: float = 0.6   # s after tau = 1 before an unheld object is a failure
     grasp_overdue: float = 3.0       # s after the plan's tau = 1 with the hand not there
-    stop_speed: float = 0.02         # m/s: braked enough to plan
     settle_speed: float = 0.02       # m/s: an object out of the hand at rest enough to plan
     max_brake_time: float = 2.0      # s of braking at most
     max_replans: int = 4
@@ -111,8 +111,12 @@ class ReplanTarget(Protocol):
     def hold(self, t: float) -> None:
         """Brake and stand at the measured pose from sim time t."""
 
-    # optional: stopped(t) -> bool, "braked enough to plan" (else: speed below stop_speed);
-    # plan_reaches(object, t) -> bool, "the rest of the plan still takes the moved object"
+    def stopped(self, t: float) -> bool:
+        """Braked enough to plan from the measured state."""
+
+    def plan_reaches(self, obj: np.ndarray, t: float) -> bool:
+        """The rest of the current plan still takes the object where it was measured, at
+        `obj` (then a moved object is no reason to replan)."""
 
 
 class Replanner:
@@ -183,8 +187,7 @@ class Replanner:
             planned = self._planned_object
             off = math.hypot(*(obj[:2] - planned[:2]))
             if off > s.object_threshold or obj[2] < planned[2] - s.object_threshold:
-                reaches = getattr(target, "plan_reaches", None)
-                if reaches is None or not reaches(obj, t):
+                if not target.plan_reaches(obj, t):
                     return "object_moved"
         if self._planned_object is not None and self._grasp_failed(t, tau):
             return "grasp_failed"
@@ -224,8 +227,7 @@ class Replanner:
     def _continue_braking(self, t: float) -> None:
         pending, target, s = self._braking, self.target, self.settings
         x, y, theta, v = target.base_state()
-        stopped = getattr(target, "stopped", None)
-        still = stopped(t) if stopped is not None else abs(v) <= s.stop_speed
+        still = target.stopped(t)
         settling = self._object_settling(pending)
         if (not still or settling) and t - pending["time"] < s.max_brake_time:
             return
@@ -235,6 +237,7 @@ class Replanner:
             target.restart_grasp()
         self._tau_done_at = self._plan_done_at = None
         tau = 1.0 if held else 0.0
+        left = max(0.0, float(self.plan.t[-1]) - pending["plan_time"])
         scenario = self._measured_scenario((x, y, theta, max(v, 0.0)), held)
         wall, cpu = time.perf_counter(), time.process_time()
         replanned = self.plan_function(scenario, len(self.replans))
@@ -246,6 +249,7 @@ class Replanner:
                   "brake_time_s": t - pending["time"], "planning_time_s": latency,
                   "planning_cpu_s": cpu,  # this process's CPU: wall time less the waits
                   "found": plan.found, "cost": plan.cost if plan.found else None,
+                  "old_plan_left_s": left,  # what the replaced plan had left to run
                   "start": [x, y, theta, v, tau], "resume_time": t + latency,
                   "iterations": plan.iterations,
                   "first_solution_time_s": (plan.first_solution_time_s if plan.found
@@ -258,7 +262,6 @@ class Replanner:
         if not plan.found:
             self._failed = True  # the robot stands where it braked
             return
-        left = max(0.0, float(self.plan.t[-1]) - pending["plan_time"])
         self.added_sim_time += max(0.0, t + latency - pending["time"] + plan.duration - left)
         self.plan, self.scenario = plan, scenario
         obj = target.object_position()

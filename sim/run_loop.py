@@ -43,6 +43,9 @@ class Controller(Protocol):
     """A robot's controllers as the loop sees them; they read only measured state."""
 
     control_dt: float  # s between ticks
+    #: s the run's simulated-time limit moves by (a replanner's stops and new plans; 0
+    #: for a controller that runs its plan as made); read every tick
+    added_sim_time: float
 
     def tick(self, t: float) -> None:
         """Read the state at sim time `t` and set the controls for the next tick."""
@@ -109,11 +112,10 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
 
     `holds()` reads the judge's success conditions on the current state (goal reached,
     object taken); the outcome's completion time is the sim time of the first tick of
-    the last unbroken run of ticks for which it held. A controller's `added_sim_time`
-    (a replanner's stops and new plans) moves the simulated-time limit. `on_control(data)`
-    is called once the controls of a tick are set (the speed benchmark logs them there);
-    `after_frame()` after each recording frame (the recorder's bodies and a robot's
-    overlays).
+    the last unbroken run of ticks for which it held. The controller's `added_sim_time`
+    moves the simulated-time limit. `on_control(data)` is called once the controls of a
+    tick are set (the speed benchmark logs them there); `after_frame()` after each
+    recording frame (the recorder's bodies and a robot's overlays).
     """
     dt = model.opt.timestep
     substeps = max(1, round(controller.control_dt / dt))
@@ -130,7 +132,7 @@ def run_loop(model: mujoco.MjModel, data: mujoco.MjData, controller: Controller,
         t = float(data.time)
         if controller.finished(t):
             break
-        if (t > limits.sim_time + getattr(controller, "added_sim_time", 0.0)
+        if (t > limits.sim_time + controller.added_sim_time
                 or time.perf_counter() - start > limits.wall_time):
             outcome.timed_out = True
             break

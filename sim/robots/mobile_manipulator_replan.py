@@ -19,14 +19,16 @@ from sim.metrics import object_held
 from sim.replanning import PlanFunction, Replanner, ReplanSettings
 
 CLEARANCE = 0.03  # m around the footprint when checking the rest of a plan (the planner's)
+STOP_SPEED = 0.02  # m/s of the base: braked enough to plan
 
 
 class MobileManipulatorReplanTarget:
     """sim/replanning.ReplanTarget for MobileManipulatorController."""
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData,
-                 controller: MobileManipulatorController):
+                 controller: MobileManipulatorController, stop_speed: float = STOP_SPEED):
         self.model, self.data, self.controller = model, data, controller
+        self.stop_speed = stop_speed
         self.footprint_radius = MOBILE_MANIPULATOR.base.radius + CLEARANCE
         obj = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, OBJECT_BODY)
         self._obj = obj if obj >= 0 else None
@@ -80,6 +82,15 @@ class MobileManipulatorReplanTarget:
 
     def switch_plan(self, plan: Plan, t_start: float) -> None:
         self.controller.switch_plan(plan, t_start)
+
+    def stopped(self, t: float) -> bool:
+        """The base drives slower than stop_speed (a wheeled base stops anywhere)."""
+        return abs(self.base_state()[3]) <= self.stop_speed
+
+    def plan_reaches(self, obj: np.ndarray, t: float) -> bool:
+        """Never: the arm's grasp is planned for the object where it was, so any move
+        past the replanner's threshold is planned for again."""
+        return False
 
     def hold(self, t: float) -> None:
         x, y, theta, _ = self.base_state()

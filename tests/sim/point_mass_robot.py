@@ -51,6 +51,7 @@ def build_world(scenario: Scenario) -> mujoco.MjSpec:
 
 class PuckController:
     control_dt = 0.01
+    added_sim_time = 0.0
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, plan: Plan):
         self.model, self.data, self.plan = model, data, plan

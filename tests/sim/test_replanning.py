@@ -90,6 +90,7 @@ class FakeTarget:
     def __init__(self):
         self.base, self.ref, self.tau, self.plan_tau = (0.0, 0.0, 0.0, 0.1), (0.0, 0.0), 0.0, 0.0
         self.object, self.held, self.reaching_ = np.array([1.0, 0.5, 0.3]), False, False
+        self.reaches = False  # the rest of the plan takes a moved object (never, here)
 
     def base_state(self):
         return self.base
@@ -115,6 +116,12 @@ class FakeTarget:
     def holding(self):
         return self.held
 
+    def stopped(self, t):
+        return abs(self.base[3]) <= 0.02
+
+    def plan_reaches(self, obj, t):
+        return self.reaches
+
 
 def watcher(target):
     scenario = dataclasses.replace(table_scenario(object_xy=(1.0, 0.5)))
@@ -131,6 +138,9 @@ def test_each_deviation_is_named() -> None:
     assert w._deviation(1.0) is None
     target.object = np.array([1.0, 0.53, 0.3])
     assert w._deviation(1.0) == "object_moved"
+    target.reaches = True  # a target whose plan still takes the object there: no replan
+    assert w._deviation(1.0) is None
+    target.reaches = False
     target.reaching_ = True  # the hand reaches in: the object is the hand's business now
     assert w._deviation(1.0) is None
     target.ref = (0.5, 0.0)
@@ -183,3 +193,28 @@ def test_a_slipped_object_is_planned_for_once_it_lies_still() -> None:
     assert first["reason"] == "grasp_failed" and first["start"][4] == 0.0
     # planned for where the fallen object came to rest, it is not seen to move again
     assert [r["reason"] for r in more] == []
+
+
+
+def test_the_mobile_manipulators_target_stops_below_its_speed_and_replans_any_move() -> None:
+    """Its own rule: a wheeled base may plan once it drives slower than stop_speed, and
+    a moved object is never still taken by the rest of the plan."""
+    import mujoco
+
+    from sim.robots.mobile_manipulator_replan import STOP_SPEED, MobileManipulatorReplanTarget
+
+    scenario = table_scenario(goal_x=GOAL_X)
+    model = ROBOT.build_world(scenario).compile()
+    data = mujoco.MjData(model)
+    target = MobileManipulatorReplanTarget(model, data,
+                                           ROBOT.controller(model, data, scenario, PLAN))
+    mujoco.mj_forward(model, data)
+    assert target.stopped(0.0)
+    root = int(model.joint("base_free").dofadr[0])
+    for speed, stopped in ((0.5 * STOP_SPEED, True), (-0.9 * STOP_SPEED, True),
+                           (1.5 * STOP_SPEED, False), (-1.5 * STOP_SPEED, False)):
+        data.qvel[root] = speed  # along x, the base's heading at the start
+        mujoco.mj_forward(model, data)
+        assert target.base_state()[3] == pytest.approx(speed, abs=1e-9)
+        assert target.stopped(0.0) is stopped
+    assert not target.plan_reaches(np.array(scenario.object.position) + (0.0, 0.05, 0.0), 0.0)

@@ -30,6 +30,7 @@ class Script:
     end: float = 1.0
     fail_at: float = math.inf
     control_dt: float = 0.01
+    added_sim_time: float = 0.0
     ticks: list[float] = field(default_factory=list)
     data: mujoco.MjData | None = None
 
@@ -108,6 +109,9 @@ def test_the_controllers_failure_and_the_limits_end_the_run() -> None:
     assert out.timed_out and 0.2 < data.time < 0.21 + 1e-9  # the first tick past the limit
     _, _, out = _run(Script(end=5.0), limits=LoopLimits(wall_time=0.0))
     assert out.timed_out and out.ticks == 0
+    # a controller that added sim time (a replanner's stops) moves the limit by as much
+    _, data, out = _run(Script(end=5.0, added_sim_time=0.3), limits=LoopLimits(sim_time=0.2))
+    assert out.timed_out and 0.5 < data.time < 0.51 + 1e-9
 
 
 def test_completion_time_is_the_start_of_the_last_unbroken_run_of_holding_ticks() -> None:
