@@ -57,6 +57,10 @@ class SearchSettings:
     #: what cannot lead to one, and stop goal biasing (planner/informed.py); a problem
     #: the bounds do not cover (not unicycle locomotion to a pose goal) searches as if off
     informed: bool = True
+    #: stop this many iterations after the one that found the first solution (None: run
+    #: to max_iterations); an anytime search cut short where latency matters more than
+    #: the last of the cost (e.g. a replan while the robot stands)
+    iterations_after_solution: int | None = None
 
 
 @dataclass(frozen=True)
@@ -168,12 +172,16 @@ class PSearch:
         if goal.satisfied(start[None])[0]:
             self.goal_nodes.append(0)
         history: list[tuple[float, int, float]] = []
-        best, first_time = math.inf, math.nan
+        best, first_time, first_it = math.inf, math.nan, math.inf
         t0 = time.perf_counter()
         stopped_by, it = "iterations", 0
+        after = math.inf if s.iterations_after_solution is None else s.iterations_after_solution
         for it in range(1, s.max_iterations + 1):
             if time.perf_counter() - t0 > s.time_limit:
                 stopped_by, it = "time_limit", it - 1
+                break
+            if it - 1 - first_it >= after:
+                stopped_by, it = "after_solution", it - 1
                 break
             for pi, p in enumerate(self.prims):
                 if tree.count(pi) == 0:
@@ -188,7 +196,7 @@ class PSearch:
                 if c < best - EPS:
                     elapsed = time.perf_counter() - t0
                     if not history:
-                        first_time = elapsed
+                        first_time, first_it = elapsed, it
                     best = self.best_cost = c
                     history.append((elapsed, it, c))
                     tree = self._prune()

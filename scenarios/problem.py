@@ -51,8 +51,10 @@ def obstacle_boxes(scenario: Scenario) -> np.ndarray:
 
 def build_problem(scenario: Scenario, seed: int | None = None, mode: str | None = None,
                   time_limit: float | None = None, max_iterations: int | None = None,
+                  iterations_after_solution: int | None = None,
                   ) -> tuple[Problem, SearchSettings]:
-    """The P-Search* problem of a scenario; bad geometry raises ScenarioError."""
+    """The P-Search* problem of a scenario; bad geometry raises ScenarioError. The
+    keywords override the scenario's planner settings (None: keep them)."""
     file = scenario.path or scenario.name
     mode = mode or scenario.planner.mode
     robot = robot_model(scenario)
@@ -93,7 +95,8 @@ def build_problem(scenario: Scenario, seed: int | None = None, mode: str | None 
         time_limit=scenario.planner.time_limit if time_limit is None else time_limit,
         max_iterations=scenario.planner.max_iterations if max_iterations is None
         else max_iterations,
-        goal_bias=0.1, neighbours="k_nearest", mode=mode)
+        goal_bias=0.1, neighbours="k_nearest", mode=mode,
+        iterations_after_solution=iterations_after_solution)
     return Problem(start, primitives, goal, bias), settings
 
 
@@ -128,7 +131,7 @@ def _manipulation_primitive(scenario: Scenario, world: DiscWorld, mode: str,
 
 
 def plan_scenario(scenario: Scenario, seed: int | None = None, mode: str | None = None,
-                  **overrides: float) -> tuple[Plan, SearchResult]:
+                  **overrides: float | None) -> tuple[Plan, SearchResult]:
     """Plan a scenario with P-Search*; the plan holds timed waypoints every PLAN_DT."""
     problem, settings = build_problem(scenario, seed=seed, mode=mode, **overrides)
     result = PSearch(problem, settings).solve()

@@ -116,6 +116,25 @@ def test_parallel_plans_are_faster_than_sequential(scenario):
     assert np.mean(costs["parallel"]) < np.mean(costs["sequential"])
 
 
+def test_a_search_told_to_stop_after_its_first_solution_stops_that_many_iterations_later(
+        scenario, solved):
+    full, _ = solved
+    first = full.cost_history[0][1]  # the iteration of the first solution
+    for after in (0, 25):
+        plan, result = plan_scenario(scenario, seed=0, max_iterations=ITERATIONS,
+                                     time_limit=NO_CLOCK, iterations_after_solution=after)
+        assert result.stopped_by == "after_solution" and plan.stopped_by == "after_solution"
+        assert result.iterations == first + after
+        # the same search as the full one up to there: its costs are the full one's
+        cut = [c for c in full.cost_history[:-1] if c[1] <= first + after]
+        assert [c[1:] for c in plan.cost_history[:-1]] == [c[1:] for c in cut]
+        assert full.cost <= plan.cost <= full.cost_history[0][2]
+    # a budget that runs out first ends the search as before
+    plan, result = plan_scenario(scenario, seed=0, max_iterations=first + 3,
+                                 time_limit=NO_CLOCK, iterations_after_solution=10)
+    assert result.stopped_by == "iterations" and result.iterations == first + 3
+
+
 def test_a_time_limit_that_cuts_the_search_is_reported(scenario, capsys):
     plan, result = plan_scenario(scenario, seed=0, max_iterations=100_000, time_limit=0.05)
     assert result.stopped_by == "time_limit" and plan.stopped_by == "time_limit"
