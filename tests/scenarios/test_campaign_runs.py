@@ -71,6 +71,44 @@ def test_resume_runs_only_what_the_log_lacks_and_ignores_a_line_cut_short(tmp_pa
     assert more["resumed"] == 1 and [r["magnitude"] for r in more["runs"]] == [0.03, 0.04]
 
 
+def test_a_resumed_campaign_plans_only_the_seeds_with_runs_left(tmp_path, monkeypatch):
+    """Planning is most of a short campaign's time: a seed whose runs are all in the log
+    is not planned again (no planner, no clocks here: the plans and runs are fakes)."""
+    import scenarios.campaign as campaign
+    from planner.plan import Plan
+
+    planned: list[int] = []
+
+    def fake_plan(job):
+        planned.append(job[1])
+        return Plan.not_found().to_dict()
+
+    def fake_run(job: CampaignJob) -> dict:
+        execution = {"success": True, "failure": None, "completion_time_s": 1.0, "replans": []}
+        return {"seed": job.seed, "magnitude": job.magnitude,
+                "replan": "on" if job.replan else "off", "result": {"execution": execution}}
+
+    monkeypatch.setattr(campaign, "_plan_seed_job", fake_plan)
+    log = tmp_path / "runs.jsonl"
+
+    def again(run_job=fake_run):
+        planned.clear()
+        return run_campaign(SCENE, "move_object", [0.02, 0.03], [0, 1, 2], replan="both",
+                            progress=False, run_log=log, run_job=run_job)
+
+    assert again()["resumed"] == 0 and planned == [0, 1, 2]
+    rows = [json.loads(line) for line in log.read_text().splitlines()]
+    assert len(rows) == 12
+    # killed part way: seed 0's runs all logged, seed 1's none, seed 2's but one
+    kept = [r for r in rows if r["seed"] == 0] + [
+        r for r in rows if r["seed"] == 2 and (r["magnitude"], r["replan"]) != (0.03, "off")]
+    log.write_text("".join(json.dumps(r) + "\n" for r in kept))
+    table = again()
+    assert planned == [1, 2] and table["resumed"] == 7 and len(table["runs"]) == 12
+    table = again(run_job=must_not_run)
+    assert planned == [] and table["resumed"] == 12
+
+
 @pytest.mark.parametrize("workers", [1, 2])
 def test_a_run_that_raises_is_a_failure_row_and_the_rest_go_on(tmp_path, workers):
     log = tmp_path / "runs.jsonl"
