@@ -10,7 +10,9 @@ inactive) with two physical guards, so that it cannot hold what the hand does no
   relpose, so switching it on moves nothing;
 - `update`, called after the physics steps, breaks the weld when the object has been pulled
   more than `break_distance` away from where the weld holds it (a soft constraint under a
-  load it cannot bear), like a real adhesive or suction grip giving way.
+  load it cannot bear), like a real adhesive or suction grip giving way, or when the
+  hand's geom is more than `break_distance` from the object's (it slipped out of the
+  hand: a weld holds only what the hand touches).
 
 The alternative, sweeping the object off the table with the hand, leaves it on the floor
 where a sweep and a drop look alike to any judge; a weld that needs contact makes "held"
@@ -104,8 +106,11 @@ class WeldGrasp:
             self.side = None
 
     def update(self, data: mujoco.MjData) -> None:
-        """After the physics steps: break a weld stretched beyond `break_distance`."""
-        if self.side is not None and self.stretch(data) > self.break_distance:
+        """After the physics steps: break a weld stretched beyond `break_distance`, or one
+        whose hand is that far from the object."""
+        if self.side is not None and (
+                self.stretch(data) > self.break_distance
+                or self.hand_distance(data, self.side) > self.break_distance):
             self.release(data)
             self.breaks += 1
 

@@ -4,6 +4,12 @@
 appliers: each fires once, at its sim time or on the first tick the robot's centre is
 within `near_object` of the object (`due`). The robot is not told: its controllers see a
 disturbance only through the measured state (a replanner reads the world the same way).
+
+An object slip displaces the object in the frame of the hand nearest to it. A grasp
+held by friction (the mobile manipulator's fingers) squeezes it where it now is; a grasp
+held by a weld equality (the G1's) would pull it straight back to where it was welded,
+so every active weld on the object moves with it: the object stays where it slipped to,
+and whether the hand still holds it there is the grasp's to judge (contact).
 """
 
 from __future__ import annotations
@@ -91,7 +97,8 @@ class Disturbance:
             hand = self._nearest_hand(model, data)
             shift = data.xmat[hand].reshape(3, 3) @ np.array([e.dx, e.dy, e.dz])
             record |= {"dx": e.dx, "dy": e.dy, "dz": e.dz, "hand": model.body(hand).name,
-                       "object": _move_object(model, data, self._obj, tuple(shift), 0.0)}
+                       "object": _move_object(model, data, self._obj, tuple(shift), 0.0),
+                       "welds_moved": _move_welds(model, data, self._obj, shift)}
         mujoco.mj_forward(model, data)
         return record
 
@@ -127,6 +134,22 @@ def _move_object(model: mujoco.MjModel, data: mujoco.MjData, obj: int,
         data.qpos[q + 3:q + 7] = quat
     data.qvel[dof:dof + 6] = 0.0
     return [float(v) for v in data.qpos[q:q + 3]]
+
+
+def _move_welds(model: mujoco.MjModel, data: mujoco.MjData, obj: int, shift: np.ndarray
+                ) -> int:
+    """Shift the held pose of every active weld on body `obj` by its world displacement
+    `shift` (so the weld holds it where it slipped to); returns how many moved."""
+    moved = 0
+    for eq in np.flatnonzero(data.eq_active):
+        b1, b2 = int(model.eq_obj1id[eq]), int(model.eq_obj2id[eq])
+        if model.eq_type[eq] != mujoco.mjtEq.mjEQ_WELD or obj not in (b1, b2):
+            continue
+        # the weld's relpose is body2's position in body1's frame
+        delta = (shift if b2 == obj else 0.0) - (shift if b1 == obj else 0.0)
+        model.eq_data[eq, 3:6] += data.xmat[b1].reshape(3, 3).T @ delta
+        moved += 1
+    return moved
 
 
 def _show_box(model: mujoco.MjModel, data: mujoco.MjData, index: int, e: AddObstacle) -> str:

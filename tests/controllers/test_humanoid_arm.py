@@ -87,6 +87,19 @@ def test_weld_is_refused_without_contact_and_holds_in_place_with_it(world):
     assert rows.sum() == 6
     assert np.abs(data.efc_pos[rows][:3]).max() < 0.01
     assert grasp.stretch(data) < 0.01
+    grasp.update(data)
+    assert grasp.active and grasp.breaks == 0  # held where it is
+    # the object slips 3 cm out of the hand and the weld's pose with it (sim/disturbances'
+    # object_slip): not stretched, but the hand no longer touches it, so it lets go
+    eq = model.equality(GRASP_WELDS["left"]).id
+    _object_qpos(model, data, centre + normal * (extent[2] + 0.04 + 0.03))
+    model.eq_data[eq, 3:6] = grasp._relative_pose(data, "left")[0]
+    assert grasp.stretch(data) < 1e-9 and grasp.hand_distance(data, "left") > 0.02
+    grasp.update(data)
+    assert not grasp.active and grasp.breaks == 1 and not data.eq_active.any()
+    _object_qpos(model, data, centre + normal * (extent[2] + 0.04 - 0.002))
+    mujoco.mj_collision(model, data)
+    assert grasp.activate(data, "left")
     grasp.release(data)
     assert not data.eq_active.any() and not grasp.active
 

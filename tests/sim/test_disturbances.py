@@ -106,3 +106,47 @@ def test_the_slip_is_the_given_distance_in_the_hand_frame() -> None:
     expected = data.xpos[model.body("object").id] + data.xmat[hand].reshape(3, 3) @ [0, 0.01, -0.02]
     record = applier.apply(model, data)
     np.testing.assert_allclose(record["object"], expected, atol=1e-9)
+
+
+def _welded_pair() -> mujoco.MjModel:
+    """A fixed "hand" and a free "object" 0.1 m below it, welded together (active)."""
+    spec = mujoco.MjSpec()
+    hand = spec.worldbody.add_body(name="hand", pos=[0.0, 0.0, 1.0], quat=[0.9239, 0, 0, 0.3827])
+    hand.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.02, 0, 0], contype=0, conaffinity=0)
+    obj = spec.worldbody.add_body(name="object", pos=[0.0, 0.0, 0.9])
+    obj.add_freejoint()
+    obj.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.03] * 3, mass=0.2, contype=0,
+                 conaffinity=0)
+    weld = spec.add_equality(type=mujoco.mjtEq.mjEQ_WELD, objtype=mujoco.mjtObj.mjOBJ_BODY,
+                             name1="hand", name2="object")
+    # anchor, the object's pose in the hand's frame (turned back by the hand's 45 degrees),
+    # torque scale
+    weld.data[:11] = [0.0, 0.0, 0.0, 0.0, 0.0, -0.1, 0.9239, 0.0, 0.0, -0.3827, 1.0]
+    return spec.compile()
+
+
+def test_a_slip_moves_the_weld_that_holds_the_object_with_it() -> None:
+    """A welded grasp (the G1's) holds the object where it slipped to instead of pulling
+    it straight back to where it was welded."""
+    model = _welded_pair()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    hand, obj = model.body("hand").id, model.body("object").id
+    slip = ObjectSlip(Trigger(at_time=0.0), dx=0.01, dy=0.0, dz=-0.02)
+    (applier,) = scenario_disturbances((slip,), model, "hand", ("hand",))
+    expected = data.xpos[obj] + data.xmat[hand].reshape(3, 3) @ [0.01, 0.0, -0.02]
+    record = applier.apply(model, data)
+    assert record["welds_moved"] == 1
+    np.testing.assert_allclose(record["object"], expected, atol=1e-9)
+    for _ in range(500):  # 1 s: the weld holds it there, under gravity
+        mujoco.mj_step(model, data)
+    np.testing.assert_allclose(data.xpos[obj], expected, atol=2e-3)
+    # without the weld's pose moved, the same slip is undone by the constraint
+    model = _welded_pair()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    start = data.xpos[obj].copy()
+    data.qpos[:3] += data.xmat[hand].reshape(3, 3) @ [0.01, 0.0, -0.02]
+    for _ in range(500):
+        mujoco.mj_step(model, data)
+    np.testing.assert_allclose(data.xpos[obj], start, atol=2e-3)
