@@ -309,7 +309,8 @@ def _map(backend: Backend, function: Callable, jobs: list, progress: bool, desc:
 
 def summarise(kind: str, runs: list[dict]) -> list[dict]:
     """One row per (magnitude, replan): success rate and its Wilson interval, failure
-    reasons, mean completion time of the successes, replans and their latency."""
+    reasons, mean completion time of the successes, replans, their latency, and how much
+    longer a new plan is than what the plan it replaced had left to run."""
     groups: dict[tuple[float, str], list[dict]] = {}
     for r in runs:
         groups.setdefault((r["magnitude"], r["replan"]), []).append(r)
@@ -321,6 +322,8 @@ def summarise(kind: str, runs: list[dict]) -> list[dict]:
         latencies = [p["planning_time_s"] for e in ex for p in e["replans"]]
         cpu = [p["planning_cpu_s"] for e in ex for p in e["replans"] if "planning_cpu_s" in p]
         times = [e["completion_time_s"] for e in ok if e["completion_time_s"] is not None]
+        extra = [p["cost"] - p["old_plan_left_s"] for e in ex for p in e["replans"]
+                 if p.get("cost") is not None and p.get("old_plan_left_s") is not None]
         rows.append({
             "kind": kind, "magnitude": magnitude, "replan": replan, "runs": len(rs),
             "success_rate": len(ok) / len(rs),
@@ -330,13 +333,15 @@ def summarise(kind: str, runs: list[dict]) -> list[dict]:
             "replans": len(latencies),
             "median_replan_latency_s": float(np.median(latencies)) if latencies else None,
             "median_replan_cpu_s": float(np.median(cpu)) if cpu else None,
+            "mean_replan_extra_s": float(np.mean(extra)) if extra else None,
         })
     return rows
 
 
 def format_campaign(table: dict) -> str:
     head = (f"{'disturbance':<13} {'size':>6} {'replan':>6} {'runs':>4} {'success':>8} "
-            f"{'95% CI':>11} {'done s':>7} {'replans':>7} {'latency':>7} {'cpu':>7}  failures")
+            f"{'95% CI':>11} {'done s':>7} {'replans':>7} {'latency':>7} {'cpu':>7} "
+            f"{'extra':>7}  failures")
     lines = [f"{table['scenario']}: {table['disturbance']}", head, "-" * len(head)]
     for r in table["rows"]:
         lo, hi = r["success_ci"]
@@ -346,6 +351,7 @@ def format_campaign(table: dict) -> str:
             f"{r['kind']:<13} {r['magnitude']:>6.3g} {r['replan']:>6} {r['runs']:>4} "
             f"{r['success_rate']:>8.0%} {f'{lo:.2f}-{hi:.2f}':>11} "
             f"{format_seconds(done)} {r['replans']:>7} {format_seconds(lat)} "
-            f"{format_seconds(r.get('median_replan_cpu_s'))}  "
+            f"{format_seconds(r.get('median_replan_cpu_s'))} "
+            f"{format_seconds(r.get('mean_replan_extra_s'))}  "
             + format_failures(r["failures"]))
     return "\n".join(lines)

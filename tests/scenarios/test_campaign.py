@@ -78,7 +78,8 @@ def test_one_job_runs_its_disturbance_and_returns_a_result_file() -> None:
 
 def _run(magnitude, replan, success, failure=None, latency=None, done=10.0):
     replans = [] if latency is None else [{"planning_time_s": latency,
-                                           "planning_cpu_s": latency / 2}]
+                                           "planning_cpu_s": latency / 2,
+                                           "cost": 10.0 + latency, "old_plan_left_s": 10.0}]
     return {"seed": 0, "magnitude": magnitude, "replan": replan, "result": {"execution": {
         "success": success, "failure": failure, "completion_time_s": done if success else None,
         "replans": replans}}}
@@ -92,6 +93,9 @@ def test_the_table_counts_rates_failures_and_latency() -> None:
     assert (on["replan"], on["runs"], on["success_rate"]) == ("on", 3, pytest.approx(2 / 3))
     assert on["failures"] == {"replan_failed": 1} and on["median_replan_latency_s"] == 0.4
     assert on["median_replan_cpu_s"] == 0.2
+    # the new plans against what the replaced ones had left: 0.2, 0.4 and 1.0 s longer
+    assert on["mean_replan_extra_s"] == pytest.approx(1.6 / 3)
+    assert off["mean_replan_extra_s"] is None
     assert on["success_ci"] == list(wilson_interval(2, 3))
     assert off["mean_completion_time_s"] == 12.0 and off["replans"] == 0
     text = format_campaign({"scenario": "s", "disturbance": "move_object", "rows": [on, off]})
