@@ -14,6 +14,8 @@ causes; the edge is unfeasible when that error would push the ZMP out of the sup
 foot (single support while walking, both feet when standing), less a margin.
 With every acceleration set to zero the same formula is the quasi-static check (the
 projection of the CoM), which is what a check that ignores dynamics would accept.
+The formulas are compiled (numba, cached on disk): the search checks the balance of
+every manipulation edge it keeps.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from planner.state import TAU, THETA, V, X, Y
 
@@ -36,55 +39,178 @@ class SupportPolygon:
     feet_spacing: float
     margin: float
 
+    def half_extents(self) -> tuple[float, float, float]:
+        """Allowed |shift| along the heading, and across it walking (on one foot) and
+        standing (on both)."""
+        return (self.foot_length / 2 - self.margin, self.foot_width / 2 - self.margin,
+                (self.feet_spacing + self.foot_width) / 2 - self.margin)
+
     def limits(self, standing: np.ndarray) -> np.ndarray:
         """(N, 2) allowed |shift| along and across the heading."""
-        along = np.full(standing.shape, self.foot_length / 2 - self.margin)
-        across = np.where(standing, (self.feet_spacing + self.foot_width) / 2,
-                          self.foot_width / 2) - self.margin
-        return np.stack([along, across], axis=1)
+        along, walking, both_feet = self.half_extents()
+        return np.stack([np.full(standing.shape, along),
+                         np.where(standing, both_feet, walking)], axis=1)
+
+
+@njit("boolean(float64[:, :], float64[:, :], float64, float64, float64)", cache=True)
+def _within_support(err: np.ndarray, states: np.ndarray, along: float, walking: float,
+                    both_feet: float) -> bool:
+    """Whether every ZMP error (N, 2) lies within the half extents (`half_extents`) of
+    its state's support: both feet where the base stands still."""
+    for t in range(err.shape[0]):
+        across = both_feet if states[t, V] <= 1e-9 else walking
+        if not (abs(err[t, 0]) <= along and abs(err[t, 1]) <= across):
+            return False
+    return True
+
+
+@njit("void(float64[:, :], float64, float64[:, :])", cache=True)
+def _gradient(f: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """numpy.gradient of f (N >= 2, D) along axis 0: central differences inside,
+    one-sided at the ends."""
+    n, d = f.shape
+    for j in range(d):
+        out[0, j] = (f[1, j] - f[0, j]) / dt
+        for i in range(1, n - 1):
+            out[i, j] = (f[i + 1, j] - f[i - 1, j]) / (2.0 * dt)
+        out[n - 1, j] = (f[n - 1, j] - f[n - 2, j]) / dt
+
+
+@njit("float64[:, :](float64[:, :], float64)", cache=True)
+def second_derivative(f: np.ndarray, dt: float) -> np.ndarray:
+    """d2f/dt2 (N, D) of samples f (N >= 2, D) every dt: the gradient of the gradient."""
+    first, out = np.empty(f.shape), np.empty(f.shape)
+    _gradient(f, dt, first)
+    _gradient(first, dt, out)
+    return out
+
+
+@njit("float64[:, :](float64[:, :], float64[:, :], float64, boolean)", cache=True)
+def _multibody_zmp(positions: np.ndarray, masses: np.ndarray, dt: float,
+                   quasi_static: bool) -> np.ndarray:
+    """`multibody_zmp` with positions flat (N, 3 K): x, y, z of each mass in turn."""
+    n, k = masses.shape
+    if quasi_static or n < 3:
+        acc = np.zeros(positions.shape)
+    else:
+        acc = second_derivative(positions, dt)
+    zmp = np.empty((n, 2))
+    for t in range(n):
+        num_x = num_y = den = 0.0
+        for b in range(k):
+            x, y, z = positions[t, 3 * b], positions[t, 3 * b + 1], positions[t, 3 * b + 2]
+            ax, ay, az = acc[t, 3 * b], acc[t, 3 * b + 1], acc[t, 3 * b + 2]
+            m = masses[t, b]
+            w = m * (az + GRAVITY)
+            num_x += w * x - m * z * ax
+            num_y += w * y - m * z * ay
+            den += w
+        zmp[t, 0], zmp[t, 1] = num_x / den, num_y / den
+    return zmp
 
 
 def multibody_zmp(positions: np.ndarray, masses: np.ndarray, dt: float,
                   quasi_static: bool = False) -> np.ndarray:
     """ZMP (N, 2) of point masses with world positions (N, K, 3) sampled every dt;
     masses (K,) or (N, K) when they change along the way."""
-    if quasi_static or positions.shape[0] < 3:
-        acc = np.zeros_like(positions)
-    else:
-        acc = np.gradient(np.gradient(positions, dt, axis=0), dt, axis=0)
-    m = masses if masses.ndim == 2 else masses[None, :]
-    w = m * (acc[:, :, 2] + GRAVITY)
-    num_x = (w * positions[:, :, 0] - m * positions[:, :, 2] * acc[:, :, 0]).sum(axis=1)
-    num_y = (w * positions[:, :, 1] - m * positions[:, :, 2] * acc[:, :, 1]).sum(axis=1)
-    den = w.sum(axis=1)
-    return np.stack([num_x / den, num_y / den], axis=1)
+    positions = np.asarray(positions, dtype=float)
+    n, k = positions.shape[:2]
+    masses = np.broadcast_to(np.asarray(masses, dtype=float), (n, k)).copy()
+    return _multibody_zmp(positions.reshape(n, 3 * k), masses, float(dt), bool(quasi_static))
 
 
+@njit("float64[:, :](float64[:, :], float64[:, :, :], float64[:], float64, float64,"
+      " float64[:, :], float64[:], float64, boolean)", cache=True)
 def zmp_error(base: np.ndarray, arm_points: np.ndarray, arm_masses: np.ndarray,
               robot_mass: float, com_height: float, object_points: np.ndarray,
-              object_mass: np.ndarray, dt: float, quasi_static: bool = False) -> np.ndarray:
+              object_mass: np.ndarray, dt: float, quasi_static: bool) -> np.ndarray:
     """The arm's and the object's ZMP error (N, 2) in the base frame (along, across).
 
     base (N, 3): planned x, y, theta; arm_points (N, K, 3) world positions of the arm's
     masses; object_points (N, 3) world, object_mass (N,) (0 while not held)."""
-    n = base.shape[0]
-    com = np.stack([base[:, 0], base[:, 1], np.full(n, com_height)], axis=1)
-    arm_mass = arm_masses.sum()
+    n, k = arm_points.shape[0], arm_points.shape[1]
+    arm_mass = 0.0
+    for b in range(k):
+        arm_mass += arm_masses[b]
     body_mass = robot_mass - arm_mass
-    # the walker holds the robot's CoM on c(t): the body makes up for the arm
-    body = (robot_mass * com - np.einsum("k,nki->ni", arm_masses, arm_points)) / body_mass
-    points = np.concatenate([body[:, None], arm_points, object_points[:, None]], axis=1)
-    masses = np.tile(np.concatenate([[body_mass], arm_masses, [0.0]]), (n, 1))
-    masses[:, -1] = object_mass  # the object weighs on the hand only once grasped
-    zmp = multibody_zmp(points, masses, dt, quasi_static)
-    if quasi_static or n < 3:
-        planned = com[:, :2]
-    else:
-        planned = com[:, :2] - com_height / GRAVITY * np.gradient(
-            np.gradient(com[:, :2], dt, axis=0), dt, axis=0)
-    d = zmp - planned
-    c, s = np.cos(base[:, 2]), np.sin(base[:, 2])
-    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+    # masses in turn: the body, the arm's, the object (it weighs once grasped)
+    points = np.empty((n, 3 * (k + 2)))
+    masses = np.empty((n, k + 2))
+    com = np.empty((n, 2))
+    for t in range(n):
+        com[t, 0], com[t, 1] = base[t, 0], base[t, 1]
+        for i in range(3):
+            # the walker holds the robot's CoM on c(t): the body makes up for the arm
+            arm_moment = 0.0
+            for b in range(k):
+                arm_moment += arm_masses[b] * arm_points[t, b, i]
+                points[t, 3 * (b + 1) + i] = arm_points[t, b, i]
+            c_i = base[t, i] if i < 2 else com_height
+            points[t, i] = (robot_mass * c_i - arm_moment) / body_mass
+            points[t, 3 * (k + 1) + i] = object_points[t, i]
+        masses[t, 0] = body_mass
+        for b in range(k):
+            masses[t, b + 1] = arm_masses[b]
+        masses[t, k + 1] = object_mass[t]
+    zmp = _multibody_zmp(points, masses, dt, quasi_static)
+    planned = com  # the LIPM ZMP the walker plans: c - (h / g) c''
+    if not (quasi_static or n < 3):
+        planned = com - com_height / GRAVITY * second_derivative(com, dt)
+    err = np.empty((n, 2))
+    for t in range(n):
+        dx, dy = zmp[t, 0] - planned[t, 0], zmp[t, 1] - planned[t, 1]
+        c, s = np.cos(base[t, 2]), np.sin(base[t, 2])
+        err[t, 0], err[t, 1] = c * dx + s * dy, -s * dx + c * dy
+    return err
+
+
+@njit("Tuple((float64[:, ::1], float64[::1]))(float64[:, :], float64[:], float64)", cache=True)
+def _arm_targets(states: np.ndarray, obj: np.ndarray, engage_tau: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """The object in each state's base frame (N, 2), and how far the arm has gone from its
+    stow pose toward the grasp (0 to 1, all the way from tau = engage_tau on), with a
+    smoothstep in tau so that the arm starts and stops gently."""
+    n = states.shape[0]
+    local, blend = np.empty((n, 2)), np.empty(n)
+    for t in range(n):
+        c, s = np.cos(states[t, THETA]), np.sin(states[t, THETA])
+        dx, dy = obj[0] - states[t, X], obj[1] - states[t, Y]
+        local[t, 0], local[t, 1] = c * dx + s * dy, -s * dx + c * dy
+        b = min(max(states[t, TAU] / engage_tau, 0.0), 1.0)
+        blend[t] = b * b * (3 - 2 * b)
+    return local, blend
+
+
+@njit("float64[:, :](float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64,"
+      " float64, float64, float64, float64, float64, boolean)", cache=True)
+def _whole_body_error(states: np.ndarray, arm_points: np.ndarray, grip: np.ndarray,
+                      arm_masses: np.ndarray, robot_mass: float, com_height: float,
+                      object_mass: float, close_tau: float, lift_height: float, dt: float,
+                      quasi_static: bool) -> np.ndarray:
+    """`zmp_error` of states (N, STATE_SIZE) with the arm's masses (N, K, 3) and the grip
+    point (N, 3) in the base frame: the object is held from close_tau on and rises by
+    lift_height (smoothstep) as tau goes on to 1."""
+    n, k = arm_points.shape[0], arm_points.shape[1]
+    base = np.empty((n, 3))
+    world = np.empty((n, k, 3))
+    carried = np.empty((n, 3))
+    held = np.empty(n)
+    for t in range(n):
+        x, y, theta, tau = states[t, X], states[t, Y], states[t, THETA], states[t, TAU]
+        base[t, 0], base[t, 1], base[t, 2] = x, y, theta
+        c, s = np.cos(theta), np.sin(theta)
+        for b in range(k):
+            px, py = arm_points[t, b, 0], arm_points[t, b, 1]
+            world[t, b, 0] = c * px - s * py + x
+            world[t, b, 1] = s * px + c * py + y
+            world[t, b, 2] = arm_points[t, b, 2]
+        held[t] = object_mass if tau >= close_tau else 0.0
+        lift = min(max((tau - close_tau) / (1.0 - close_tau), 0.0), 1.0)
+        carried[t, 0] = c * grip[t, 0] - s * grip[t, 1] + x
+        carried[t, 1] = s * grip[t, 0] + c * grip[t, 1] + y
+        carried[t, 2] = grip[t, 2] + lift_height * lift * lift * (3 - 2 * lift)
+    return zmp_error(base, world, arm_masses, robot_mass, com_height, carried, held, dt,
+                     quasi_static)
 
 
 class BalanceCheck:
@@ -105,34 +231,17 @@ class BalanceCheck:
 
     def error(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> np.ndarray:
         """ZMP error (N, 2) along and across the heading."""
-        c, s = np.cos(states[:, THETA]), np.sin(states[:, THETA])
-        dx, dy = self.obj[0] - states[:, X], self.obj[1] - states[:, Y]
-        local = np.stack([c * dx + s * dy, -s * dx + c * dy], axis=1)
+        states = np.asarray(states, dtype=float)
+        local, blend = _arm_targets(states, self.obj, self.engage_tau)
         side = self.arms.side(local.mean(axis=0))
         arm, grid, stow = self.arms.arms[side], self.arms.grids[side], self.arms.stow[side]
-        blend = np.clip(states[:, TAU] / self.engage_tau, 0.0, 1.0)
-        blend = blend * blend * (3 - 2 * blend)  # smoothstep: the arm starts and stops gently
         q = stow + blend[:, None] * (grid.joints(local) - stow)
         pts, masses, hand = arm.centres_of_mass_and_grip(q)      # base frame
-
-        def to_world(p: np.ndarray) -> np.ndarray:
-            """Base-frame points (N, 3) or (N, K, 3) in the world."""
-            rows = (-1,) + (1,) * (p.ndim - 2)  # broadcast each state over its points
-            cc, ss = c.reshape(rows), s.reshape(rows)
-            out = p.copy()
-            out[..., 0] = cc * p[..., 0] - ss * p[..., 1] + states[:, X].reshape(rows)
-            out[..., 1] = ss * p[..., 0] + cc * p[..., 1] + states[:, Y].reshape(rows)
-            return out
-
-        tau = states[:, TAU]
-        held = np.where(tau >= self.close_tau, self.object_mass, 0.0)
-        lift = np.clip((tau - self.close_tau) / (1.0 - self.close_tau), 0.0, 1.0)
-        carried = to_world(hand)
-        carried[:, 2] += self.lift_height * lift * lift * (3 - 2 * lift)
-        return zmp_error(states[:, [X, Y, THETA]], to_world(pts), masses, self.robot_mass,
-                         self.com_height, carried, held, dt, quasi_static)
+        return _whole_body_error(states, pts, hand, masses, self.robot_mass, self.com_height,
+                                 self.object_mass, self.close_tau, self.lift_height,
+                                 float(dt), bool(quasi_static))
 
     def __call__(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> bool:
         """True when balanced all along."""
-        err = np.abs(self.error(states, dt, quasi_static))
-        return bool(np.all(err <= self.support.limits(states[:, V] <= 1e-9)))
+        return _within_support(self.error(states, dt, quasi_static), np.asarray(states, float),
+                               *self.support.half_extents())

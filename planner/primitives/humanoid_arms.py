@@ -31,12 +31,14 @@ class HumanoidArms:
         return self._reach
 
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
-        t = np.atleast_2d(targets)
+        """Per target (N, 3) in the base frame: the arm on its side reaches it."""
+        t = np.atleast_2d(np.asarray(targets, dtype=float))
         left = t[:, 1] >= 0
-        ok = np.empty(len(t), dtype=bool)
-        ok[left] = self.grids["left"].reachable(t[left, :2])
-        ok[~left] = self.grids["right"].reachable(t[~left, :2])
-        return ok
+        if left.all():
+            return self.grids["left"].reachable(t)
+        if not left.any():
+            return self.grids["right"].reachable(t)
+        return np.where(left, self.grids["left"].reachable(t), self.grids["right"].reachable(t))
 
     @staticmethod
     def side(target: np.ndarray) -> str:

@@ -3,14 +3,19 @@ kinematics with link centres of mass, and position-only inverse kinematics that 
 redundancy (damped least squares with a posture task in the null space).
 
 IK is slow in Python one target at a time, so reachability at the object's height is
-solved once per problem on a grid (ReachGrid) and looked up afterwards.
+solved once per problem on a grid (ReachGrid) and looked up afterwards. The kinematics
+and the grid look-ups are compiled (numba, cached on disk): the balance check runs them
+on every manipulation edge the search checks.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
+from numba import njit
 
 
 @dataclass(frozen=True)
@@ -43,39 +48,40 @@ class SerialArm:
 
     def frames(self, q: np.ndarray) -> np.ndarray:
         """(N, n + 1, 4, 4): each joint's frame after its rotation, then the hand frame."""
-        q = np.atleast_2d(q)
-        n = q.shape[0]
-        out = np.empty((n, self.dof + 1, 4, 4))
-        t = np.broadcast_to(self.mount, (n, 4, 4))
-        rotations = _rotations(self.axes, q)
-        for i in range(self.dof):
-            t = t @ self.origins[i] @ rotations[:, i]
-            out[:, i] = t
-        out[:, -1] = t
-        return out
+        return chain_frames(_joints(q), *self._chain)
 
     def forward(self, q: np.ndarray) -> np.ndarray:
         """Grip points (N, 3) in the base frame."""
-        return self._grip(self.frames(q))
+        links, local, _ = self._points
+        return chain_points(_joints(q), *self._chain, links[-1:], local[-1:])[:, 0]
 
     def centres_of_mass(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Link and hand centres of mass (N, n + 1, 3) in the base frame, and the masses."""
-        return self._centres_of_mass(self.frames(q))
+        pts, masses, _ = self.centres_of_mass_and_grip(q)
+        return pts, masses
 
     def centres_of_mass_and_grip(self, q: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`centres_of_mass` and `forward` at once, from one pass of the kinematics."""
-        f = self.frames(q)
-        return (*self._centres_of_mass(f), self._grip(f))
+        links, local, masses = self._points
+        pts = chain_points(_joints(q), *self._chain, links, local)
+        return pts[:, :-1], masses, pts[:, -1]
 
-    def _grip(self, frames: np.ndarray) -> np.ndarray:
-        f = frames[:, -1]
-        return (f[:, :3, :3] @ self.hand + f[:, :3, 3])
+    @cached_property
+    def _chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """mount, origins and axes as the compiled kinematics take them."""
+        return tuple(np.ascontiguousarray(a, dtype=float)
+                     for a in (self.mount, self.origins, self.axes))
 
-    def _centres_of_mass(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        coms = np.concatenate([self.coms, self.hand_com[None]], axis=0)  # (n + 1, 3)
-        pts = np.einsum("nkij,kj->nki", f[:, :, :3, :3], coms) + f[:, :, :3, 3]
-        return pts, np.append(self.masses, self.hand_mass)
+    @cached_property
+    def _points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The points the kinematics give, as `chain_points` takes them (frame index,
+        position in it): each link's centre of mass, the hand's, then the grip point; and
+        the masses at the centres of mass."""
+        links = np.append(np.arange(self.dof), [self.dof, self.dof])
+        local = np.concatenate([self.coms, self.hand_com[None], self.hand[None]])
+        return (links.astype(np.int64), np.ascontiguousarray(local, dtype=float),
+                np.append(self.masses, self.hand_mass).astype(float))
 
     def inverse(self, targets: np.ndarray, q0: np.ndarray | None = None, iterations: int = 60,
                 tolerance: float = 0.005, damping: float = 0.05,
@@ -105,24 +111,144 @@ class SerialArm:
         return q, ok
 
 
-def _rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """(N, n, 4, 4) rotations about unit axes (n, 3) by angles (N, n) (Rodrigues), all
-    joints at once."""
-    x, y, z = axes[:, 0], axes[:, 1], axes[:, 2]
-    c, s = np.cos(angles), np.sin(angles)
-    v = 1 - c
-    r = np.zeros((*angles.shape, 4, 4))
-    r[..., 0, 0] = c + x * x * v
-    r[..., 0, 1] = x * y * v - z * s
-    r[..., 0, 2] = x * z * v + y * s
-    r[..., 1, 0] = y * x * v + z * s
-    r[..., 1, 1] = c + y * y * v
-    r[..., 1, 2] = y * z * v - x * s
-    r[..., 2, 0] = z * x * v - y * s
-    r[..., 2, 1] = z * y * v + x * s
-    r[..., 2, 2] = c + z * z * v
-    r[..., 3, 3] = 1.0
-    return r
+def _joints(q: np.ndarray) -> np.ndarray:
+    """Joints (N, n) as the compiled kinematics take them, from (n,) or (N, n)."""
+    return np.ascontiguousarray(np.atleast_2d(q), dtype=float)
+
+
+@njit(cache=True)
+def _chain(q: np.ndarray, mount: np.ndarray, origins: np.ndarray, axes: np.ndarray,
+           frames: np.ndarray, link: np.ndarray, rotation: np.ndarray) -> None:
+    """Forward kinematics of a serial arm for joints q (n,) into frames (n + 1, 3, 4), the
+    top rows of the 4x4 transforms: joint i's frame is
+    T_i = mount @ origins[0] @ R_0(q_0) @ ... @ origins[i] @ R_i(q_i), the last one
+    repeated as the hand frame; R_i rotates about the unit axes[i] (Rodrigues). mount and
+    origins are rigid transforms (bottom row 0 0 0 1), so only their top rows are
+    multiplied out. link (3, 4) and rotation (3, 3) are scratch."""
+    dof = q.size
+    for i in range(dof):
+        for r in range(3):  # link = T_{i-1} @ origins[i]
+            for c in range(4):
+                if i == 0:
+                    a0, a1, a2, a3 = mount[r, 0], mount[r, 1], mount[r, 2], mount[r, 3]
+                else:
+                    a0, a1, a2 = frames[i - 1, r, 0], frames[i - 1, r, 1], frames[i - 1, r, 2]
+                    a3 = frames[i - 1, r, 3]
+                link[r, c] = a0 * origins[i, 0, c] + a1 * origins[i, 1, c] \
+                    + a2 * origins[i, 2, c]
+                if c == 3:
+                    link[r, c] += a3
+        x, y, z = axes[i, 0], axes[i, 1], axes[i, 2]
+        c, s = math.cos(q[i]), math.sin(q[i])
+        v = 1 - c
+        rotation[0, 0] = c + x * x * v
+        rotation[0, 1] = x * y * v - z * s
+        rotation[0, 2] = x * z * v + y * s
+        rotation[1, 0] = y * x * v + z * s
+        rotation[1, 1] = c + y * y * v
+        rotation[1, 2] = y * z * v - x * s
+        rotation[2, 0] = z * x * v - y * s
+        rotation[2, 1] = z * y * v + x * s
+        rotation[2, 2] = c + z * z * v
+        for r in range(3):  # T_i = link @ R_i
+            for c in range(3):
+                frames[i, r, c] = link[r, 0] * rotation[0, c] + link[r, 1] * rotation[1, c] \
+                    + link[r, 2] * rotation[2, c]
+            frames[i, r, 3] = link[r, 3]
+    for r in range(3):
+        for c in range(4):
+            frames[dof, r, c] = frames[dof - 1, r, c]
+
+
+@njit("float64[:, :, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, :, ::1],"
+      " float64[:, ::1])", cache=True)
+def chain_frames(q: np.ndarray, mount: np.ndarray, origins: np.ndarray,
+                 axes: np.ndarray) -> np.ndarray:
+    """`_chain` for joints q (N, n): frames (N, n + 1, 4, 4)."""
+    n, dof = q.shape
+    out = np.zeros((n, dof + 1, 4, 4))
+    top, link, rotation = np.empty((dof + 1, 3, 4)), np.empty((3, 4)), np.empty((3, 3))
+    for k in range(n):
+        _chain(q[k], mount, origins, axes, top, link, rotation)
+        for f in range(dof + 1):
+            for r in range(3):
+                for c in range(4):
+                    out[k, f, r, c] = top[f, r, c]
+            out[k, f, 3, 3] = 1.0
+    return out
+
+
+@njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, :, ::1],"
+      " float64[:, ::1], int64[::1], float64[:, ::1])", cache=True)
+def chain_points(q: np.ndarray, mount: np.ndarray, origins: np.ndarray, axes: np.ndarray,
+                 links: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """Points (N, P, 3) fixed at local[p] (P, 3) in frame links[p] (see `_chain`) for
+    joints q (N, n): R p + t."""
+    n, dof = q.shape
+    top, link, rotation = np.empty((dof + 1, 3, 4)), np.empty((3, 4)), np.empty((3, 3))
+    out = np.empty((n, links.size, 3))
+    for k in range(n):
+        _chain(q[k], mount, origins, axes, top, link, rotation)
+        for p in range(links.size):
+            f = links[p]
+            for i in range(3):
+                out[k, p, i] = (top[f, i, 0] * local[p, 0] + top[f, i, 1] * local[p, 1]
+                                + top[f, i, 2] * local[p, 2]) + top[f, i, 3]
+    return out
+
+
+@njit(cache=True)
+def _cell(x: float, y: float, x0: float, y0: float, step: float, nx: int,
+          ny: int) -> tuple[int, int, bool]:
+    """The grid cell (its lower corner) holding (x, y), and whether the point is inside
+    the grid at all."""
+    fx, fy = np.floor((x - x0) / step), np.floor((y - y0) / step)
+    inside = fx >= 0 and fy >= 0 and fx < nx - 1 and fy < ny - 1  # False for NaN
+    if not inside:
+        return 0, 0, False
+    return int(fx), int(fy), True
+
+
+@njit(cache=True)
+def _corners_reach(ok: np.ndarray, ix: int, iy: int) -> bool:
+    return ok[ix, iy] and ok[ix + 1, iy] and ok[ix, iy + 1] and ok[ix + 1, iy + 1]
+
+
+@njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :])", cache=True)
+def grid_reachable(xy: np.ndarray, x0: float, y0: float, step: float,
+                   ok: np.ndarray) -> np.ndarray:
+    """Per point (columns 0 and 1 of xy (N, >= 2)): inside the grid with origin (x0, y0)
+    and all four corners of its cell reaching (ok (nx, ny))."""
+    nx, ny = ok.shape
+    out = np.zeros(xy.shape[0], dtype=np.bool_)
+    for k in range(xy.shape[0]):
+        ix, iy, inside = _cell(xy[k, 0], xy[k, 1], x0, y0, step, nx, ny)
+        out[k] = inside and _corners_reach(ok, ix, iy)
+    return out
+
+
+@njit("float64[:, :](float64[:, :], float64[:], float64[:], float64, float64[:, :, :],"
+      " boolean[:, :], float64[:])", cache=True)
+def grid_joints(xy: np.ndarray, xs: np.ndarray, ys: np.ndarray, step: float, q: np.ndarray,
+                ok: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """Joints (N, n) at points xy (N, >= 2): bilinear between the solutions q (nx, ny, n)
+    at the corners of the point's cell (grid lines xs, ys), the rest pose where the cell
+    does not reach (see `grid_reachable`)."""
+    nx, ny = ok.shape
+    out = np.empty((xy.shape[0], q.shape[2]))
+    for k in range(xy.shape[0]):
+        x, y = xy[k, 0], xy[k, 1]
+        ix, iy, inside = _cell(x, y, xs[0], ys[0], step, nx, ny)
+        if not (inside and _corners_reach(ok, ix, iy)):
+            for j in range(q.shape[2]):
+                out[k, j] = rest[j]
+            continue
+        fx = min(max((x - xs[ix]) / step, 0.0), 1.0)
+        fy = min(max((y - ys[iy]) / step, 0.0), 1.0)
+        for j in range(q.shape[2]):
+            out[k, j] = ((1 - fx) * (1 - fy) * q[ix, iy, j] + fx * (1 - fy) * q[ix + 1, iy, j]
+                         + (1 - fx) * fy * q[ix, iy + 1, j] + fx * fy * q[ix + 1, iy + 1, j])
+    return out
 
 
 class ReachGrid:
@@ -145,30 +271,14 @@ class ReachGrid:
             self.q[i], self.ok[i] = q, ok
             start = np.where(ok[:, None], q, arm.rest)
 
-    def _cells(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        fx = (xy[:, 0] - self.xs[0]) / self.step
-        fy = (xy[:, 1] - self.ys[0]) / self.step
-        ix, iy = np.floor(fx).astype(int), np.floor(fy).astype(int)
-        inside = (ix >= 0) & (iy >= 0) & (ix < self.xs.size - 1) & (iy < self.ys.size - 1)
-        return np.clip(ix, 0, self.xs.size - 2), np.clip(iy, 0, self.ys.size - 2), inside
-
     def reachable(self, xy: np.ndarray) -> np.ndarray:
         """Conservative: a point counts only if all four corners of its cell reach."""
-        return self._reachable(*self._cells(np.atleast_2d(xy)))
-
-    def _reachable(self, ix: np.ndarray, iy: np.ndarray, inside: np.ndarray) -> np.ndarray:
-        ok = self.ok
-        return inside & ok[ix, iy] & ok[ix + 1, iy] & ok[ix, iy + 1] & ok[ix + 1, iy + 1]
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        return grid_reachable(xy, self.xs[0], self.ys[0], self.step, self.ok)
 
     def joints(self, xy: np.ndarray) -> np.ndarray:
         """Joint solutions (N, n), bilinear between the cell's corners so that a point
         moving smoothly gets smooth joints (the ZMP check differentiates them twice);
         the rest pose where a cell does not reach."""
-        xy = np.atleast_2d(xy)
-        ix, iy, inside = self._cells(xy)
-        fx = np.clip((xy[:, 0] - self.xs[ix]) / self.step, 0.0, 1.0)[:, None]
-        fy = np.clip((xy[:, 1] - self.ys[iy]) / self.step, 0.0, 1.0)[:, None]
-        q = ((1 - fx) * (1 - fy) * self.q[ix, iy] + fx * (1 - fy) * self.q[ix + 1, iy]
-             + (1 - fx) * fy * self.q[ix, iy + 1] + fx * fy * self.q[ix + 1, iy + 1])
-        ok = self._reachable(ix, iy, inside)
-        return np.where(ok[:, None], q, self.arm.rest)
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        return grid_joints(xy, self.xs, self.ys, self.step, self.q, self.ok, self.arm.rest)
