@@ -153,12 +153,13 @@ def zmp_error(base: np.ndarray, arm_points: np.ndarray, arm_masses: np.ndarray,
             masses[t, b + 1] = arm_masses[b]
         masses[t, k + 1] = object_mass[t]
     zmp = _multibody_zmp(points, masses, dt, quasi_static)
-    planned = com  # the LIPM ZMP the walker plans: c - (h / g) c''
-    if not (quasi_static or n < 3):
-        planned = com - com_height / GRAVITY * second_derivative(com, dt)
+    # the LIPM ZMP the walker plans: c - (h / g) c''
+    com_acc = np.zeros((n, 2)) if quasi_static or n < 3 else second_derivative(com, dt)
     err = np.empty((n, 2))
     for t in range(n):
-        dx, dy = zmp[t, 0] - planned[t, 0], zmp[t, 1] - planned[t, 1]
+        px = com[t, 0] - com_height / GRAVITY * com_acc[t, 0]
+        py = com[t, 1] - com_height / GRAVITY * com_acc[t, 1]
+        dx, dy = zmp[t, 0] - px, zmp[t, 1] - py
         c, s = np.cos(base[t, 2]), np.sin(base[t, 2])
         err[t, 0], err[t, 1] = c * dx + s * dy, -s * dx + c * dy
     return err
