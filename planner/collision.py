@@ -162,6 +162,6 @@ def segments_free(p0: np.ndarray, p1: np.ndarray, bounds: np.ndarray, boxes: np.
     out = np.empty(p0.shape[0], dtype=np.bool_)
     pair = np.empty((2, 2))
     for i in range(p0.shape[0]):
-        pair[0], pair[1] = p0[i], p1[i]
+        pair[0, 0], pair[0, 1], pair[1, 0], pair[1, 1] = p0[i, 0], p0[i, 1], p1[i, 0], p1[i, 1]
         out[i] = polyline_free(pair, bounds, boxes, r, margin)
     return out

@@ -129,12 +129,12 @@ def word_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_spee
     return lengths, durations
 
 
-@njit(cache=True)
+@njit("int64(float64[:, :], int64, float64, int64, int64)", cache=True)
 def _insert_sorted(rows: np.ndarray, n: int, rank: float, r: int, w: int) -> int:
     """Insert (rank, r, w) into rows[:n], sorted by rank, after any equal rank (stable)."""
     k = n
     while k > 0 and rows[k - 1, 0] > rank:
-        rows[k] = rows[k - 1]
+        rows[k, 0], rows[k, 1], rows[k, 2] = rows[k - 1, 0], rows[k - 1, 1], rows[k - 1, 2]
         k -= 1
     rows[k, 0], rows[k, 1], rows[k, 2] = rank, r, w
     return n + 1
@@ -175,7 +175,7 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
     out = np.empty((1 + alternatives, 3))
     if n_first == 0:
         return out[:0], lengths
-    out[0] = first[0]
+    out[0, 0], out[0, 1], out[0, 2] = first[0, 0], first[0, 1], first[0, 2]
     rest = np.empty((n_first + n_r * N_WORDS, 3))
     n_rest = 0
     for k in range(1, n_first):
@@ -190,11 +190,14 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
             if not taken:
                 n_rest = _insert_sorted(rest, n_rest, durations[r, w], r, w)
     n = 1 + min(alternatives, n_rest)
-    out[1:n] = rest[:n - 1]
+    for k in range(1, n):
+        out[k, 0], out[k, 1], out[k, 2] = rest[k - 1, 0], rest[k - 1, 1], rest[k - 1, 2]
     return out[:n], lengths
 
 
-@njit(cache=True)
+@njit("int64(float64[:], float64[:], int64, int64, float64[:], float64[:], float64, float64,"
+      " float64, float64, float64, float64[:], float64[:, :], float64, float64[:, :])",
+      cache=True)
 def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
                         segments: np.ndarray, radii: np.ndarray, max_speed: float,
                         turn_rate: float, accel: float, budget: float, max_sagitta: float,
@@ -287,7 +290,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     if w != TURN:
         word_lengths_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
                           radii[r], unit)
-        segments[:] = unit[w]
+        segments[0], segments[1], segments[2] = unit[w, 0], unit[w, 1], unit[w, 2]
     verdict = _exact_option_valid(z_from, z_to, r, w, segments, radii, max_speed, turn_rate,
                                   accel, budget, max_sagitta, bounds, boxes, radius, work)
     if verdict != 1:
