@@ -1,4 +1,4 @@
-"""The `locoman` command line: plan, run, batch, campaign, inspect.
+"""The `locoman` command line: plan, run, batch, campaign, inspect, warmup.
 
 Exit codes: 0 success, 1 task not achieved (no plan, or the execution failed),
 2 bad input (the message names the file, the key or flag and what is wrong; nothing is
@@ -33,6 +33,7 @@ from scenarios.schema import MAX_SEED, MODES, ScenarioError, load_scenario
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 MAX_BATCH_SEEDS = 100_000  # every run is simulated: more is a typo, not a batch
 WORKERS_PER_CPU = 4        # local worker processes beyond this only thrash
+MAX_WARMUP_ITERATIONS = 10_000  # a warm-up plans this many at most per robot and mode
 INSPECT_TIMEOUT_S = 120.0  # a recording the reader cannot finish in this is reported as bad
 
 
@@ -134,7 +135,25 @@ def _parser() -> argparse.ArgumentParser:
     inspect.add_argument("file", type=Path)
     inspect.add_argument("--json", action="store_true", help="machine-readable output")
     inspect.set_defaults(handler=_cmd_inspect)
+
+    warmup = sub.add_parser("warmup", help="compile the planner's kernels into the cache "
+                            "(make install runs it; later plans only load them)")
+    warmup.add_argument("--iterations", type=_warmup_iterations, default=None,
+                        help="iterations planned per bundled robot and mode "
+                             "(default: enough to reach every kernel)")
+    warmup.set_defaults(handler=_cmd_warmup)
     return p
+
+
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    from scenarios.warmup import DEFAULT_ITERATIONS, warm_up
+
+    report = warm_up(args.iterations or DEFAULT_ITERATIONS)
+    print(report.format())
+    if report.cold and report.unreached:
+        print("warning: warmup: these kernels were not reached, so a run compiles them at "
+              f"their first call: {', '.join(report.unreached)}", file=sys.stderr)
+    return EXIT_OK
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
@@ -317,6 +336,17 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
     if not 0 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED}, got {value}")
+    return value
+
+
+def _warmup_iterations(text: str) -> int:
+    """argparse type of warmup --iterations: a positive number of planner iterations."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+    if not 1 <= value <= MAX_WARMUP_ITERATIONS:
+        raise argparse.ArgumentTypeError(f"must be in 1..{MAX_WARMUP_ITERATIONS}, got {value}")
     return value
 
 
