@@ -3,8 +3,12 @@ PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# the compiled kernels in numba's cache (beside the sources, in __pycache__), made again
+# when a source of the packages that hold kernels changes
+WARM := $(VENV)/.kernels-warm
+KERNEL_SOURCES := $(shell find planner models controllers sim -name '*.py' 2>/dev/null)
 
-.PHONY: venv system-deps demo screenshots test test-slow lint bench clean
+.PHONY: venv install system-deps demo screenshots test test-slow lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +17,13 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+$(WARM): $(STAMP) $(KERNEL_SOURCES)
+	$(VENV)/bin/locoman warmup
+	touch $(WARM)
+
+# the environment and the kernels compiled: the first `locoman plan` only loads them
+install: $(WARM)
 
 # System libraries for MuJoCo's offscreen renderer (--video and its tests): EGL (Mesa, no
 # GPU needed), OSMesa as fallback. Installed with apt-get where they are missing (root).
@@ -27,7 +38,7 @@ system-deps:
 # The parallel run also leaves a video (MuJoCo offscreen rendering: libegl1 or libosmesa6).
 DEMO_RRDS := logs/mm_table_grasp-0.rrd logs/mm_table_grasp-0-sequential.rrd
 
-demo: $(STAMP)
+demo: install
 	$(VENV)/bin/locoman run mm_table_grasp --seed 0 --mode parallel \
 		--video logs/mm_table_grasp-0.mp4
 	$(VENV)/bin/locoman run mm_table_grasp --seed 0 --mode sequential \
@@ -45,20 +56,21 @@ screenshots: $(STAMP)
 		echo "$${rrd%.rrd}.png"; \
 	done
 
-test: $(STAMP)
+test: install
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q
 
-test-slow: $(STAMP)
+test-slow: install
 	$(PY) -m pytest -q -m slow
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
-bench: $(STAMP)
+bench: install
 	$(PY) benchmarks/planner_speed.py
 	$(PY) benchmarks/planner_vs_ompl.py
 	$(PY) benchmarks/sim_speed.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache
+	find planner models controllers sim -name '*.nb[ic]' -delete

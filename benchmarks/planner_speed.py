@@ -3,11 +3,13 @@ solution and the plan's cost, both modes; and the compiled kernels' cold-start c
 
     python benchmarks/planner_speed.py                 # seeds 0-3, bundled budgets
     python benchmarks/planner_speed.py --seeds 8 --cold
+    python benchmarks/planner_speed.py --cold-only
 
 Times are wall clock and CPU time of this process (on a shared machine the CPU time is
-the steadier of the two). `--cold` plans once in a fresh interpreter with an empty numba
-cache (what the first `locoman plan` after an install pays) and once more with the cache
-it left (what every later run pays).
+the steadier of the two). `--cold` imports and plans 50 iterations in fresh interpreters:
+with an empty numba cache (the raw compile: what a first plan pays without the warm-up),
+after `locoman warmup` filled an empty cache (what the first `locoman plan` after `make
+install` pays), and once more after that (what every later run pays).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ COLD_SNIPPET = (
     "import time; t = time.perf_counter(); "
     "from scenarios.schema import load_scenario; from scenarios.problem import plan_scenario; "
     "plan_scenario(load_scenario('mm_table_grasp'), seed=0, max_iterations=50); "
-    "print(time.perf_counter() - t)"
+    "print(time.perf_counter() - t, time.process_time())"
 )
 
 
@@ -54,21 +56,33 @@ def measure(name: str, mode: str, seeds: int) -> dict:
         by_time=sum(r["stopped"] == "time_limit" for r in rows))
 
 
-def cold_start() -> tuple[float, float]:
-    """Seconds to import and plan 50 iterations, with an empty numba cache and again."""
-    with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        times = [float(subprocess.run([sys.executable, "-c", COLD_SNIPPET], env=env,
-                                      capture_output=True, text=True, check=True).stdout)
-                 for _ in range(2)]
-    return times[0], times[1]
+def _cold_plan(cache: str) -> tuple[float, float]:
+    """(wall s, CPU s) of a fresh interpreter importing and planning 50 iterations."""
+    out = subprocess.run([sys.executable, "-c", COLD_SNIPPET], capture_output=True, text=True,
+                         check=True, env=dict(os.environ, NUMBA_CACHE_DIR=cache)).stdout
+    wall, cpu = out.split()[-2:]
+    return float(wall), float(cpu)
+
+
+def cold_start() -> dict[str, tuple[float, float]]:
+    """(wall s, CPU s) of import + 50 iterations: empty cache, after the warm-up, later."""
+    with tempfile.TemporaryDirectory() as empty, tempfile.TemporaryDirectory() as warmed:
+        raw = _cold_plan(empty)
+        subprocess.run([sys.executable, "-m", "scenarios", "warmup"], capture_output=True,
+                       check=True, env=dict(os.environ, NUMBA_CACHE_DIR=warmed))
+        return {"empty cache (raw compile)": raw,
+                "first plan after locoman warmup": _cold_plan(warmed),
+                "a later plan": _cold_plan(warmed)}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=4)
     parser.add_argument("--cold", action="store_true", help="also measure the cold start")
+    parser.add_argument("--cold-only", action="store_true", help="only the cold start")
     args = parser.parse_args()
+    if args.cold_only:
+        return print_cold_start()
     print(f"{'scenario':<24} {'mode':<10} {'it':>5} {'wall s':>7} {'cpu s':>7} {'it/s':>6} "
           f"{'first s':>8} {'cost s':>7} {'found':>6} {'by time':>7}")
     for name in SCENARIOS:
@@ -79,9 +93,13 @@ def main() -> None:
                   f"{r['cost']:>7.2f} {r['found']:>3}/{r['seeds']:<2} {r['by_time']:>7}",
                   flush=True)
     if args.cold:
-        cold, warm = cold_start()
-        print(f"import + 50 iterations: {cold:.2f} s with an empty numba cache, "
-              f"{warm:.2f} s with the cache it left")
+        print_cold_start()
+
+
+def print_cold_start() -> None:
+    print("import + 50 iterations of mm_table_grasp, fresh interpreter:")
+    for what, (wall, cpu) in cold_start().items():
+        print(f"  {what:<34} {wall:6.2f} s wall {cpu:6.2f} s CPU", flush=True)
 
 
 if __name__ == "__main__":
