@@ -23,7 +23,7 @@ from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.arm_kinematics import ArmModel
-from planner.state import STATE_SIZE, TAU, THETA, XY, V, X, Y, state, states
+from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 MIN_PROGRESS = 1e-3
 
@@ -71,26 +71,11 @@ class ArcEdge(Edge):
     max_sagitta: float
 
     def geometry(self) -> tuple[np.ndarray, float]:
-        v, k, duration = self.v, self.curvature, self.duration
-        length = v * duration
-        if length > 0 and abs(k) > 1e-12:
-            step = 2.0 * math.acos(max(1.0 - self.max_sagitta * abs(k), -1.0)) / abs(k)
-            n = max(1, int(math.ceil(length / step)))
-            angle = min(length, step) * abs(k)
-            sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
-        else:
-            n, sagitta = 1, 0.0
-        ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
-        return arc_pose(self.start, v, k, ts)[:, :2], sagitta
+        return arc_chords(self.start, self.v, self.curvature, self.duration, self.max_sagitta)
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        out = states(t.size)
-        pose = arc_pose(self.start, self.v, self.curvature, t)
-        out[:, XY], out[:, THETA] = pose[:, :2], wrap_angles(pose[:, 2])
-        out[:, V] = self.v
-        out[:, TAU] = np.minimum(self.start[TAU] + self.tau_rate * t, 1.0)
-        return out
+        return _arc_states(self.start[None], self.v, self.curvature, self.tau_rate, t)
 
     def controls(self, times: np.ndarray) -> np.ndarray:
         n = np.asarray(times).size
@@ -103,6 +88,18 @@ def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray
     out = np.empty((s.size, 3))
     out[:, 0], out[:, 1], out[:, 2] = _arc(start[X], start[Y], start[THETA], k, s, np.sin,
                                            np.cos)
+    return out
+
+
+def _arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
+                tau_rate: np.ndarray | float, t: np.ndarray) -> np.ndarray:
+    """`ArcEdge.sample` of many edges at once: the state (N, 5) t (N,) seconds along the
+    arc of speed v, curvature k and tau rate from starts (N or 1, 5) (each broadcast)."""
+    out = states(t.size)
+    x, y, th = _arcs(starts[:, X], starts[:, Y], starts[:, THETA], k, v * t)
+    out[:, X], out[:, Y], out[:, THETA] = x, y, wrap_angles(th)
+    out[:, V] = v
+    out[:, TAU] = np.minimum(starts[:, TAU] + tau_rate * t, 1.0)
     return out
 
 
@@ -121,19 +118,46 @@ def _arc(x, y, th, k: float, s, sin, cos):
     return x + (sin(th1) - sin(th)) / k, y - (cos(th1) - cos(th)) / k, th1
 
 
+def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
+               ) -> tuple[np.ndarray, float]:
+    """`ArcEdge.geometry`: chord vertices (M, 2) of the arc, each chord at most
+    max_sagitta from it, and the chords' actual sagitta."""
+    length = v * duration
+    if length > 0 and abs(k) > 1e-12:
+        step = 2.0 * math.acos(max(1.0 - max_sagitta * abs(k), -1.0)) / abs(k)
+        n = max(1, int(math.ceil(length / step)))
+        angle = min(length, step) * abs(k)
+        sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
+    else:
+        n, sagitta = 1, 0.0
+    ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
+    return arc_pose(start, v, k, ts)[:, :2], sagitta
+
+
+def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_arc` element-wise over arrays (broadcast together), each with its own curvature."""
+    if np.ndim(k) == 0:
+        return _arc(x, y, th, k, s, np.sin, np.cos)
+    straight = np.abs(k) < 1e-12
+    if straight.all():
+        return x + s * np.cos(th), y + s * np.sin(th), th + 0.0 * s
+    th1 = th + k * s
+    if not straight.any():
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
+    kk = np.where(straight, 1.0, k)
+    return (np.where(straight, x + s * np.cos(th), x + (np.sin(th1) - np.sin(th)) / kk),
+            np.where(straight, y + s * np.sin(th), y - (np.cos(th1) - np.cos(th)) / kk),
+            np.where(straight, th, th1))
+
+
 def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
     """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
     negative s backward; the other columns copied from starts."""
-    th0 = starts[:, THETA:THETA + 1]
-    th = th0 + k[:, None] * s[None, :]
-    straight = np.abs(k) < 1e-12
-    kk = np.where(straight, 1.0, k)[:, None]
-    dx = np.where(straight[:, None], s * np.cos(th0), (np.sin(th) - np.sin(th0)) / kk)
-    dy = np.where(straight[:, None], s * np.sin(th0), -(np.cos(th) - np.cos(th0)) / kk)
-    out = np.repeat(starts[:, None, :], s.size, axis=1).copy()
-    out[:, :, X] += dx
-    out[:, :, Y] += dy
-    out[:, :, THETA] = wrap_angles(th)
+    out = np.repeat(starts[:, None, :], s.size, axis=1)
+    x, y, th = _arcs(starts[:, X, None], starts[:, Y, None], starts[:, THETA, None],
+                     k[:, None], s[None, :])
+    out[:, :, X], out[:, :, Y], out[:, :, THETA] = x, y, wrap_angles(th)
     return out
 
 
@@ -293,24 +317,48 @@ class Manipulation(Primitive):
         z = _arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
         z[:, V] = v
         z[:, TAU] = 0.0
-        ok = (r_max > r_min) & self.trigger(z)
+        ok = (r_max > r_min) & self.trigger(z) & self.space.world.points_free(z[:, XY])
         if v > 0.0:
             along = _arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
             ok &= self.space.world.points_free(along[:, :, :2].reshape(-1, 2)
                                                ).reshape(tries, -1).all(axis=1)
-        for i in np.flatnonzero(ok):
-            if self._completes(z[i]):
-                return z[i], True
+        survivors = np.flatnonzero(ok)
+        for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
+            passing = self._first_completing(z[chunk])
+            if passing is not None:
+                return z[chunk[passing]], True
         return z[-1], False
 
-    def _completes(self, z: np.ndarray) -> bool:
-        """Whether the whole task straight on from z is free and within the arm's reach
-        (the balance, the dearest check, is left to the search)."""
-        edge = self.connect(z, self.completion_target(z))
-        if edge is None or not self.space.world.polyline_free(*edge.geometry()):
-            return False
-        n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
-        return self._arm_reaches(edge.sample(np.linspace(0.0, edge.duration, n)))
+    def _first_completing(self, entries: np.ndarray) -> int | None:
+        """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
+        on (`completion_target`, connected exactly) is free and within the arm's reach,
+        or None (the balance, the dearest check, is left to the search). The reach is
+        checked on all of them at once, the swept path then in order."""
+        if not entries.shape[0]:
+            return None
+        targets = self._completion_targets(entries)
+        found = [(i, arc) for i, (a, b) in enumerate(zip(entries, targets, strict=True))
+                 if (arc := self._connection(a, b)) is not None]
+        if not found:
+            return None
+        index = np.array([i for i, _ in found])
+        v, k, duration, rate = np.array([arc for _, arc in found]).T
+        # the checks' sample times of each edge, end to end: linspace(0, duration, n)
+        n = np.maximum(2, np.ceil(duration / self.check_step).astype(int) + 1)
+        edge = np.repeat(np.arange(index.size), n)
+        first = np.cumsum(n) - n
+        step = np.arange(edge.size) - first[edge]
+        t = step * (duration / (n - 1))[edge]
+        t[first + n - 1] = duration
+        samples = _arc_states(entries[index][edge], v[edge], k[edge], rate[edge],
+                              np.clip(t, 0.0, duration[edge]))
+        reaches = self._arm_reaches_each(samples, edge, index.size)
+        world = self.space.world
+        for j in np.flatnonzero(reaches):
+            if world.polyline_free(*arc_chords(entries[index[j]], v[j], k[j], duration[j],
+                                               self.max_sagitta)):
+                return int(index[j])
+        return None
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -392,34 +440,46 @@ class Manipulation(Primitive):
         manipulation get no shortcut: their entry had it already."""
         if not self._triggers(z):
             return None
-        x, y, theta = _arc(float(z[X]), float(z[Y]), float(z[THETA]),
-                           self._completion_curvature(z), float(z[V]) * self.task.duration,
-                           math.sin, math.cos)
-        target = z.copy()
-        target[X], target[Y], target[THETA], target[TAU] = x, y, wrap_angle(theta), 1.0
-        return target
+        return self._completion_targets(z[None])[0]
 
-    def _completion_curvature(self, z: np.ndarray) -> float:
-        """The curvature (the root nearest straight, within the manipulation's limit; 0
-        where none) that puts the yaw axis's closest approach to the object lead + w
-        along the arc from z, w half the engaged window."""
-        task, v = self.task, float(z[V])
-        if v <= 1e-9:
-            return 0.0
-        k_max = self._max_curvature(v) * (1.0 - 1e-9)
-        ks = np.linspace(-k_max, k_max, 33)  # an odd count: straight is one of them
+    def _completion_targets(self, entries: np.ndarray) -> np.ndarray:
+        """`completion_target` of entries (N, 5) where the trigger holds."""
+        k = self._completion_curvatures(entries)
+        targets = entries.copy()
+        x, y, theta = _arcs(entries[:, X], entries[:, Y], entries[:, THETA], k,
+                            entries[:, V] * self.task.duration)
+        targets[:, X], targets[:, Y], targets[:, THETA] = x, y, wrap_angles(theta)
+        targets[:, TAU] = 1.0
+        return targets
+
+    def _completion_curvatures(self, entries: np.ndarray) -> np.ndarray:
+        """Per entry (N, 5), the curvature (the root nearest straight, within the
+        manipulation's limit; 0 where none or stopped) that puts the yaw axis's closest
+        approach to the object lead + w along the arc from it, w half the engaged
+        window."""
+        task, v = self.task, entries[:, V]
+        moving = v > 1e-9
+        if not moving.any():
+            return np.zeros(len(entries))
+        speed = np.where(moving, v, 1.0)
+        k_max = np.minimum(task.max_turn_rate / speed, self._tightest) * (1.0 - 1e-9)
+        m = 33  # an odd count: straight is one of them
+        ks = np.linspace(-k_max, k_max, m, axis=1)  # (N, m)
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        p = _arc_points(np.broadcast_to(z, (ks.size, STATE_SIZE)), ks,
-                        np.array([task.lead(v) + w]))[:, 0]
-        mount = self._mount_world(p)
-        f = ((self._obj[0] - mount[:, 0]) * np.cos(p[:, THETA])
-             + (self._obj[1] - mount[:, 1]) * np.sin(p[:, THETA]))
-        i = np.flatnonzero(f[:-1] * f[1:] <= 0.0)
-        if not i.size:
-            return 0.0
-        df = f[i + 1] - f[i]
-        roots = ks[i] - f[i] * (ks[i + 1] - ks[i]) / np.where(df == 0.0, 1.0, df)
-        return float(roots[np.argmin(np.abs(roots))])
+        n = entries.shape[0]
+        p = _arcs(np.repeat(entries[:, X], m), np.repeat(entries[:, Y], m),
+                  np.repeat(entries[:, THETA], m), ks.ravel(),
+                  np.repeat(task.lead(v) + w, m))
+        theta = wrap_angles(p[2])
+        mount_x, mount_y = _mount(p[0], p[1], theta, task.arm.mount_xy, np.sin, np.cos)
+        f = ((self._obj[0] - mount_x) * np.cos(theta)
+             + (self._obj[1] - mount_y) * np.sin(theta)).reshape(n, m)
+        crosses = f[:, :-1] * f[:, 1:] <= 0.0
+        df = f[:, 1:] - f[:, :-1]
+        roots = ks[:, :-1] - f[:, :-1] * (ks[:, 1:] - ks[:, :-1]) / np.where(df == 0.0, 1.0, df)
+        nearest = np.argmin(np.where(crosses, np.abs(roots), np.inf), axis=1)
+        k = roots[np.arange(n), nearest]
+        return np.where(moving & crosses.any(axis=1), k, 0.0)
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
@@ -436,19 +496,32 @@ class Manipulation(Primitive):
     def _arm_reaches(self, states: np.ndarray) -> bool:
         """Whether the hand can be at the object wherever tau has reached engage_tau:
         within the trusted reach, inside the joint limits, the arm clear of obstacles."""
-        engaged = states[states[:, TAU] >= self.task.engage_tau]
-        if not engaged.size:
-            return True
-        local = self.object_in_base(engaged)
+        return bool(self._arm_reaches_each(states, np.zeros(len(states), dtype=int), 1)[0])
+
+    def _arm_reaches_each(self, states: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+        """`_arm_reaches` of n edges at once: states (M, 5) of all, group (M,) which edge
+        each belongs to; each check only on the edges that passed the cheaper ones."""
+        ok = np.ones(n, dtype=bool)
+        engaged = states[:, TAU] >= self.task.engage_tau
+        s, g = states[engaged], group[engaged]
+        if not g.size:
+            return ok
+        local = self.object_in_base(s)
         mount = np.asarray(self.task.arm.mount_xy)
-        if np.any(np.hypot(*(local[:, :2] - mount).T) > self._reach):
-            return False  # the same margin on the reach as the trigger trusts
-        if not self.task.arm.reachable(local).all():
-            return False
-        # the arm reaching from its yaw axis to the object must clear other obstacles
-        reach_from = self._mount_world(engaged)
-        to = np.broadcast_to(self._obj[:2], reach_from.shape)
-        return bool(self._arm_world.segments_free(reach_from, to).all())
+        # the same margin on the reach as the trigger trusts
+        ok[g[np.hypot(*(local[:, :2] - mount).T) > self._reach]] = False
+        keep = ok[g]
+        s, g, local = s[keep], g[keep], local[keep]
+        if g.size:
+            ok[g[~self.task.arm.reachable(local)]] = False
+            keep = ok[g]
+            s, g = s[keep], g[keep]
+        if g.size:
+            # the arm reaching from its yaw axis to the object must clear other obstacles
+            reach_from = self._mount_world(s)
+            to = np.broadcast_to(self._obj[:2], reach_from.shape)
+            ok[g[~self._arm_world.segments_free(reach_from, to)]] = False
+        return ok
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""

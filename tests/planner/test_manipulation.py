@@ -158,3 +158,39 @@ def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
     start_distance = [np.hypot(*(manip._obj[:2] - manip._mount_world(z[None])[0]))
                       for z in entries]
     assert max(start_distance) > task.reach
+
+
+def _completes_one_by_one(manip, z):
+    """The completion check of one entry through the public edge API: the exact
+    connection onto its completion target, free, within reach all along."""
+    edge = manip.connect(z, manip.completion_target(z))
+    if edge is None or not manip.space.world.polyline_free(*edge.geometry()):
+        return False
+    n = max(2, int(np.ceil(edge.duration / manip.check_step)) + 1)
+    return manip._arm_reaches(edge.sample(np.linspace(0.0, edge.duration, n)))
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_batched_completion_check_picks_the_first_completing_entry(problems, mode):
+    """Entry sampling checks its candidates together: per candidate the verdict is the
+    one-by-one check's, and of many the first that completes is chosen."""
+    manip = problems[mode].primitives[1]
+    task = manip.task
+    rng = np.random.default_rng(11)
+    ox, oy, _ = task.object_position
+    n = 400
+    z = np.zeros((n, 5))
+    r = rng.uniform(0.0, task.reach + 0.2, n)
+    a = rng.uniform(-np.pi, np.pi, n)
+    z[:, 0], z[:, 1] = ox + r * np.cos(a), oy + r * np.sin(a)
+    z[:, 2] = rng.uniform(-np.pi, np.pi, n)
+    z[:, 3] = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.0, manip._speed_cap(), n))
+    z = z[manip.trigger(z)]
+    verdicts = np.array([_completes_one_by_one(manip, e) for e in z])
+    assert 10 < verdicts.sum() < len(z) - 10  # both outcomes are exercised
+    batched = np.array([manip._first_completing(e[None]) == 0 for e in z])
+    assert np.array_equal(batched, verdicts)
+    for start in range(0, len(z), 37):
+        later = np.flatnonzero(verdicts[start:])
+        expected = int(later[0]) if later.size else None
+        assert manip._first_completing(z[start:]) == expected
