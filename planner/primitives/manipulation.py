@@ -17,6 +17,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from planner.collision import DiscWorld
 from planner.image_space import ImageSpace
@@ -84,10 +85,8 @@ class ArcEdge(Edge):
 
 def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
     """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
-    s = v * t
-    out = np.empty((s.size, 3))
-    out[:, 0], out[:, 1], out[:, 2] = _arc(start[X], start[Y], start[THETA], k, s, np.sin,
-                                           np.cos)
+    out = np.empty((np.size(t), 3))
+    out[:, 0], out[:, 1], out[:, 2] = _arcs(start[X], start[Y], start[THETA], k, v * t)
     return out
 
 
@@ -106,16 +105,7 @@ def _arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float
 def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
     """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
     x, y, th = start[:THETA + 1].tolist()
-    return _arc(x, y, th, k, v * t, math.sin, math.cos)
-
-
-def _arc(x, y, th, k: float, s, sin, cos):
-    """x, y, heading s metres along an arc of curvature k from (x, y, th); `sin` and
-    `cos` from numpy for arrays s, from math for floats."""
-    if abs(k) < 1e-12:
-        return x + s * cos(th), y + s * sin(th), th
-    th1 = th + k * s
-    return x + (sin(th1) - sin(th)) / k, y - (cos(th1) - cos(th)) / k, th1
+    return arc_step(x, y, th, float(k), float(v * t))
 
 
 def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
@@ -136,9 +126,13 @@ def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagit
 
 def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`_arc` element-wise over arrays (broadcast together), each with its own curvature."""
+    """`arc_step` element-wise over arrays (broadcast together), one curvature for all or
+    each its own."""
     if np.ndim(k) == 0:
-        return _arc(x, y, th, k, s, np.sin, np.cos)
+        if abs(k) < 1e-12:
+            return x + s * np.cos(th), y + s * np.sin(th), th
+        th1 = th + k * s
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
     straight = np.abs(k) < 1e-12
     if straight.all():
         return x + s * np.cos(th), y + s * np.sin(th), th + 0.0 * s
@@ -444,42 +438,15 @@ class Manipulation(Primitive):
 
     def _completion_targets(self, entries: np.ndarray) -> np.ndarray:
         """`completion_target` of entries (N, 5) where the trigger holds."""
-        k = self._completion_curvatures(entries)
+        task = self.task
+        mx, my = task.arm.mount_xy
+        arcs = completion_arcs(np.ascontiguousarray(entries, dtype=float), self._obj_xy[0],
+                               self._obj_xy[1], mx, my, task.engage_tau, task.duration,
+                               task.max_turn_rate, self._tightest)
         targets = entries.copy()
-        x, y, theta = _arcs(entries[:, X], entries[:, Y], entries[:, THETA], k,
-                            entries[:, V] * self.task.duration)
-        targets[:, X], targets[:, Y], targets[:, THETA] = x, y, wrap_angles(theta)
+        targets[:, X], targets[:, Y], targets[:, THETA] = arcs[:, 1], arcs[:, 2], arcs[:, 3]
         targets[:, TAU] = 1.0
         return targets
-
-    def _completion_curvatures(self, entries: np.ndarray) -> np.ndarray:
-        """Per entry (N, 5), the curvature (the root nearest straight, within the
-        manipulation's limit; 0 where none or stopped) that puts the yaw axis's closest
-        approach to the object lead + w along the arc from it, w half the engaged
-        window."""
-        task, v = self.task, entries[:, V]
-        moving = v > 1e-9
-        if not moving.any():
-            return np.zeros(len(entries))
-        speed = np.where(moving, v, 1.0)
-        k_max = np.minimum(task.max_turn_rate / speed, self._tightest) * (1.0 - 1e-9)
-        m = 33  # an odd count: straight is one of them
-        ks = np.linspace(-k_max, k_max, m, axis=1)  # (N, m)
-        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        n = entries.shape[0]
-        p = _arcs(np.repeat(entries[:, X], m), np.repeat(entries[:, Y], m),
-                  np.repeat(entries[:, THETA], m), ks.ravel(),
-                  np.repeat(task.lead(v) + w, m))
-        theta = wrap_angles(p[2])
-        mount_x, mount_y = _mount(p[0], p[1], theta, task.arm.mount_xy, np.sin, np.cos)
-        f = ((self._obj[0] - mount_x) * np.cos(theta)
-             + (self._obj[1] - mount_y) * np.sin(theta)).reshape(n, m)
-        crosses = f[:, :-1] * f[:, 1:] <= 0.0
-        df = f[:, 1:] - f[:, :-1]
-        roots = ks[:, :-1] - f[:, :-1] * (ks[:, 1:] - ks[:, :-1]) / np.where(df == 0.0, 1.0, df)
-        nearest = np.argmin(np.where(crosses, np.abs(roots), np.inf), axis=1)
-        k = roots[np.arange(n), nearest]
-        return np.where(moving & crosses.any(axis=1), k, 0.0)
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
@@ -553,3 +520,57 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
+
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
+def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
+    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
+    plain floats (compiled, for `completion_arcs` and `arc_end`; `_arcs` on arrays)."""
+    if abs(k) < 1e-12:
+        return x + s * math.cos(th), y + s * math.sin(th), th
+    th1 = th + k * s
+    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
+
+
+@njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, engage_tau: float, duration: float, max_turn_rate: float,
+                    tightest: float) -> np.ndarray:
+    """Per entry (N, 5), the arc its whole task runs on (`completion_target`): the
+    curvature k and the end's x, y and wrapped heading after v duration metres, as rows
+    (N, 4). k is the root nearest straight, within the manipulation's turn limits
+    (max_turn_rate / v and tightest, shrunk by 1e-9), of the yaw axis's along-track
+    offset from the object lead + w along the arc (lead = v engage_tau duration, w half
+    the engaged window), found on 33 curvatures from -limit to limit by linear
+    interpolation; 0 where none crosses, or the entry stands still. (Compiled: every
+    fresh node where the trigger holds asks for it, entry sampling for each candidate.)"""
+    m = 33  # an odd count: straight is one of them
+    out = np.empty((entries.shape[0], 4))
+    ks = np.empty(m)
+    f = np.empty(m)
+    for n in range(entries.shape[0]):
+        x, y, th, v = entries[n, 0], entries[n, 1], entries[n, 2], entries[n, 3]
+        k = 0.0
+        if v > 1e-9:
+            k_max = min(max_turn_rate / v, tightest) * (1.0 - 1e-9)
+            step = (k_max - (-k_max)) / (m - 1)
+            s = v * (engage_tau * duration) + v * (1.0 - engage_tau) * duration / 2.0
+            for i in range(m):
+                ks[i] = i * step + (-k_max) if i < m - 1 else k_max
+                px, py, pth = arc_step(x, y, th, ks[i], s)
+                pth = (pth + np.pi) % (2 * np.pi) - np.pi
+                c, sn = math.cos(pth), math.sin(pth)
+                ax, ay = px + c * mount_x - sn * mount_y, py + sn * mount_x + c * mount_y
+                f[i] = (obj_x - ax) * c + (obj_y - ay) * sn
+            best = math.inf
+            for i in range(m - 1):
+                if f[i] * f[i + 1] <= 0.0:
+                    df = f[i + 1] - f[i]
+                    root = ks[i] - f[i] * (ks[i + 1] - ks[i]) / (1.0 if df == 0.0 else df)
+                    if abs(root) < best:
+                        best, k = abs(root), root
+        ex, ey, eth = arc_step(x, y, th, k, v * duration)
+        out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
+        out[n, 3] = (eth + np.pi) % (2 * np.pi) - np.pi
+    return out

@@ -194,3 +194,54 @@ def test_batched_completion_check_picks_the_first_completing_entry(problems, mod
         later = np.flatnonzero(verdicts[start:])
         expected = int(later[0]) if later.size else None
         assert manip._first_completing(z[start:]) == expected
+
+
+def _plain_arc(x, y, th, k, s):
+    if abs(k) < 1e-12:
+        return x + s * np.cos(th), y + s * np.sin(th), th
+    return (x + (np.sin(th + k * s) - np.sin(th)) / k,
+            y - (np.cos(th + k * s) - np.cos(th)) / k, th + k * s)
+
+
+def test_completion_arc_passes_the_object_mid_window(problems):
+    """The compiled completion arc: its end lies v duration along the arc of its
+    curvature, and on that arc the yaw axis is abreast of the object (no along-track
+    offset) lead + w metres from the entry, w half the engaged window; bending within
+    the manipulation's turn limit."""
+    from planner.primitives.manipulation import completion_arcs
+
+    manip = problems["parallel"].primitives[1]
+    task = manip.task
+    rng = np.random.default_rng(5)
+    ox, oy, _ = task.object_position
+    mx, my = task.arm.mount_xy
+    n = 300
+    z = np.zeros((n, 5))
+    r = rng.uniform(0.0, task.reach, n)
+    a = rng.uniform(-np.pi, np.pi, n)
+    z[:, 0], z[:, 1] = ox + r * np.cos(a), oy + r * np.sin(a)
+    z[:, 2] = rng.uniform(-np.pi, np.pi, n)
+    z[:, 3] = rng.uniform(0.02, manip._speed_cap(), n)
+    arcs = completion_arcs(z, ox, oy, mx, my, task.engage_tau, task.duration,
+                           task.max_turn_rate, 1.0 / task.min_turn_radius)
+    abreast = 0
+    for e, (k, x1, y1, th1) in zip(z, arcs, strict=True):
+        x, y, th, v, _ = e
+        assert abs(k) <= min(task.max_turn_rate / v, 1.0 / task.min_turn_radius)
+        ex, ey, eth = _plain_arc(x, y, th, k, v * task.duration)
+        assert np.allclose([x1, y1], [ex, ey], atol=1e-12)
+        assert abs(np.angle(np.exp(1j * (th1 - eth)))) < 1e-12
+        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+        px, py, pth = _plain_arc(x, y, th, k, task.lead(v) + w)
+        axis = (px + np.cos(pth) * mx - np.sin(pth) * my, py + np.sin(pth) * mx + np.cos(pth) * my)
+        along = (ox - axis[0]) * np.cos(pth) + (oy - axis[1]) * np.sin(pth)
+        if k != 0.0:
+            assert abs(along) < 2e-3
+            abreast += 1
+    assert abreast >= 10  # (random headings: most arcs never come abreast of it)
+    stopped = z[:3].copy()
+    stopped[:, 3] = 0.0
+    still = completion_arcs(stopped, ox, oy, mx, my, task.engage_tau, task.duration,
+                            task.max_turn_rate, 1.0 / task.min_turn_radius)
+    assert np.array_equal(still[:, 0], np.zeros(3))
+    assert np.array_equal(still[:, 1:3], stopped[:, :2])
