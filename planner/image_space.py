@@ -7,9 +7,11 @@ space looks only at its own dimensions, so Nearest and Near compare like with li
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from planner.collision import DiscWorld
 from planner.state import TAU, THETA, X, Y  # noqa: F401 (TAU, re-exported: manipulation)
@@ -37,6 +39,10 @@ class ImageSpace:
         object.__setattr__(self, "_dim_list", list(self.dims))
         object.__setattr__(self, "_circular_cols",
                            [k for k, wraps in enumerate(self.circular) if wraps])
+        object.__setattr__(self, "_low", self.bounds[:, 0].copy())
+        object.__setattr__(self, "_high", self.bounds[:, 1].copy())
+        object.__setattr__(self, "_periods", np.array(
+            [2 * np.pi * w[k] if wraps else 0.0 for k, wraps in enumerate(self.circular)]))
         if self.bounds.shape != (n, 2) or w.shape != (n,):
             raise ValueError(f"image space {self.name}: bounds and weights must match dims")
 
@@ -55,20 +61,15 @@ class ImageSpace:
     @property
     def periods(self) -> np.ndarray:
         """Per weighted coordinate, its period if it wraps around (an angle), else 0."""
-        return np.array([2 * np.pi * self.weights[k] if wraps else 0.0
-                         for k, wraps in enumerate(self.circular)])
+        return self._periods.copy()
 
     def weighted_distance(self, coords: np.ndarray, coord: np.ndarray) -> np.ndarray:
         """Distances from weighted coordinates `coords` (N, d) to weighted `coord` (d,)."""
-        diff = coords - coord
-        for k in self._circular_cols:
-            period = 2 * np.pi * self.weights[k]
-            diff[:, k] = (diff[:, k] + period / 2) % period - period / 2
-        return np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        return weighted_distances(coords, coord, self._periods)
 
     def sample_uniform(self, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
         """Fill this space's dimensions of `out` (a full state) uniformly within the bounds."""
-        out[list(self.dims)] = rng.uniform(self.bounds[:, 0], self.bounds[:, 1])
+        out[self._dim_list] = rng.uniform(self._low, self._high)
         return out
 
     def measure(self) -> float:
@@ -80,3 +81,27 @@ class ImageSpace:
             else:
                 m *= (self.bounds[k, 1] - self.bounds[k, 0]) * self.weights[k]
         return float(m)
+
+
+@njit("float64[:](float64[:, :], float64[:], float64[:])", cache=True)
+def weighted_distances(coords: np.ndarray, coord: np.ndarray, periods: np.ndarray
+                       ) -> np.ndarray:
+    """`ImageSpace.weighted_distance`: the Euclidean distance per row, each coordinate
+    with a period (> 0) wrapped to the shorter way round, within +-period / 2; the squares
+    of the even and the odd coordinates summed apart, then together (numpy's order for
+    short rows). Compiled: Nearest and Near ask it for a handful of rows thousands of
+    times."""
+    out = np.empty(coords.shape[0])
+    for i in range(coords.shape[0]):
+        even = odd = 0.0
+        for k in range(coords.shape[1]):
+            d = coords[i, k] - coord[k]
+            p = periods[k]
+            if p > 0.0:
+                d = (d + p / 2) % p - p / 2
+            if k % 2:
+                odd += d * d
+            else:
+                even += d * d
+        out[i] = math.sqrt(even + odd)
+    return out

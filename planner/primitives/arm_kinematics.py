@@ -52,11 +52,16 @@ class ArmModel:
         q1 = np.arctan2(z, r) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
         q3 = pitch - q1 - q2
         q = np.stack([yaw, q1, q2, wrap_angles(q3)], axis=1)
-        lo = np.array([lim[0] for lim in self.joint_limits])
-        hi = np.array([lim[1] for lim in self.joint_limits])
+        lo, hi = self._limits
         ok &= np.all((q >= lo) & (q <= hi), axis=1)
         q[~ok] = np.nan
         return q
+
+    @functools.cached_property
+    def _limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The joint limits as arrays: lower (4,), upper (4,)."""
+        return (np.array([lim[0] for lim in self.joint_limits]),
+                np.array([lim[1] for lim in self.joint_limits]))
 
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         return ~np.isnan(self.inverse_many(targets, pitch)).any(axis=1)

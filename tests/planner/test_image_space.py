@@ -1,0 +1,31 @@
+"""Image-space metric: weighted Euclidean distance, angles the shorter way round."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.collision import DiscWorld
+from planner.image_space import ImageSpace
+
+
+def test_weighted_distance_wraps_angles_the_shorter_way():
+    world = DiscWorld((-5.0, 5.0, -5.0, 5.0), np.zeros((0, 4)), 0.1)
+    space = ImageSpace("x y theta v", (0, 1, 2, 3), np.array([(-5, 5), (-5, 5), (-3.2, 3.2),
+                                                              (0, 1)]), world,
+                       weights=np.array([1.0, 1.0, 0.4, 2.0]))
+    rng = np.random.default_rng(2)
+    coords = rng.uniform(-6.0, 6.0, (50, 4))
+    coord = rng.uniform(-6.0, 6.0, 4)
+    got = space.weighted_distance(coords, coord)
+    period = 2 * math.pi * 0.4
+    for row, d in zip(coords, got, strict=True):
+        diff = row - coord
+        turn = math.remainder(diff[2], period)  # the shorter way round
+        expected = math.sqrt(diff[0] ** 2 + diff[1] ** 2 + turn ** 2 + diff[3] ** 2)
+        assert d == pytest.approx(expected, rel=1e-12, abs=1e-12)
+    # a full turn apart is no distance at all
+    z = np.array([1.0, 2.0, 0.3, 0.5, 0.0])
+    w = space.weighted(z)
+    assert space.distance((w + np.array([0.0, 0.0, period, 0.0]))[None], z)[0] < 1e-12
+
