@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from planner.collision import DiscWorld
+from planner.collision import DiscWorld, points_free
 from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
@@ -230,12 +230,16 @@ class Manipulation(Primitive):
     def sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
         """chi_M: base positions around the object (free ones, by rejection), any tau."""
         z = state()
+        radius = self._reach + math.hypot(*self.task.arm.mount_xy)
+        ox, oy = self._obj_xy
+        bounds, boxes, clearance = self.space.world.arrays()
+        point = np.empty((1, 2))
         for _ in range(tries):
-            r = (self.task.reach + math.hypot(*self.task.arm.mount_xy)) * math.sqrt(rng.random())
+            r = radius * math.sqrt(rng.random())
             a = rng.uniform(-math.pi, math.pi)
-            z[X] = self._obj[0] + r * math.cos(a)
-            z[Y] = self._obj[1] + r * math.sin(a)
-            if self.space.world.points_free(z[None, XY])[0]:
+            point[0, 0] = z[X] = ox + r * math.cos(a)
+            point[0, 1] = z[Y] = oy + r * math.sin(a)
+            if points_free(point, bounds, boxes, clearance, 0.0)[0]:
                 break
         z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
         return z
@@ -337,8 +341,10 @@ class Manipulation(Primitive):
             return None
         index = np.array([i for i, _ in found])
         v, k, duration, rate = np.array([arc for _, arc in found]).T
-        # the checks' sample times of each edge, end to end: linspace(0, duration, n)
-        n = np.maximum(2, np.ceil(duration / self.check_step).astype(int) + 1)
+        # the checks' sample times of each edge, end to end: linspace(0, duration, n) (a
+        # stopped base holds one pose: its start and end decide as all samples would)
+        n = np.where(v == 0.0, 2, np.maximum(2, np.ceil(duration / self.check_step
+                                                        ).astype(int) + 1))
         edge = np.repeat(np.arange(index.size), n)
         first = np.cumsum(n) - n
         step = np.arange(edge.size) - first[edge]
