@@ -27,6 +27,8 @@ from planner.primitives.arm_kinematics import ArmModel
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 MIN_PROGRESS = 1e-3
+#: entry sampling checks this many candidates first, the rest only if none of them passes
+ENTRY_PREFIX = 48
 
 
 @dataclass(frozen=True)
@@ -281,10 +283,8 @@ class Manipulation(Primitive):
         constant-curvature arc (a third straight, the rest bending either way up to the
         manipulation's limit), tangent to the reach circle in the engaged window's
         middle. All candidates are drawn at once; the trigger and points along each
-        arc are tested on all of them together, the full check on the survivors in order
-        until one passes."""
-        task = self.task
-        mx, my = task.arm.mount_xy
+        arc are tested on many of them together (the first few dozen, then the rest),
+        the full check on the survivors in order until one passes."""
         a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
         heading = a + math.pi + rng.choice([-0.5, 0.5], tries) * math.pi  # tangent there
         if self.toward is not None:
@@ -298,16 +298,34 @@ class Manipulation(Primitive):
         else:
             k_max = self._max_curvature(v)
             k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
+        u = rng.random(tries)
+        ends = sorted({0, min(ENTRY_PREFIX, tries), tries})
+        for lo, hi in zip(ends[:-1], ends[1:], strict=True):
+            z, ok = self._entry_candidates(v, r_min, a[lo:hi], heading[lo:hi], k[lo:hi],
+                                           u[lo:hi])
+            survivors = np.flatnonzero(ok)
+            for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
+                passing = self._first_completing(z[chunk])
+                if passing is not None:
+                    return z[chunk[passing]], True
+        return z[-1], False
+
+    def _entry_candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
+                          k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_place_entry`'s candidates (N, 5) at speed v from their draws (yaw axis at
+        angle a from the object, heading, curvature, u for the radius), and which of
+        them survive the trigger and the free points along their arc."""
+        task = self.task
+        mx, my = task.arm.mount_xy
         theta = wrap_angles(heading)
         # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
         # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
         # within reach
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
         r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
-        u = rng.random(tries)
         r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
         c, sn = np.cos(theta), np.sin(theta)
-        mid = states(tries)  # the base where its yaw axis is in the window's middle
+        mid = states(a.size)  # the base where its yaw axis is in the window's middle
         mid[:, X] = self._obj[0] + r * np.cos(a) - (c * mx - sn * my)
         mid[:, Y] = self._obj[1] + r * np.sin(a) - (sn * mx + c * my)
         mid[:, THETA] = theta
@@ -319,13 +337,8 @@ class Manipulation(Primitive):
         if v > 0.0:
             along = _arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
             ok &= self.space.world.points_free(along[:, :, :2].reshape(-1, 2)
-                                               ).reshape(tries, -1).all(axis=1)
-        survivors = np.flatnonzero(ok)
-        for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
-            passing = self._first_completing(z[chunk])
-            if passing is not None:
-                return z[chunk[passing]], True
-        return z[-1], False
+                                               ).reshape(a.size, -1).all(axis=1)
+        return z, ok
 
     def _first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
