@@ -17,15 +17,18 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
-from planner.collision import DiscWorld
+from planner.collision import DiscWorld, points_free
 from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.arm_kinematics import ArmModel
-from planner.state import STATE_SIZE, TAU, THETA, XY, V, X, Y, state, states
+from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 MIN_PROGRESS = 1e-3
+#: entry sampling checks this many candidates first, the rest only if none of them passes
+ENTRY_PREFIX = 48
 
 
 @dataclass(frozen=True)
@@ -71,26 +74,11 @@ class ArcEdge(Edge):
     max_sagitta: float
 
     def geometry(self) -> tuple[np.ndarray, float]:
-        v, k, duration = self.v, self.curvature, self.duration
-        length = v * duration
-        if length > 0 and abs(k) > 1e-12:
-            step = 2.0 * math.acos(max(1.0 - self.max_sagitta * abs(k), -1.0)) / abs(k)
-            n = max(1, int(math.ceil(length / step)))
-            angle = min(length, step) * abs(k)
-            sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
-        else:
-            n, sagitta = 1, 0.0
-        ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
-        return arc_pose(self.start, v, k, ts)[:, :2], sagitta
+        return arc_chords(self.start, self.v, self.curvature, self.duration, self.max_sagitta)
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        out = states(t.size)
-        pose = arc_pose(self.start, self.v, self.curvature, t)
-        out[:, XY], out[:, THETA] = pose[:, :2], wrap_angles(pose[:, 2])
-        out[:, V] = self.v
-        out[:, TAU] = np.minimum(self.start[TAU] + self.tau_rate * t, 1.0)
-        return out
+        return _arc_states(self.start[None], self.v, self.curvature, self.tau_rate, t)
 
     def controls(self, times: np.ndarray) -> np.ndarray:
         n = np.asarray(times).size
@@ -99,41 +87,73 @@ class ArcEdge(Edge):
 
 def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
     """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
-    s = v * t
-    out = np.empty((s.size, 3))
-    out[:, 0], out[:, 1], out[:, 2] = _arc(start[X], start[Y], start[THETA], k, s, np.sin,
-                                           np.cos)
+    out = np.empty((np.size(t), 3))
+    out[:, 0], out[:, 1], out[:, 2] = _arcs(start[X], start[Y], start[THETA], k, v * t)
+    return out
+
+
+def _arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
+                tau_rate: np.ndarray | float, t: np.ndarray) -> np.ndarray:
+    """`ArcEdge.sample` of many edges at once: the state (N, 5) t (N,) seconds along the
+    arc of speed v, curvature k and tau rate from starts (N or 1, 5) (each broadcast)."""
+    out = states(t.size)
+    x, y, th = _arcs(starts[:, X], starts[:, Y], starts[:, THETA], k, v * t)
+    out[:, X], out[:, Y], out[:, THETA] = x, y, wrap_angles(th)
+    out[:, V] = v
+    out[:, TAU] = np.minimum(starts[:, TAU] + tau_rate * t, 1.0)
     return out
 
 
 def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
     """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
     x, y, th = start[:THETA + 1].tolist()
-    return _arc(x, y, th, k, v * t, math.sin, math.cos)
+    return arc_step(x, y, th, float(k), float(v * t))
 
 
-def _arc(x, y, th, k: float, s, sin, cos):
-    """x, y, heading s metres along an arc of curvature k from (x, y, th); `sin` and
-    `cos` from numpy for arrays s, from math for floats."""
-    if abs(k) < 1e-12:
-        return x + s * cos(th), y + s * sin(th), th
+def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
+               ) -> tuple[np.ndarray, float]:
+    """`ArcEdge.geometry`: chord vertices (M, 2) of the arc, each chord at most
+    max_sagitta from it, and the chords' actual sagitta."""
+    length = v * duration
+    if length > 0 and abs(k) > 1e-12:
+        step = 2.0 * math.acos(max(1.0 - max_sagitta * abs(k), -1.0)) / abs(k)
+        n = max(1, int(math.ceil(length / step)))
+        angle = min(length, step) * abs(k)
+        sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
+    else:
+        n, sagitta = 1, 0.0
+    ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
+    return arc_pose(start, v, k, ts)[:, :2], sagitta
+
+
+def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`arc_step` element-wise over arrays (broadcast together), one curvature for all or
+    each its own."""
+    if np.ndim(k) == 0:
+        if abs(k) < 1e-12:
+            return x + s * np.cos(th), y + s * np.sin(th), th
+        th1 = th + k * s
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
+    straight = np.abs(k) < 1e-12
+    if straight.all():
+        return x + s * np.cos(th), y + s * np.sin(th), th + 0.0 * s
     th1 = th + k * s
-    return x + (sin(th1) - sin(th)) / k, y - (cos(th1) - cos(th)) / k, th1
+    if not straight.any():
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
+    kk = np.where(straight, 1.0, k)
+    return (np.where(straight, x + s * np.cos(th), x + (np.sin(th1) - np.sin(th)) / kk),
+            np.where(straight, y + s * np.sin(th), y - (np.cos(th1) - np.cos(th)) / kk),
+            np.where(straight, th, th1))
 
 
 def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
     """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
     negative s backward; the other columns copied from starts."""
-    th0 = starts[:, THETA:THETA + 1]
-    th = th0 + k[:, None] * s[None, :]
-    straight = np.abs(k) < 1e-12
-    kk = np.where(straight, 1.0, k)[:, None]
-    dx = np.where(straight[:, None], s * np.cos(th0), (np.sin(th) - np.sin(th0)) / kk)
-    dy = np.where(straight[:, None], s * np.sin(th0), -(np.cos(th) - np.cos(th0)) / kk)
-    out = np.repeat(starts[:, None, :], s.size, axis=1).copy()
-    out[:, :, X] += dx
-    out[:, :, Y] += dy
-    out[:, :, THETA] = wrap_angles(th)
+    out = np.repeat(starts[:, None, :], s.size, axis=1)
+    x, y, th = _arcs(starts[:, X, None], starts[:, Y, None], starts[:, THETA, None],
+                     k[:, None], s[None, :])
+    out[:, :, X], out[:, :, Y], out[:, :, THETA] = x, y, wrap_angles(th)
     return out
 
 
@@ -212,12 +232,16 @@ class Manipulation(Primitive):
     def sample(self, rng: np.random.Generator, tries: int = 50) -> np.ndarray:
         """chi_M: base positions around the object (free ones, by rejection), any tau."""
         z = state()
+        radius = self._reach + math.hypot(*self.task.arm.mount_xy)
+        ox, oy = self._obj_xy
+        bounds, boxes, clearance = self.space.world.arrays()
+        point = np.empty((1, 2))
         for _ in range(tries):
-            r = (self.task.reach + math.hypot(*self.task.arm.mount_xy)) * math.sqrt(rng.random())
+            r = radius * math.sqrt(rng.random())
             a = rng.uniform(-math.pi, math.pi)
-            z[X] = self._obj[0] + r * math.cos(a)
-            z[Y] = self._obj[1] + r * math.sin(a)
-            if self.space.world.points_free(z[None, XY])[0]:
+            point[0, 0] = z[X] = ox + r * math.cos(a)
+            point[0, 1] = z[Y] = oy + r * math.sin(a)
+            if points_free(point, bounds, boxes, clearance, 0.0)[0]:
                 break
         z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
         return z
@@ -259,10 +283,8 @@ class Manipulation(Primitive):
         constant-curvature arc (a third straight, the rest bending either way up to the
         manipulation's limit), tangent to the reach circle in the engaged window's
         middle. All candidates are drawn at once; the trigger and points along each
-        arc are tested on all of them together, the full check on the survivors in order
-        until one passes."""
-        task = self.task
-        mx, my = task.arm.mount_xy
+        arc are tested on many of them together (the first few dozen, then the rest),
+        the full check on the survivors in order until one passes."""
         a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
         heading = a + math.pi + rng.choice([-0.5, 0.5], tries) * math.pi  # tangent there
         if self.toward is not None:
@@ -276,16 +298,34 @@ class Manipulation(Primitive):
         else:
             k_max = self._max_curvature(v)
             k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
+        u = rng.random(tries)
+        ends = sorted({0, min(ENTRY_PREFIX, tries), tries})
+        for lo, hi in zip(ends[:-1], ends[1:], strict=True):
+            z, ok = self._entry_candidates(v, r_min, a[lo:hi], heading[lo:hi], k[lo:hi],
+                                           u[lo:hi])
+            survivors = np.flatnonzero(ok)
+            for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
+                passing = self._first_completing(z[chunk])
+                if passing is not None:
+                    return z[chunk[passing]], True
+        return z[-1], False
+
+    def _entry_candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
+                          k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """`_place_entry`'s candidates (N, 5) at speed v from their draws (yaw axis at
+        angle a from the object, heading, curvature, u for the radius), and which of
+        them survive the trigger and the free points along their arc."""
+        task = self.task
+        mx, my = task.arm.mount_xy
         theta = wrap_angles(heading)
         # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
         # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
         # within reach
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
         r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
-        u = rng.random(tries)
         r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
         c, sn = np.cos(theta), np.sin(theta)
-        mid = states(tries)  # the base where its yaw axis is in the window's middle
+        mid = states(a.size)  # the base where its yaw axis is in the window's middle
         mid[:, X] = self._obj[0] + r * np.cos(a) - (c * mx - sn * my)
         mid[:, Y] = self._obj[1] + r * np.sin(a) - (sn * mx + c * my)
         mid[:, THETA] = theta
@@ -293,24 +333,45 @@ class Manipulation(Primitive):
         z = _arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
         z[:, V] = v
         z[:, TAU] = 0.0
-        ok = (r_max > r_min) & self.trigger(z)
+        ok = (r_max > r_min) & self.trigger(z) & self.space.world.points_free(z[:, XY])
         if v > 0.0:
             along = _arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
             ok &= self.space.world.points_free(along[:, :, :2].reshape(-1, 2)
-                                               ).reshape(tries, -1).all(axis=1)
-        for i in np.flatnonzero(ok):
-            if self._completes(z[i]):
-                return z[i], True
-        return z[-1], False
+                                               ).reshape(a.size, -1).all(axis=1)
+        return z, ok
 
-    def _completes(self, z: np.ndarray) -> bool:
-        """Whether the whole task straight on from z is free and within the arm's reach
-        (the balance, the dearest check, is left to the search)."""
-        edge = self.connect(z, self.completion_target(z))
-        if edge is None or not self.space.world.polyline_free(*edge.geometry()):
-            return False
-        n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
-        return self._arm_reaches(edge.sample(np.linspace(0.0, edge.duration, n)))
+    def _first_completing(self, entries: np.ndarray) -> int | None:
+        """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
+        on (`completion_target`, connected exactly) is free and within the arm's reach,
+        or None (the balance, the dearest check, is left to the search). The reach is
+        checked on all of them at once, the swept path then in order."""
+        if not entries.shape[0]:
+            return None
+        targets = self._completion_targets(entries)
+        found = [(i, arc) for i, (a, b) in enumerate(zip(entries, targets, strict=True))
+                 if (arc := self._connection(a, b)) is not None]
+        if not found:
+            return None
+        index = np.array([i for i, _ in found])
+        v, k, duration, rate = np.array([arc for _, arc in found]).T
+        # the checks' sample times of each edge, end to end: linspace(0, duration, n) (a
+        # stopped base holds one pose: its start and end decide as all samples would)
+        n = np.where(v == 0.0, 2, np.maximum(2, np.ceil(duration / self.check_step
+                                                        ).astype(int) + 1))
+        edge = np.repeat(np.arange(index.size), n)
+        first = np.cumsum(n) - n
+        step = np.arange(edge.size) - first[edge]
+        t = step * (duration / (n - 1))[edge]
+        t[first + n - 1] = duration
+        samples = _arc_states(entries[index][edge], v[edge], k[edge], rate[edge],
+                              np.clip(t, 0.0, duration[edge]))
+        reaches = self._arm_reaches_each(samples, edge, index.size)
+        world = self.space.world
+        for j in np.flatnonzero(reaches):
+            if world.polyline_free(*arc_chords(entries[index[j]], v[j], k[j], duration[j],
+                                               self.max_sagitta)):
+                return int(index[j])
+        return None
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -392,34 +453,19 @@ class Manipulation(Primitive):
         manipulation get no shortcut: their entry had it already."""
         if not self._triggers(z):
             return None
-        x, y, theta = _arc(float(z[X]), float(z[Y]), float(z[THETA]),
-                           self._completion_curvature(z), float(z[V]) * self.task.duration,
-                           math.sin, math.cos)
-        target = z.copy()
-        target[X], target[Y], target[THETA], target[TAU] = x, y, wrap_angle(theta), 1.0
-        return target
+        return self._completion_targets(z[None])[0]
 
-    def _completion_curvature(self, z: np.ndarray) -> float:
-        """The curvature (the root nearest straight, within the manipulation's limit; 0
-        where none) that puts the yaw axis's closest approach to the object lead + w
-        along the arc from z, w half the engaged window."""
-        task, v = self.task, float(z[V])
-        if v <= 1e-9:
-            return 0.0
-        k_max = self._max_curvature(v) * (1.0 - 1e-9)
-        ks = np.linspace(-k_max, k_max, 33)  # an odd count: straight is one of them
-        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        p = _arc_points(np.broadcast_to(z, (ks.size, STATE_SIZE)), ks,
-                        np.array([task.lead(v) + w]))[:, 0]
-        mount = self._mount_world(p)
-        f = ((self._obj[0] - mount[:, 0]) * np.cos(p[:, THETA])
-             + (self._obj[1] - mount[:, 1]) * np.sin(p[:, THETA]))
-        i = np.flatnonzero(f[:-1] * f[1:] <= 0.0)
-        if not i.size:
-            return 0.0
-        df = f[i + 1] - f[i]
-        roots = ks[i] - f[i] * (ks[i + 1] - ks[i]) / np.where(df == 0.0, 1.0, df)
-        return float(roots[np.argmin(np.abs(roots))])
+    def _completion_targets(self, entries: np.ndarray) -> np.ndarray:
+        """`completion_target` of entries (N, 5) where the trigger holds."""
+        task = self.task
+        mx, my = task.arm.mount_xy
+        arcs = completion_arcs(np.ascontiguousarray(entries, dtype=float), self._obj_xy[0],
+                               self._obj_xy[1], mx, my, task.engage_tau, task.duration,
+                               task.max_turn_rate, self._tightest)
+        targets = entries.copy()
+        targets[:, X], targets[:, Y], targets[:, THETA] = arcs[:, 1], arcs[:, 2], arcs[:, 3]
+        targets[:, TAU] = 1.0
+        return targets
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
@@ -436,19 +482,32 @@ class Manipulation(Primitive):
     def _arm_reaches(self, states: np.ndarray) -> bool:
         """Whether the hand can be at the object wherever tau has reached engage_tau:
         within the trusted reach, inside the joint limits, the arm clear of obstacles."""
-        engaged = states[states[:, TAU] >= self.task.engage_tau]
-        if not engaged.size:
-            return True
-        local = self.object_in_base(engaged)
+        return bool(self._arm_reaches_each(states, np.zeros(len(states), dtype=int), 1)[0])
+
+    def _arm_reaches_each(self, states: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
+        """`_arm_reaches` of n edges at once: states (M, 5) of all, group (M,) which edge
+        each belongs to; each check only on the edges that passed the cheaper ones."""
+        ok = np.ones(n, dtype=bool)
+        engaged = states[:, TAU] >= self.task.engage_tau
+        s, g = states[engaged], group[engaged]
+        if not g.size:
+            return ok
+        local = self.object_in_base(s)
         mount = np.asarray(self.task.arm.mount_xy)
-        if np.any(np.hypot(*(local[:, :2] - mount).T) > self._reach):
-            return False  # the same margin on the reach as the trigger trusts
-        if not self.task.arm.reachable(local).all():
-            return False
-        # the arm reaching from its yaw axis to the object must clear other obstacles
-        reach_from = self._mount_world(engaged)
-        to = np.broadcast_to(self._obj[:2], reach_from.shape)
-        return bool(self._arm_world.segments_free(reach_from, to).all())
+        # the same margin on the reach as the trigger trusts
+        ok[g[np.hypot(*(local[:, :2] - mount).T) > self._reach]] = False
+        keep = ok[g]
+        s, g, local = s[keep], g[keep], local[keep]
+        if g.size:
+            ok[g[~self.task.arm.reachable(local)]] = False
+            keep = ok[g]
+            s, g = s[keep], g[keep]
+        if g.size:
+            # the arm reaching from its yaw axis to the object must clear other obstacles
+            reach_from = self._mount_world(s)
+            to = np.broadcast_to(self._obj[:2], reach_from.shape)
+            ok[g[~self._arm_world.segments_free(reach_from, to)]] = False
+        return ok
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""
@@ -480,3 +539,57 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
+
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
+def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
+    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
+    plain floats (compiled, for `completion_arcs` and `arc_end`; `_arcs` on arrays)."""
+    if abs(k) < 1e-12:
+        return x + s * math.cos(th), y + s * math.sin(th), th
+    th1 = th + k * s
+    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
+
+
+@njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, engage_tau: float, duration: float, max_turn_rate: float,
+                    tightest: float) -> np.ndarray:
+    """Per entry (N, 5), the arc its whole task runs on (`completion_target`): the
+    curvature k and the end's x, y and wrapped heading after v duration metres, as rows
+    (N, 4). k is the root nearest straight, within the manipulation's turn limits
+    (max_turn_rate / v and tightest, shrunk by 1e-9), of the yaw axis's along-track
+    offset from the object lead + w along the arc (lead = v engage_tau duration, w half
+    the engaged window), found on 33 curvatures from -limit to limit by linear
+    interpolation; 0 where none crosses, or the entry stands still. (Compiled: every
+    fresh node where the trigger holds asks for it, entry sampling for each candidate.)"""
+    m = 33  # an odd count: straight is one of them
+    out = np.empty((entries.shape[0], 4))
+    ks = np.empty(m)
+    f = np.empty(m)
+    for n in range(entries.shape[0]):
+        x, y, th, v = entries[n, 0], entries[n, 1], entries[n, 2], entries[n, 3]
+        k = 0.0
+        if v > 1e-9:
+            k_max = min(max_turn_rate / v, tightest) * (1.0 - 1e-9)
+            step = (k_max - (-k_max)) / (m - 1)
+            s = v * (engage_tau * duration) + v * (1.0 - engage_tau) * duration / 2.0
+            for i in range(m):
+                ks[i] = i * step + (-k_max) if i < m - 1 else k_max
+                px, py, pth = arc_step(x, y, th, ks[i], s)
+                pth = (pth + np.pi) % (2 * np.pi) - np.pi
+                c, sn = math.cos(pth), math.sin(pth)
+                ax, ay = px + c * mount_x - sn * mount_y, py + sn * mount_x + c * mount_y
+                f[i] = (obj_x - ax) * c + (obj_y - ay) * sn
+            best = math.inf
+            for i in range(m - 1):
+                if f[i] * f[i + 1] <= 0.0:
+                    df = f[i + 1] - f[i]
+                    root = ks[i] - f[i] * (ks[i + 1] - ks[i]) / (1.0 if df == 0.0 else df)
+                    if abs(root) < best:
+                        best, k = abs(root), root
+        ex, ey, eth = arc_step(x, y, th, k, v * duration)
+        out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
+        out[n, 3] = (eth + np.pi) % (2 * np.pi) - np.pi
+    return out
