@@ -61,7 +61,8 @@ PHASES = ("posture", "approach", "descend", "grasp", "carry", "retract", "aborte
 
 @dataclass(frozen=True)
 class HumanoidArmSettings:
-    hand_depth: float = 0.045        # m from the grip point down to the hand's underside
+    hand_depth: float = G1_MANIPULATION.hand_depth  # m from the grip point down to the
+                                     # hand's underside (the planner's reach assumes it)
     approach_clearance: float = 0.05  # m between hand and object top at the pre-grasp
     press: float = 0.005             # m the target goes below the touching point
     lift_height: float = G1_MANIPULATION.lift_height  # m, as tau goes close -> 1 (the

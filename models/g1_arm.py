@@ -54,6 +54,10 @@ class G1ManipulationParams:
     engage_tau: float = 0.55       # from here on the hand must reach the object
     close_tau: float = 0.80        # the grasp closes between close_tau and 1
     lift_height: float = 0.08      # m the object rises as tau reaches 1 (balance check)
+    # m from the hand's grip point (its site) down to its underside: the hand takes the
+    # object from above, so the grip point stops this far above the object's top, the
+    # height the planner's reach grids are solved at (sim/robots/humanoid.py)
+    hand_depth: float = 0.045
     reach_margin: float = 0.95     # share of the grid's reach the trigger trusts
     min_turn_radius: float = 0.8   # m while manipulating
     zmp_margin: float = 0.01       # m inside the support polygon

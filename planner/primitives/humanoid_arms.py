@@ -1,6 +1,11 @@
 """Both 7-DoF arms of a humanoid as one reach model for the manipulation primitive:
-the arm on the object's side reaches, looked up on grids solved once at the object's
-height (the redundancy is used by the IK's posture task)."""
+the arm on the object's side reaches, looked up on grids solved once at the height its
+grip point must reach (the redundancy is used by the IK's posture task).
+
+That height is the object's (`height`, what the manipulation asks about) unless a hand
+that takes the object from above gives its own `grip_height`: its grip point stops at
+the object's top plus the hand's depth, well above the object's centre, and a shoulder
+above the object reaches farther out at that height."""
 
 from __future__ import annotations
 
@@ -11,12 +16,15 @@ from planner.primitives.serial_arm import ReachGrid, SerialArm
 
 class HumanoidArms:
     def __init__(self, left: SerialArm, right: SerialArm, height: float,
-                 stow: tuple[np.ndarray, np.ndarray], step: float = 0.02):
+                 stow: tuple[np.ndarray, np.ndarray], step: float = 0.02,
+                 grip_height: float | None = None):
         self.arms = {"left": left, "right": right}
         self.height = height
+        self.grip_height = height if grip_height is None else grip_height
         self.stow = {"left": np.asarray(stow[0], float), "right": np.asarray(stow[1], float)}
-        self.grids = {"left": ReachGrid(left, height, (-0.3, 0.7), (-0.3, 0.9), step),
-                      "right": ReachGrid(right, height, (-0.3, 0.7), (-0.9, 0.3), step)}
+        z = self.grip_height
+        self.grids = {"left": ReachGrid(left, z, (-0.3, 0.7), (-0.3, 0.9), step),
+                      "right": ReachGrid(right, z, (-0.3, 0.7), (-0.9, 0.3), step)}
         reach = 0.0
         for grid in self.grids.values():
             gx, gy = np.meshgrid(grid.xs, grid.ys, indexing="ij")

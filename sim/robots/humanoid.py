@@ -44,8 +44,9 @@ def locomotion() -> Locomotion:
 
 
 @lru_cache(maxsize=4)
-def humanoid_arms(height: float) -> HumanoidArms:
-    """Both G1 arms from the URDF, with reach grids solved at the object's height."""
+def humanoid_arms(height: float, grip_height: float | None = None) -> HumanoidArms:
+    """Both G1 arms from the URDF for an object at `height`, with reach grids solved at
+    `grip_height` (default: `height`), where the hand's grip point stops on it."""
     from models.g1_arm import ARM_POSTURE, PELVIS_HEIGHT, arm_data, transform
 
     def serial(side: str) -> tuple[SerialArm, np.ndarray]:
@@ -63,7 +64,7 @@ def humanoid_arms(height: float) -> HumanoidArms:
         return arm, rest
 
     (left, stow_l), (right, stow_r) = serial("left"), serial("right")
-    return HumanoidArms(left, right, height, (stow_l, stow_r))
+    return HumanoidArms(left, right, height, (stow_l, stow_r), grip_height=grip_height)
 
 
 def manipulation(scenario: Scenario) -> ManipulationRecipe:
@@ -80,7 +81,10 @@ def manipulation(scenario: Scenario) -> ManipulationRecipe:
     if obj.mass > m.max_object_mass:
         raise UnsupportedScene("object.mass", f"unsupported object: heavier than "
                                f"{m.max_object_mass} kg")
-    arms = humanoid_arms(float(obj.position[2]))
+    # the hand comes down onto the object's top: its grip point stops hand_depth above
+    # it, which is where the arm must reach (the hand controller's own reach check)
+    grip_height = float(obj.position[2]) + obj.size[2] / 2 + m.hand_depth
+    arms = humanoid_arms(float(obj.position[2]), round(grip_height, 6))
     walk = G1_WALK
     balance = BalanceCheck(
         arms, arm_data("left").robot_mass, walk.com_height, obj.mass, np.array(obj.position),

@@ -13,9 +13,12 @@ What the G1 watches differs from the mobile manipulator's: its hand re-targets t
 measured object every tick, so a moved object invalidates the plan only when the rest of
 the plan's descent window (engage_tau to close_tau) never brings the shoulder within the
 arm's `descend_reach` of it (`plan_reaches`; the arm does not go down beyond it). On
-humanoid_remove_object the planner's reach model refuses boxes moved 8 cm or more deeper
-into the table (y >= 0.54) that the old plan's hand takes in 3 of 4 runs, so replanning
-on every move beyond the threshold made the 0.10 m campaign worse (6/10 against 9/10).
+humanoid_remove_object, once the robot walks, a stop costs two steps and the planning
+time, while the old pass still takes most boxes its shoulder comes within reach of.
+Before it has taken a step (the campaign's moves at t = 0, stale perception) any move
+beyond the threshold is replanned: a pass made for the old box at the edge of the arm's
+reach knocked boxes moved 7-8 cm deeper off the table, and the planner, whose reach
+grids are solved at the hand's grip height (sim/robots/humanoid.py), takes them.
 The other numbers (`HUMANOID_REPLAN`): a stop takes up to two steps and an end double
 support; and the arm gives a grasp up soon after the plan's window ends, so a missed
 grasp is seen then, not seconds later when the robot has walked on.
@@ -121,8 +124,10 @@ class HumanoidReplanTarget:
     def plan_reaches(self, obj: np.ndarray, t: float) -> bool:
         """Some pose of the rest of the plan's descent window (engage_tau to close_tau)
         puts the shoulder on the object's side within descend_reach of the point the
-        hand touches the object at."""
-        if self._reach is None:
+        hand touches the object at; never while the robot still stands at the plan's
+        start, where a replan costs only the planning time and gives a pass made for
+        where the object is (see the module docstring)."""
+        if self._reach is None or self._at_start(t):
             return False
         from models.g1_arm import G1_MANIPULATION as m
 
@@ -138,6 +143,9 @@ class HumanoidReplanTarget:
         dy = obj[1] - (y + np.sin(th) * sx + np.cos(th) * sy)
         dz = obj[2] + self._touch_above - sz
         return bool(np.sqrt(dx ** 2 + dy ** 2 + dz ** 2).min() <= self._reach)
+
+    def _at_start(self, t: float) -> bool:
+        return self.plan_time(t) <= float(self.controller.plan.t[0]) + 1e-9
 
     def object_position(self) -> np.ndarray | None:
         return None if self._obj is None else self.data.xpos[self._obj].copy()

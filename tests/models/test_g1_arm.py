@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from models.g1 import HAND_SITES, mujoco_spec
-from models.g1_arm import PELVIS_HEIGHT, arm_data
+from models.g1_arm import PELVIS_HEIGHT, arm_data, transform
 from sim.robots.humanoid import humanoid_arms
 
 
@@ -43,6 +43,38 @@ def test_reach_grid_solutions_put_the_hand_on_the_grid_points():
     assert np.allclose(pts[:, 0], grid.xs[ix], atol=0.005)
     assert grid.ok.sum() > 100  # a real workspace, not a sliver
     assert arms.horizontal_reach(0.79) > 0.4
+
+
+def test_the_reach_grids_are_solved_where_the_hand_grips_the_box_from_above():
+    """The G1's hand comes down onto the box's top, its grip point hand_depth above it:
+    the planner's reach is that point's, the one the arm controller's descend_reach is
+    measured to. A box 8 cm deeper on humanoid_remove_object's table (0.54 m beside a
+    pelvis as close as the footprint lets it come) is then in the planner's reach where
+    the hand controller goes down to it; at the box's centre height it was not."""
+    from controllers.humanoid_arm import ARM_SETTINGS
+    from models.g1_arm import G1_MANIPULATION
+    from scenarios.schema import load_scenario
+    from sim.robots.humanoid import manipulation
+
+    scenario = load_scenario("humanoid_remove_object")
+    obj = scenario.object
+    grip = obj.position[2] + obj.size[2] / 2 + G1_MANIPULATION.hand_depth
+    arms = manipulation(scenario).arm
+    assert arms.grip_height == pytest.approx(grip)
+    assert ARM_SETTINGS.hand_depth == G1_MANIPULATION.hand_depth
+    grid = arms.grids["left"]
+    ix, iy = np.nonzero(grid.ok)
+    assert np.allclose(grid.arm.forward(grid.q[ix, iy])[:, 2], grip, atol=0.005)
+    deep = np.array([[0.0, 0.54]])
+    assert arms.reachable(np.array([[0.0, 0.54, grip]]))[0]
+    assert not humanoid_arms(obj.position[2]).grids["left"].reachable(deep)[0]
+    # the controller's check: the shoulder (pelvis frame, from the URDF chain) within
+    # descend_reach of the grip point
+    left = arm_data("left")
+    shoulder = (left.mount @ transform(left.joints[0].xyz, left.joints[0].rpy))[:3, 3]
+    shoulder[2] += PELVIS_HEIGHT
+    assert np.linalg.norm(np.array([0.0, 0.54, grip]) - shoulder) < ARM_SETTINGS.descend_reach
+    assert arms.horizontal_reach(obj.position[2]) > 0.55
 
 
 def test_pelvis_height_is_the_walkers():

@@ -108,14 +108,17 @@ def test_the_plan_reaches_the_box_where_the_hand_can_still_go_down_to_it(scenari
     box = np.array(scenario.object.position)
     good = HumanoidReplanTarget(model, data, ROBOT.controller(
         model, data, scenario, walk_past(scenario, X_TAU)))
-    assert good.plan_reaches(box, 0.0)
-    assert good.plan_reaches(box + (-0.15, 0.0, 0.0), 0.0)  # the hand follows it along
-    assert not good.plan_reaches(box + (0.0, 0.15, 0.0), 0.0)  # deeper than the arm goes
+    walking = 0.5  # s: the robot has left the plan's start
+    assert good.plan_reaches(box, walking)
+    assert good.plan_reaches(box + (-0.15, 0.0, 0.0), walking)  # the hand follows it along
+    assert not good.plan_reaches(box + (0.0, 0.15, 0.0), walking)  # deeper than the arm goes
     assert not good.plan_reaches(box, 30.0)  # the window has passed
+    # at the plan's start a replan costs only the planning time: a move is replanned
+    assert not good.plan_reaches(box + (-0.05, 0.0, 0.0), 0.0)
     data = mujoco.MjData(model)
     late = HumanoidReplanTarget(model, data, ROBOT.controller(
         model, data, scenario, walk_past(scenario, LATE_X_TAU)))
-    assert not late.plan_reaches(box, 0.0)
+    assert not late.plan_reaches(box, walking)
 
 
 def test_the_recording_shows_the_replan_and_the_footsteps_it_replaced(scenario, tmp_path):
