@@ -9,6 +9,8 @@ above the object reaches farther out at that height."""
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
 from planner.primitives.serial_arm import ReachGrid, SerialArm
@@ -32,6 +34,14 @@ class HumanoidArms:
                 reach = max(reach, float(np.hypot(gx, gy)[grid.ok].max()))
         self._reach = reach
         self.mount_xy = (0.0, 0.0)  # distances are measured from the pelvis axis
+
+    def for_object_at(self, height: float) -> HumanoidArms:
+        """These arms and their grids for an object at `height` (a measured object a
+        fraction of a millimetre off the one the grids were solved for: solving them
+        again would cost a replan seconds)."""
+        other = copy.copy(self)
+        other.height = height
+        return other
 
     def horizontal_reach(self, height: float, pitch: float = 0.0) -> float:
         if abs(height - self.height) > 1e-9:

@@ -34,6 +34,8 @@ ENTRY_STOP_SHARE = 0.5    # ... and its entry samples stand still more often
 OBJECT_BIAS = 0.3         # (a walker's reach band beside a table is narrower)
 SIM_MARGIN = 20.0         # s of simulated time beyond the walk before "timeout"
 WALL_TIMEOUT = 600.0      # s of wall clock before the run is abandoned as "timeout"
+GRID_QUANTUM = 0.005      # m of grip height between the arms' reach grids (each takes
+#                           seconds to solve; the grids' cells are 2 cm wide)
 
 
 def locomotion() -> Locomotion:
@@ -67,6 +69,10 @@ def humanoid_arms(height: float, grip_height: float | None = None) -> HumanoidAr
     return HumanoidArms(left, right, height, (stow_l, stow_r), grip_height=grip_height)
 
 
+def _quantized(height: float) -> float:
+    return round(round(height / GRID_QUANTUM) * GRID_QUANTUM, 6)
+
+
 def manipulation(scenario: Scenario) -> ManipulationRecipe:
     from models.g1_arm import G1_MANIPULATION as m
     from models.g1_arm import arm_data
@@ -82,9 +88,12 @@ def manipulation(scenario: Scenario) -> ManipulationRecipe:
         raise UnsupportedScene("object.mass", f"unsupported object: heavier than "
                                f"{m.max_object_mass} kg")
     # the hand comes down onto the object's top: its grip point stops hand_depth above
-    # it, which is where the arm must reach (the hand controller's own reach check)
-    grip_height = float(obj.position[2]) + obj.size[2] / 2 + m.hand_depth
-    arms = humanoid_arms(float(obj.position[2]), round(grip_height, 6))
+    # it, which is where the arm must reach (the hand controller's own reach check).
+    # Grids are solved once per GRID_QUANTUM of that height: a replan's measured box
+    # stands a fraction of a millimetre off the planned one
+    z = float(obj.position[2])
+    grip_height = z + obj.size[2] / 2 + m.hand_depth
+    arms = humanoid_arms(_quantized(grip_height)).for_object_at(z)
     walk = G1_WALK
     balance = BalanceCheck(
         arms, arm_data("left").robot_mass, walk.com_height, obj.mass, np.array(obj.position),

@@ -1,6 +1,8 @@
 """The planner's G1 arm model agrees with the MuJoCo model built from the same URDF,
 and its pelvis height is the one the walker actually walks at."""
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -54,13 +56,18 @@ def test_the_reach_grids_are_solved_where_the_hand_grips_the_box_from_above():
     from controllers.humanoid_arm import ARM_SETTINGS
     from models.g1_arm import G1_MANIPULATION
     from scenarios.schema import load_scenario
-    from sim.robots.humanoid import manipulation
+    from sim.robots.humanoid import GRID_QUANTUM, manipulation
 
     scenario = load_scenario("humanoid_remove_object")
     obj = scenario.object
     grip = obj.position[2] + obj.size[2] / 2 + G1_MANIPULATION.hand_depth
     arms = manipulation(scenario).arm
-    assert arms.grip_height == pytest.approx(grip)
+    assert arms.grip_height == pytest.approx(grip, abs=GRID_QUANTUM / 2)
+    assert arms.height == obj.position[2]
+    # a box measured a fraction of a millimetre off is looked up on the same grids
+    nudged = dataclasses.replace(scenario, object=dataclasses.replace(
+        obj, position=(obj.position[0], obj.position[1], obj.position[2] - 0.0004)))
+    assert manipulation(nudged).arm.grids is arms.grids
     assert ARM_SETTINGS.hand_depth == G1_MANIPULATION.hand_depth
     grid = arms.grids["left"]
     ix, iy = np.nonzero(grid.ok)
