@@ -250,6 +250,11 @@ class HumanoidArm:
         if self.phase == "approach":
             u = self.tau / p.engage_tau
             start = self._start_p
+            if self._object_far():
+                # an arm stretched towards an object still out of reach sags and sways
+                # with the gait: at pre_z its hand caught the near top edge and pushed
+                # the box away; it comes over at the height the descent waits at
+                pre_z += s.approach_clearance
             over = self._to_pelvis(np.array([obj[0], obj[1], pre_z]))
             lift = smoothstep(u / 0.6)
             move = smoothstep((u - 0.4) / 0.6)
