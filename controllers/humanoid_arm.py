@@ -61,7 +61,8 @@ PHASES = ("posture", "approach", "descend", "grasp", "carry", "retract", "aborte
 
 @dataclass(frozen=True)
 class HumanoidArmSettings:
-    hand_depth: float = 0.045        # m from the grip point down to the hand's underside
+    hand_depth: float = G1_MANIPULATION.hand_depth  # m from the grip point down to the
+                                     # hand's underside (the planner's reach assumes it)
     approach_clearance: float = 0.05  # m between hand and object top at the pre-grasp
     press: float = 0.005             # m the target goes below the touching point
     lift_height: float = G1_MANIPULATION.lift_height  # m, as tau goes close -> 1 (the
@@ -249,6 +250,11 @@ class HumanoidArm:
         if self.phase == "approach":
             u = self.tau / p.engage_tau
             start = self._start_p
+            if self._object_far():
+                # an arm stretched towards an object still out of reach sags and sways
+                # with the gait: at pre_z its hand caught the near top edge and pushed
+                # the box away; it comes over at the height the descent waits at
+                pre_z += s.approach_clearance
             over = self._to_pelvis(np.array([obj[0], obj[1], pre_z]))
             lift = smoothstep(u / 0.6)
             move = smoothstep((u - 0.4) / 0.6)
