@@ -27,17 +27,20 @@ lists, image-space indices) holds anew.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from planner.collision import DiscWorld
+from planner.geodesic import GeodesicDistance
 from planner.goal import GoalRegion, PoseGoal
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
-from planner.state import TAU, V, X, Y
+from planner.state import TAU, XY, V
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
@@ -81,29 +84,35 @@ class TimeBounds:
     top_speed: float
     accel: float
     task: TaskBounds | None
+    #: lower bounds on the free path length from points (N, 2) to the start, to the
+    #: goal and to the object (planner/geodesic.py); None: the straight line
+    from_start: Callable[[np.ndarray], np.ndarray] | None = None
+    to_goal: Callable[[np.ndarray], np.ndarray] | None = None
+    to_object: Callable[[np.ndarray], np.ndarray] | None = None
 
     def cost_to_come(self, states: np.ndarray) -> np.ndarray:
         s = np.atleast_2d(states)
         tau = s[:, TAU]
-        direct = _distance(s, self.start[X], self.start[Y])
+        direct = _path_length(self.from_start, s[:, XY], self.start[XY])
         v0 = np.full(len(s), self.start[V])
         if self.task is None:
             return self._run(direct, v0, s[:, V])
-        via = np.maximum(direct, self._to_disc(self.start[X], self.start[Y])
-                         + self._to_disc(s[:, X], s[:, Y]))
+        via = np.maximum(direct, self._to_disc(self.start[None, XY])
+                         + self._to_disc(s[:, XY]))
         length = np.where(tau >= 1.0, via, direct)  # done: it detoured by the object
         return self._with_task(length, v0, s[:, V], tau * self.task.duration)
 
     def cost_to_go(self, states: np.ndarray) -> np.ndarray:
         s = np.atleast_2d(states)
         tau = s[:, TAU]
-        gx, gy = self.goal_xy
-        direct = np.maximum(_distance(s, gx, gy) - self.goal_tolerance, 0.0)
+        goal = np.array(self.goal_xy, dtype=float)
+        direct = np.maximum(_path_length(self.to_goal, s[:, XY], goal) - self.goal_tolerance,
+                            0.0)
         stop = np.zeros(len(s))
         if self.task is None:
             return self._run(direct, s[:, V], stop)
-        via = np.maximum(direct, self._to_disc(s[:, X], s[:, Y])
-                         + np.maximum(self._to_disc(gx, gy) - self.goal_tolerance, 0.0))
+        via = np.maximum(direct, self._to_disc(s[:, XY])
+                         + np.maximum(self._to_disc(goal[None, :]) - self.goal_tolerance, 0.0))
         length = np.where(tau <= 0.0, via, direct)  # not begun: it must detour by it
         owed = np.maximum(self.goal_tau - tau, 0.0) * self.task.duration
         return self._with_task(length, s[:, V], stop, owed)
@@ -112,10 +121,10 @@ class TimeBounds:
         """Lower bound on the cost of any plan through each state."""
         return self.cost_to_come(states) + self.cost_to_go(states)
 
-    def _to_disc(self, x, y):
-        ox, oy = self.task.object_xy
-        return np.maximum(np.hypot(np.asarray(x) - ox, np.asarray(y) - oy)
-                          - self.task.radius, 0.0)
+    def _to_disc(self, points: np.ndarray) -> np.ndarray:
+        """Least path length from points (N, 2) into the disc around the object."""
+        far = _path_length(self.to_object, points, np.asarray(self.task.object_xy))
+        return np.maximum(far - self.task.radius, 0.0)
 
     def _run(self, length: np.ndarray, v0: np.ndarray, v1: np.ndarray) -> np.ndarray:
         """Least driving time over `length` from speed v0 to v1 (NaN: any speed)."""
@@ -150,8 +159,29 @@ def time_bounds(start: np.ndarray, primitives: list[Primitive],
         return None
     lim = loco[0].limits
     task = TaskBounds.of(manip[0]) if manip else None
-    return TimeBounds(np.asarray(start, dtype=float).copy(), (goal.x, goal.y),
-                      goal.tolerance, goal.tau, lim.max_speed, lim.max_accel, task)
+    start = np.asarray(start, dtype=float).copy()
+    world = loco[0].space.world
+    # a path ends anywhere in the goal's disc and tau rises anywhere in the object's:
+    # around the obstacles that keep clear of such a disc, its centre's distance less
+    # its radius bounds the path's
+    to_goal = _geodesic(world, (goal.x, goal.y), goal.tolerance)
+    to_object = _geodesic(world, task.object_xy, task.radius) if task else None
+    return TimeBounds(start, (goal.x, goal.y), goal.tolerance, goal.tau, lim.max_speed,
+                      lim.max_accel, task, from_start=_geodesic(world, start[XY], 0.0),
+                      to_goal=to_goal, to_object=to_object)
+
+
+def _geodesic(world: DiscWorld, centre, radius: float) -> GeodesicDistance | None:
+    """Path lengths to `centre` around the obstacles that keep clear of the disc of
+    `radius` about it; None where no obstacle is left (the straight line is as good)."""
+    b = world.boxes
+    cx, cy = float(centre[0]), float(centre[1])
+    gap = np.hypot(np.maximum.reduce([b[:, 0] - cx, np.zeros(len(b)), cx - b[:, 2]]),
+                   np.maximum.reduce([b[:, 1] - cy, np.zeros(len(b)), cy - b[:, 3]]))
+    clear = b[gap - world.radius > radius + EPS]
+    if len(clear) == 0:
+        return None
+    return GeodesicDistance(dataclasses.replace(world, boxes=clear), (cx, cy))
 
 
 class InformedSearch:
@@ -265,5 +295,10 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
     return new, renumber
 
 
-def _distance(states: np.ndarray, x: float, y: float) -> np.ndarray:
-    return np.hypot(states[:, X] - x, states[:, Y] - y)
+def _path_length(bound: Callable[[np.ndarray], np.ndarray] | None, points: np.ndarray,
+                 source: np.ndarray) -> np.ndarray:
+    """A lower bound on the free path length from each point to `source`: `bound`'s, or
+    the straight line's."""
+    if bound is not None:
+        return bound(points)
+    return np.hypot(points[:, 0] - source[0], points[:, 1] - source[1])

@@ -1,0 +1,53 @@
+"""Path lengths around inflated boxes from below: never above a free path's length,
+never below the straight line, and close to the truth (a polygon circumscribing the
+rounded rectangles gives free paths, hence an upper bound)."""
+
+import math
+
+import numpy as np
+
+from planner.collision import DiscWorld
+from planner.geodesic import CORNER_CHORDS, GeodesicDistance, inscribed_polygons
+
+BOXES = np.array([[0.6, -0.3, 0.9, 0.3], [1.5, 0.3, 1.8, 0.6]])
+RADIUS = 0.2
+
+
+def world(radius: float = RADIUS) -> DiscWorld:
+    return DiscWorld((-0.5, 3.5, -1.0, 1.5), BOXES, radius)
+
+
+def test_the_polygons_lie_inside_the_inflated_boxes():
+    w = world()
+    polygons = inscribed_polygons(w)
+    vertices = polygons.reshape(-1, 2)
+    assert w.points_free(vertices, margin=-1e-9).all()  # on the boundary
+    assert not w.points_free(vertices, margin=1e-9).any()
+    midpoints = (polygons + np.roll(polygons, -1, axis=1)).reshape(-1, 2) / 2
+    assert not w.points_free(midpoints, margin=1e-9).any()  # and the edges: inside or on it
+
+
+def test_a_clear_line_is_the_straight_distance_and_an_obstacle_lengthens_it():
+    to_goal = GeodesicDistance(world(), (3.0, 0.0))
+    d = to_goal(np.array([[2.0, 0.0], [3.0, 1.0], [0.0, 0.0]]))
+    assert d[0] == 1.0 and d[1] == 1.0
+    # behind the pillar: around its rounded corner, over it or under it
+    assert 3.0 + 0.2 < d[2] < 3.0 + 0.3
+
+
+def test_bounds_are_between_the_straight_line_and_a_free_path():
+    rng = np.random.default_rng(0)
+    inner = world()
+    # a polygon inscribed in corners of this radius has its chords tangent to the
+    # robot's: it holds the rounded rectangles, so paths around it are free
+    outer = world(RADIUS / math.cos(math.pi / (4 * CORNER_CHORDS)))
+    points = rng.uniform((-0.5, -1.0), (3.5, 1.5), (4000, 2))
+    points = points[outer.points_free(points)]
+    for source in ((0.0, 0.0), (3.0, 0.0), (1.2, -0.8)):
+        lower = GeodesicDistance(inner, source)(points)
+        upper = GeodesicDistance(outer, source)(points)
+        straight = np.hypot(*(points - source).T)
+        assert np.all(lower >= straight - 1e-12)
+        assert np.all(lower <= upper + 1e-12)
+        assert np.max(upper - lower) < 0.04  # and tight: within 4 cm of a free path
+        assert np.mean(lower > straight + 1e-6) > 0.05  # not the straight line everywhere
