@@ -8,7 +8,7 @@ composition against its analytic ideal.
     python benchmarks/convergence.py --scenarios mm_table_grasp --checkpoints 700 2000
     python benchmarks/convergence.py --no-informed    # without informed search
 
-Writes logs/convergence.csv (one row per run and cost improvement, with its planning
+Writes logs/convergence.csv (`--name` renames the files; one row per run and cost improvement, with its planning
 time and CPU time), logs/convergence_runs.csv (one row per run: cost at each checkpoint,
 CPU seconds per iteration) and logs/convergence.png (matplotlib, the `bench` extra).
 Planning time depends on the machine's load; iterations do not (a search's first N
@@ -123,6 +123,8 @@ def main() -> None:
     parser.add_argument("--reference", type=float, default=math.inf,
                         help="a best parallel cost found elsewhere (a long run), seconds")
     parser.add_argument("--workers", type=int, default=1)
+    parser.add_argument("--name", default="convergence",
+                        help="stem of the files written under logs/")
     parser.add_argument("--no-informed", dest="informed", action="store_false",
                         help="search without informed sampling and pruning "
                              "(SearchSettings.informed)")
@@ -141,7 +143,7 @@ def main() -> None:
             print(f"{r['scenario']} {r['mode']} seed {r['seed']}: cost {r['cost']:.3f} s, "
                   f"{r['cpu_s']:.1f} s CPU for {r['iterations']} iterations", flush=True)
     LOGS.mkdir(exist_ok=True)
-    with open(LOGS / "convergence.csv", "w", newline="") as f:
+    with open(LOGS / f"{args.name}.csv", "w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["scenario", "mode", "seed", "time_s", "iteration", "cost_s"])
         for runs in all_runs.values():
@@ -149,7 +151,7 @@ def main() -> None:
                 for t, it, cost in r["history"]:
                     out.writerow([r["scenario"], r["mode"], r["seed"], f"{t:.4f}", it,
                                   f"{cost:.4f}"])
-    with open(LOGS / "convergence_runs.csv", "w", newline="") as f:
+    with open(LOGS / f"{args.name}_runs.csv", "w", newline="") as f:
         out = csv.writer(f)
         marks = sorted(set(args.checkpoints))
         out.writerow(["scenario", "mode", "seed", "iterations", "cpu_s", "cpu_ms_per_it",
@@ -198,9 +200,8 @@ def main() -> None:
             ax.legend()
             ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(LOGS / "convergence.png", dpi=110)
-    print(f"wrote {LOGS / 'convergence.csv'}, {LOGS / 'convergence_runs.csv'} and "
-          f"{LOGS / 'convergence.png'}")
+    fig.savefig(LOGS / f"{args.name}.png", dpi=110)
+    print(f"wrote {LOGS / args.name}.csv, _runs.csv and .png")
 
 
 if __name__ == "__main__":

@@ -40,7 +40,7 @@ from planner.goal import GoalRegion, PoseGoal
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
-from planner.state import TAU, XY, V
+from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
@@ -50,6 +50,17 @@ SAMPLE_TRIES = 16
 SAMPLE_BATCHES = (1, 5, 5, 5)
 #: the tree is rebuilt only when at least this share of its nodes can go
 PRUNE_SHARE = 0.05
+#: share of informed rounds that first try a state near the best plan, the standard
+#: deviations of its step per state dimension (x, y, theta, v, tau), and how densely
+#: the plan's states are taken (s)
+PATH_BIAS = 0.5
+PATH_STEP = np.array([0.1, 0.1, 0.3, 0.1, 0.05])
+PATH_DT = 0.1
+#: share of those that refine the plan's manipulation entry instead, the standard
+#: deviation of its speed step (m/s) and of its pose step (m, rad)
+ENTRY_SHARE = 0.2
+ENTRY_SPEED_STEP = 0.05
+ENTRY_STEP = 0.02
 
 
 @dataclass(frozen=True)
@@ -187,13 +198,22 @@ def _geodesic(world: DiscWorld, centre, radius: float) -> GeodesicDistance | Non
 class InformedSearch:
     """The informed sampler and the pruning rule of one search."""
 
-    def __init__(self, bounds: TimeBounds, primitives: list[Primitive]):
+    def __init__(self, bounds: TimeBounds, primitives: list[Primitive],
+                 rng: np.random.Generator | None = None):
         self.bounds = bounds
         self.prims = primitives
         #: tau values a sample with tau left open (NaN) may take: the locomotion sheets
         self._sheets = np.array(sorted({0.0, bounds.goal_tau}))
         self._open = [np.array([d for d in (V,) if d not in p.space.dims], dtype=int)
                       for p in primitives]
+        #: the search's generator, for samples near the best plan (None: none drawn)
+        self.rng = rng
+        #: states along the best plan so far, per primitive: those it ran (prune sets it)
+        self._along: list[np.ndarray] = [np.zeros((0, len(bounds.start)))
+                                         for _ in primitives]
+        self._entries = list(self._along)
+        self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
+                                  None)
 
     # -- the informed sampler ------------------------------------------------------------
     def sample(self, pi: int, draw: Callable[[], tuple[np.ndarray, bool]],
@@ -202,7 +222,14 @@ class InformedSearch:
         `best` could pass (a sample with tau open pinned to the only sheet where it
         can, if only one), or None. Draws are judged one, then a batch at a time: most
         are admitted while the set is large, and the bounds cost one call per batch
-        once it is small."""
+        once it is small. A share PATH_BIAS of rounds first tries a state near the best
+        plan (see `near_best`)."""
+        if self.rng is not None and self.rng.random() < PATH_BIAS:
+            drawn = self.near_best(pi, self.rng)
+            if drawn is not None:
+                admitted = self.admit(pi, [drawn], best)
+                if admitted is not None:
+                    return admitted
         tried = 0
         for size in SAMPLE_BATCHES:
             size = min(size, SAMPLE_TRIES - tried)
@@ -242,6 +269,64 @@ class InformedSearch:
         pinned[TAU] = self._sheets[np.argmax(mine)]
         return pinned, exact
 
+    def near_best(self, pi: int, rng: np.random.Generator) -> tuple[np.ndarray, bool] | None:
+        """A state of primitive pi near the best plan, and whether to reach it exactly;
+        None before a plan exists. Mostly one of the plan's own states where pi ran it,
+        moved by a Gaussian step (PATH_STEP per state dimension) and clipped into pi's
+        image space. A share ENTRY_SHARE of them is instead the plan's manipulation
+        entry (a state pi ran to), to be reached exactly: faster by a half-Gaussian
+        step up to the trim speed and moved back by the longer lead that speed needs,
+        so that the grasp on the move gets faster, which the moving entry's
+        construction rarely offers twice. Uniform informed samples keep the rest of the
+        set covered: these only make the search refine the plan it has."""
+        entries = self._entries[pi]
+        if len(entries) and rng.random() < ENTRY_SHARE:
+            return self._faster_entry(entries[rng.integers(len(entries))], rng), True
+        along = self._along[pi]
+        if len(along) == 0:
+            return None
+        z = along[rng.integers(len(along))].copy()
+        dims = list(self.prims[pi].space.dims)
+        z[dims] += rng.normal(0.0, PATH_STEP[dims])
+        lo, hi = self.prims[pi].space.bounds.T
+        z[dims] = np.clip(z[dims], lo, hi)
+        if THETA in dims:
+            z[THETA] = (z[THETA] + math.pi) % (2 * math.pi) - math.pi
+        return z, False
+
+    def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        z = entry.copy()
+        task = self._manipulation.task
+        trim = self.bounds.task.trim_speed
+        v = min(z[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim) if trim > 0 else 0.0
+        back = float(task.lead(v) - task.lead(z[V]))
+        z[X] -= back * math.cos(z[THETA])
+        z[Y] -= back * math.sin(z[THETA])
+        z[V] = v
+        z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
+        z[THETA] = (z[THETA] + rng.normal(0.0, ENTRY_STEP) + math.pi) % (2 * math.pi) - math.pi
+        return z
+
+    def _record_best(self, tree: Tree, best_node: int) -> None:
+        """The best plan's states every PATH_DT seconds along each edge, by the
+        primitive that made the edge; and its manipulation entries, by the primitive
+        that reached them."""
+        along: list[list[np.ndarray]] = [[] for _ in self.prims]
+        entries: list[list[np.ndarray]] = [[] for _ in self.prims]
+        for k in tree.path_to(best_node)[1:]:
+            edge = tree.edges[k]
+            if edge is None or edge.duration <= EPS:
+                continue
+            n = max(1, int(math.ceil(edge.duration / PATH_DT)))
+            along[int(tree.origin[k])].append(edge.sample(np.linspace(0, edge.duration, n + 1)))
+            parent = int(tree.parent[k])
+            if self.prims[int(tree.origin[k])] is self._manipulation and parent != 0 \
+                    and self.prims[int(tree.origin[parent])] is not self._manipulation:
+                entries[int(tree.origin[parent])].append(tree.states[parent].copy())
+        empty = np.zeros((0, tree.states.shape[1]))
+        self._along = [np.concatenate(a) if a else empty for a in along]
+        self._entries = [np.array(e) if e else empty for e in entries]
+
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
         """(n,) mask of nodes outside the informed set (g_lb + h_lb cannot beat the best
@@ -269,7 +354,9 @@ class InformedSearch:
               best_node: int) -> tuple[Tree, list[int]] | None:
         """The tree without its prunable nodes, and the goal nodes renumbered; None when
         fewer than PRUNE_SHARE of the nodes could go. The new tree's image-space indices
-        are empty: the search registers its nodes."""
+        are empty: the search registers its nodes. Records the best plan's states for
+        `near_best`."""
+        self._record_best(tree, best_node)
         drop = self.prunable(tree, best_node)
         if np.count_nonzero(drop) < PRUNE_SHARE * len(tree):
             return None

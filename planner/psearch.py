@@ -150,7 +150,8 @@ class PSearch:
         self._k_rrt = settings.rewire_factor * 2 ** (d + 1) * math.e * (1 + 1 / d)
         bounds = time_bounds(problem.start, self.prims, problem.goal) \
             if settings.informed else None
-        self.informed = InformedSearch(bounds, self.prims) if bounds is not None else None
+        self.informed = InformedSearch(bounds, self.prims, self.rng) \
+            if bounds is not None else None
         self.best_cost = math.inf
 
     # -- Algorithm 1 --------------------------------------------------------------------

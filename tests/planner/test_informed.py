@@ -154,8 +154,8 @@ def test_informed_search_stays_consistent_and_deterministic(scenario, mode):
     planner, result = search(scenario, mode, informed=True, seed=1)
     assert result.found
     result.tree.check_invariants(atol=1e-9)
-    costs = [c for _, _, c in result.cost_history]
-    assert costs == sorted(costs, reverse=True)
+    costs = np.array([c for _, _, c in result.cost_history])
+    assert np.all(np.diff(costs) <= 1e-9)  # (a rewire's propagation may round the last)
     bounds = planner.informed.bounds
     n = len(result.tree)
     assert np.all(bounds.cost_to_come(result.tree.states[:n]) <= result.tree.cost[:n] + 1e-9)
@@ -193,3 +193,31 @@ def test_after_the_first_plan_samples_can_improve_it_and_goal_bias_stops(scenari
             probe = np.array([probe, probe])
             probe[:, 4] = [0.0, 1.0]
         assert bounds.through(np.atleast_2d(probe)).min() < best
+
+
+def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenario):
+    planner, result = search(scenario, "parallel", informed=True, seed=3, iterations=400)
+    assert result.found
+    plan = result.to_plan(dt=0.02)
+    xy = np.column_stack([plan.x, plan.y])
+    rng = np.random.default_rng(0)
+    for pi, p in enumerate(planner.prims):
+        draws = [planner.informed.near_best(pi, rng) for _ in range(300)]
+        drawn = np.array([z for z, exact in draws if not exact])
+        entries = np.array([z for z, exact in draws if exact])
+        if pi == 0:  # faster manipulation entries, on the sheet before the task
+            assert len(entries) > 20 and np.all(entries[:, 4] == 0.0)
+            trim = planner.informed.bounds.task.trim_speed
+            assert np.all((entries[:, 3] >= 0.0) & (entries[:, 3] <= trim))
+        else:
+            assert len(entries) == 0
+        lo, hi = p.space.bounds.T
+        dims = list(p.space.dims)
+        assert np.all((drawn[:, dims] >= lo) & (drawn[:, dims] <= hi))
+        gap = np.min(np.hypot(*(drawn[:, None, :2] - xy[None, :, :]).transpose(2, 0, 1)),
+                     axis=1)
+        assert np.all(gap < 0.5) and np.median(gap) < 0.15
+        if pi == 0:  # locomotion: on the plan's sheets, tau = 0 before the task, 1 after
+            assert set(np.unique(drawn[:, 4])) <= {0.0, 1.0}
+        else:
+            assert np.all((drawn[:, 4] >= 0.0) & (drawn[:, 4] <= 1.0))
