@@ -8,9 +8,10 @@ composition against its analytic ideal.
     python benchmarks/convergence.py --scenarios mm_table_grasp --checkpoints 700 2000
     python benchmarks/convergence.py --no-informed    # without informed search
 
-Writes logs/convergence.csv (`--name` renames the files; one row per run and cost improvement, with its planning
-time and CPU time), logs/convergence_runs.csv (one row per run: cost at each checkpoint,
-CPU seconds per iteration) and logs/convergence.png (matplotlib, the `bench` extra).
+Writes logs/convergence.csv (one row per run and cost improvement: planning time,
+iteration, cost), logs/convergence_runs.csv (one row per run: cost at each checkpoint,
+CPU seconds per iteration) and logs/convergence.png (matplotlib, the `bench` extra);
+`--name` renames them.
 Planning time depends on the machine's load; iterations do not (a search's first N
 iterations are the same whatever follows), so the convergence summary is per
 iteration checkpoint, and the CPU time per iteration converts it to seconds on an idle
