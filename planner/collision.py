@@ -8,6 +8,7 @@ points sampled along them) means an edge can never cut an obstacle's corner.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,23 +67,22 @@ class DiscWorld:
 
 
 @njit(cache=True)
-def _point_box_d2(x: float, y: float, b: np.ndarray) -> float:
-    dx = max(b[0] - x, 0.0, x - b[2])
-    dy = max(b[1] - y, 0.0, y - b[3])
+def _point_box_d2(x: float, y: float, x0: float, y0: float, x1: float, y1: float) -> float:
+    dx = max(x0 - x, 0.0, x - x1)
+    dy = max(y0 - y, 0.0, y - y1)
     return dx * dx + dy * dy
 
 
 @njit(cache=True)
-def _segment_hits_box(ax: float, ay: float, bx: float, by: float, b: np.ndarray, r: float,
-                      r2: float) -> bool:
-    """Whether segment a-b passes closer than r to box b. Two disjoint convex shapes are
-    closest at a vertex of one of them, so the endpoints, the corners and a crossing
-    test decide it exactly."""
-    x0, y0, x1, y1 = b[0], b[1], b[2], b[3]
+def _segment_hits_box(ax: float, ay: float, bx: float, by: float, x0: float, y0: float,
+                      x1: float, y1: float, r: float, r2: float) -> bool:
+    """Whether segment a-b passes closer than r to the box (x0, y0, x1, y1). Two
+    disjoint convex shapes are closest at a vertex of one of them, so the endpoints,
+    the corners and a crossing test decide it exactly."""
     if (ax < x0 - r and bx < x0 - r) or (ax > x1 + r and bx > x1 + r) \
             or (ay < y0 - r and by < y0 - r) or (ay > y1 + r and by > y1 + r):
         return False
-    if _point_box_d2(ax, ay, b) < r2 or _point_box_d2(bx, by, b) < r2:
+    if _point_box_d2(ax, ay, x0, y0, x1, y1) < r2 or _point_box_d2(bx, by, x0, y0, x1, y1) < r2:
         return True
     dx, dy = bx - ax, by - ay
     t0, t1 = 0.0, 1.0
@@ -109,30 +109,56 @@ def _segment_hits_box(ax: float, ay: float, bx: float, by: float, b: np.ndarray,
     return False
 
 
+@njit(cache=True)
+def point_in_bounds(x: float, y: float, bounds: np.ndarray, margin: float) -> bool:
+    """Whether the centre (x, y) lies within the bounds shrunk by `margin`."""
+    return (bounds[0] + margin <= x <= bounds[1] - margin
+            and bounds[2] + margin <= y <= bounds[3] - margin)
+
+
+@njit(cache=True)
+def point_clear(x: float, y: float, boxes: np.ndarray, r2: float) -> bool:
+    """Whether the centre (x, y) is no closer than sqrt(r2) to every box."""
+    for k in range(boxes.shape[0]):
+        if not _point_box_d2(x, y, boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3]) >= r2:
+            return False
+    return True
+
+
+@njit(cache=True)
+def segments_clear(points: np.ndarray, boxes: np.ndarray, r: float) -> bool:
+    """Whether every segment of the polyline `points` (M >= 2, 2) is farther than r
+    from every box. A box that the polyline's bounding box, grown by r, misses is
+    missed by every segment (the first test of `_segment_hits_box`, for all at once)."""
+    lo_x, hi_x, lo_y, hi_y = math.inf, -math.inf, math.inf, -math.inf
+    for i in range(points.shape[0]):
+        x, y = points[i, 0], points[i, 1]
+        lo_x, hi_x, lo_y, hi_y = min(lo_x, x), max(hi_x, x), min(lo_y, y), max(hi_y, y)
+    r2 = r * r
+    for k in range(boxes.shape[0]):
+        x0, y0, x1, y1 = boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3]
+        if hi_x < x0 - r or lo_x > x1 + r or hi_y < y0 - r or lo_y > y1 + r:
+            continue
+        for i in range(points.shape[0] - 1):
+            if _segment_hits_box(points[i, 0], points[i, 1], points[i + 1, 0],
+                                 points[i + 1, 1], x0, y0, x1, y1, r, r2):
+                return False
+    return True
+
+
 @njit("boolean(float64[:, :], float64[:], float64[:, :], float64, float64)", cache=True)
 def polyline_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: float,
                   margin: float) -> bool:
     """The swept-disc test of `DiscWorld.polyline_free` (compiled: edges have few
     vertices and obstacles are few, where numpy's per-call overhead would dominate):
     every vertex within the bounds shrunk by `margin`, every segment farther than r
-    from every box."""
+    from every box (a lone vertex: itself)."""
     for i in range(points.shape[0]):
-        x, y = points[i, 0], points[i, 1]
-        if not (bounds[0] + margin <= x <= bounds[1] - margin
-                and bounds[2] + margin <= y <= bounds[3] - margin):
+        if not point_in_bounds(points[i, 0], points[i, 1], bounds, margin):
             return False
-    r2 = r * r
     if points.shape[0] == 1:
-        for k in range(boxes.shape[0]):
-            if _point_box_d2(points[0, 0], points[0, 1], boxes[k]) < r2:
-                return False
-        return True
-    for i in range(points.shape[0] - 1):
-        for k in range(boxes.shape[0]):
-            if _segment_hits_box(points[i, 0], points[i, 1], points[i + 1, 0],
-                                 points[i + 1, 1], boxes[k], r, r2):
-                return False
-    return True
+        return point_clear(points[0, 0], points[0, 1], boxes, r * r)
+    return segments_clear(points, boxes, r)
 
 
 @njit("boolean[:](float64[:, :], float64[:], float64[:, :], float64, float64)", cache=True)
@@ -144,13 +170,7 @@ def points_free(points: np.ndarray, bounds: np.ndarray, boxes: np.ndarray, r: fl
     r2 = r * r
     for i in range(points.shape[0]):
         x, y = points[i, 0], points[i, 1]
-        free = (bounds[0] + margin <= x <= bounds[1] - margin
-                and bounds[2] + margin <= y <= bounds[3] - margin)
-        for k in range(boxes.shape[0]):
-            if not free:
-                break
-            free = _point_box_d2(x, y, boxes[k]) >= r2
-        out[i] = free
+        out[i] = point_in_bounds(x, y, bounds, margin) and point_clear(x, y, boxes, r2)
     return out
 
 

@@ -67,12 +67,47 @@ def mod2pi(a: float) -> float:
 wrap_compiled = njit(cache=True)(wrap_angle)  # the one definition, compiled for the kernels
 
 
+@njit(cache=True)
+def _step_from(x: float, y: float, th: float, sin_th: float, cos_th: float, k: float,
+               ds: float) -> tuple[float, float, float]:
+    """`_step` from a pose whose heading's sine and cosine are known."""
+    if k == 0.0:
+        return x + ds * cos_th, y + ds * sin_th, th
+    th1 = th + k * ds
+    return x + (math.sin(th1) - sin_th) / k, y - (math.cos(th1) - cos_th) / k, th1
+
+
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
 def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
-    if k == 0.0:
-        return x + ds * math.cos(th), y + ds * math.sin(th), th
-    th1 = th + k * ds
-    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
+    """The pose after arc length ds at curvature k (0: straight), in closed form."""
+    return _step_from(x, y, th, math.sin(th), math.cos(th), k, ds)
+
+
+@njit(cache=True)
+def _segment_starts_into(x: float, y: float, th: float, curvatures: np.ndarray,
+                         lengths: np.ndarray, frames: np.ndarray) -> None:
+    """Each segment's start pose and the sine and cosine of its heading, (n, 5) rows of
+    frames: what every pose along the path steps from."""
+    for k in range(lengths.size):
+        sin_th, cos_th = math.sin(th), math.cos(th)
+        frames[k, 0], frames[k, 1], frames[k, 2] = x, y, th
+        frames[k, 3], frames[k, 4] = sin_th, cos_th
+        x, y, th = _step_from(x, y, th, sin_th, cos_th, curvatures[k], lengths[k])
+
+
+@njit(cache=True)
+def _pose_on(frames: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
+             s: float) -> tuple[float, float, float]:
+    """The pose at arc length s in [0, total], from `_segment_starts_into`'s frames."""
+    left = s
+    n = lengths.size
+    for k in range(n - 1):
+        if left < lengths[k]:
+            return _step_from(frames[k, 0], frames[k, 1], frames[k, 2], frames[k, 3],
+                              frames[k, 4], curvatures[k], min(left, lengths[k]))
+        left -= lengths[k]
+    return _step_from(frames[n - 1, 0], frames[n - 1, 1], frames[n - 1, 2], frames[n - 1, 3],
+                      frames[n - 1, 4], curvatures[n - 1], left)
 
 
 @njit("float64[:, :](float64[:], float64[:], float64[:], float64[:])", cache=True)
@@ -81,18 +116,39 @@ def poses_along(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
     """Poses (N, 3) at arc lengths s (N,) in [0, total] along consecutive segments of
     the given curvatures and lengths from `start`."""
     out = np.empty((s.size, 3))
+    if lengths.size == 0:
+        out[:] = start[:3]
+        return out
+    frames = np.empty((lengths.size, 5))
+    _segment_starts_into(start[0], start[1], start[2], curvatures, lengths, frames)
     for i in range(s.size):
-        x, y, th = start[0], start[1], start[2]
-        left = s[i]
-        for k in range(lengths.size):
-            last = k == lengths.size - 1
-            if left < lengths[k] or last:
-                x, y, th = _step(x, y, th, curvatures[k], min(left, lengths[k]) if not last
-                                 else left)
-                break
-            x, y, th = _step(x, y, th, curvatures[k], lengths[k])
-            left -= lengths[k]
-        out[i, 0], out[i, 1], out[i, 2] = x, y, th
+        out[i, 0], out[i, 1], out[i, 2] = _pose_on(frames, curvatures, lengths, s[i])
+    return out
+
+
+@njit(cache=True)
+def _chord_pieces(length: float, curvature: float, step: float) -> int:
+    """How many chords a segment is cut into: none if empty, one if straight."""
+    return 0 if not length > 0 else int(math.ceil(length / step)) if curvature != 0.0 else 1
+
+
+@njit(cache=True)
+def chord_marks_into(curvatures: np.ndarray, lengths: np.ndarray, step: float,
+                     marks: np.ndarray) -> np.ndarray:
+    """The arc lengths of `chord_vertices` into marks[:M] (a new array where marks is
+    shorter): the start, each arc's equal chords' ends, each straight segment's end."""
+    m = 1
+    for k in range(lengths.size):
+        m += _chord_pieces(lengths[k], curvatures[k], step)
+    out = marks[:m] if marks.size >= m else np.empty(m)
+    out[0] = 0.0
+    m, s0 = 1, 0.0
+    for k in range(lengths.size):
+        pieces = _chord_pieces(lengths[k], curvatures[k], step)
+        for j in range(1, pieces + 1):
+            out[m] = s0 + lengths[k] * j / pieces
+            m += 1
+        s0 += lengths[k]
     return out
 
 
@@ -101,19 +157,37 @@ def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarra
                    step: float) -> np.ndarray:
     """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
     of arc, each straight segment's end."""
-    pieces = np.empty(lengths.size, dtype=np.int64)
-    for k in range(lengths.size):
-        pieces[k] = 0 if not lengths[k] > 0 else \
-            int(math.ceil(lengths[k] / step)) if curvatures[k] != 0.0 else 1
-    marks = np.empty(1 + pieces.sum())
-    marks[0] = 0.0
-    m, s0 = 1, 0.0
-    for k in range(lengths.size):
-        for j in range(1, pieces[k] + 1):
-            marks[m] = s0 + lengths[k] * j / pieces[k]
-            m += 1
-        s0 += lengths[k]
+    marks = chord_marks_into(curvatures, lengths, step, np.empty(0))
     return poses_along(start, curvatures, lengths, marks)[:, :2].copy()
+
+
+@njit(cache=True)
+def polyline_frames(x: float, y: float, theta: float, radius: float, word: int,
+                    lengths: np.ndarray, max_sagitta: float, frames: np.ndarray,
+                    marks: np.ndarray) -> tuple[np.ndarray, float]:
+    """What `polyline_of`'s vertices are computed from, without computing them: the
+    path's frames (4, 5) (`_segment_starts_into`'s rows, then the curvatures), the
+    vertices' arc lengths (into marks, see `chord_marks_into`) and the sagitta. Vertex
+    i is `vertex_at(frames, lengths, marks[i])`, in any order."""
+    step = 2.0 * radius * math.acos(max(1.0 - max_sagitta / radius, -1.0))
+    curvatures = frames[3, :3]
+    for k in range(3):
+        curvatures[k] = _SIGNS[word, k] / radius
+    _segment_starts_into(x, y, theta, curvatures, lengths, frames[:3])
+    out = chord_marks_into(curvatures, lengths, step, marks)
+    longest_arc = 0.0
+    for k in range(3):
+        if _SIGNS[word, k] != 0.0:
+            longest_arc = max(longest_arc, lengths[k])
+    chord_angle = min(step, longest_arc) / radius
+    return out, radius * (1.0 - math.cos(chord_angle / 2.0))
+
+
+@njit(cache=True)
+def vertex_at(frames: np.ndarray, lengths: np.ndarray, s: float) -> tuple[float, float]:
+    """The (x, y) at arc length s of the path that `polyline_frames` described."""
+    x, y, _ = _pose_on(frames[:3], frames[3, :3], lengths, s)
+    return x, y
 
 
 @njit("Tuple((float64[:, :], float64))(float64, float64, float64, float64, int64, float64[:],"
@@ -123,24 +197,22 @@ def polyline_of(x: float, y: float, theta: float, radius: float, word: int,
     """`DubinsPath.polyline` of the path of WORDS[word] from (x, y, theta): chord
     vertices (M, 2), each arc's chords spanning no more than leaves `max_sagitta`
     between chord and arc, and the largest sagitta they leave."""
-    step = 2.0 * radius * math.acos(max(1.0 - max_sagitta / radius, -1.0))
-    curvatures = _SIGNS[word] / radius
-    pts = chord_vertices(np.array([x, y, theta]), curvatures, lengths, step)
-    longest_arc = 0.0
-    for k in range(3):
-        if _SIGNS[word, k] != 0.0:
-            longest_arc = max(longest_arc, lengths[k])
-    chord_angle = min(step, longest_arc) / radius
-    return pts, radius * (1.0 - math.cos(chord_angle / 2.0))
+    frames = np.empty((4, 5))
+    marks, sagitta = polyline_frames(x, y, theta, radius, word, lengths, max_sagitta, frames,
+                                     np.empty(0))
+    pts = np.empty((marks.size, 2))
+    for i in range(marks.size):
+        pts[i, 0], pts[i, 1] = vertex_at(frames, lengths, marks[i])
+    return pts, sagitta
 
 
 NO_WORD = (math.nan, math.nan, math.nan)
 
 
 @njit(cache=True)
-def _lsl(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sa - sb)
+def _lsl(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    p2 = 2 + d * d - 2 * c_ab + 2 * d * (sa - sb)
     if p2 < 0:
         return NO_WORD
     tmp = math.atan2(cb - ca, d + sa - sb)
@@ -148,9 +220,9 @@ def _lsl(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _rsr(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    p2 = 2 + d * d - 2 * math.cos(a - b) + 2 * d * (sb - sa)
+def _rsr(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    p2 = 2 + d * d - 2 * c_ab + 2 * d * (sb - sa)
     if p2 < 0:
         return NO_WORD
     tmp = math.atan2(ca - cb, d - sa + sb)
@@ -158,9 +230,9 @@ def _rsr(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _lsr(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    p2 = -2 + d * d + 2 * math.cos(a - b) + 2 * d * (sa + sb)
+def _lsr(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    p2 = -2 + d * d + 2 * c_ab + 2 * d * (sa + sb)
     if p2 < 0:
         return NO_WORD
     p = math.sqrt(p2)
@@ -169,9 +241,9 @@ def _lsr(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _rsl(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    p2 = -2 + d * d + 2 * math.cos(a - b) - 2 * d * (sa + sb)
+def _rsl(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    p2 = -2 + d * d + 2 * c_ab - 2 * d * (sa + sb)
     if p2 < 0:
         return NO_WORD
     p = math.sqrt(p2)
@@ -180,9 +252,9 @@ def _rsl(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _rlr(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sa - sb)) / 8.0
+def _rlr(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    tmp = (6.0 - d * d + 2 * c_ab + 2 * d * (sa - sb)) / 8.0
     if abs(tmp) > 1:
         return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
@@ -191,9 +263,9 @@ def _rlr(a: float, b: float, d: float) -> tuple[float, float, float]:
 
 
 @njit(cache=True)
-def _lrl(a: float, b: float, d: float) -> tuple[float, float, float]:
-    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
-    tmp = (6.0 - d * d + 2 * math.cos(a - b) + 2 * d * (sb - sa)) / 8.0
+def _lrl(a: float, b: float, d: float, sa: float, sb: float, ca: float, cb: float,
+         c_ab: float) -> tuple[float, float, float]:
+    tmp = (6.0 - d * d + 2 * c_ab + 2 * d * (sb - sa)) / 8.0
     if abs(tmp) > 1:
         return NO_WORD
     p = mod2pi(TWO_PI - math.acos(tmp))
@@ -213,19 +285,21 @@ def word_solutions_into(x0: float, y0: float, th0: float, x1: float, y1: float, 
     d = math.hypot(dx, dy)
     phi = math.atan2(dy, dx) if d > 1e-12 else 0.0
     a, b = mod2pi(th0 - phi), mod2pi(th1 - phi)
+    sa, sb, ca, cb = math.sin(a), math.sin(b), math.cos(a), math.cos(b)
+    c_ab = math.cos(a - b)
     for w in range(6):
         if w == 0:
-            t, p, q = _lsl(a, b, d)
+            t, p, q = _lsl(a, b, d, sa, sb, ca, cb, c_ab)
         elif w == 1:
-            t, p, q = _rsr(a, b, d)
+            t, p, q = _rsr(a, b, d, sa, sb, ca, cb, c_ab)
         elif w == 2:
-            t, p, q = _lsr(a, b, d)
+            t, p, q = _lsr(a, b, d, sa, sb, ca, cb, c_ab)
         elif w == 3:
-            t, p, q = _rsl(a, b, d)
+            t, p, q = _rsl(a, b, d, sa, sb, ca, cb, c_ab)
         elif w == 4:
-            t, p, q = _rlr(a, b, d)
+            t, p, q = _rlr(a, b, d, sa, sb, ca, cb, c_ab)
         else:
-            t, p, q = _lrl(a, b, d)
+            t, p, q = _lrl(a, b, d, sa, sb, ca, cb, c_ab)
         out[w, 0], out[w, 1], out[w, 2] = t, p, q
 
 

@@ -167,3 +167,26 @@ def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float
     out, work = np.empty((4, 3 * n + 1)), np.empty((5, n + 1))
     ok, rows, end_speed = phases_into(lengths, limits, v_start, v_end, accel, out, work)
     return ok, out[0, :rows], out[1, :rows], out[2, :rows], out[3, :rows], end_speed
+
+
+@njit("float64(float64, float64, float64, float64, float64)", cache=True)
+def least_run_time(length: float, v0: float, v1: float, top: float, accel: float) -> float:
+    """Least time to cover at least `length` from speed v0 to speed v1 under the top
+    speed and acceleration: accelerate, cruise, brake, over no less than the distance
+    the speed change itself takes (the time only grows with the distance from there).
+    A lower bound on any profile's duration along a path of that length."""
+    length = max(length, abs(v1 * v1 - v0 * v0) / (2 * accel))
+    peak = math.sqrt((v0 * v0 + v1 * v1) / 2 + accel * length)
+    if peak <= top:
+        return (2 * peak - v0 - v1) / accel
+    return length / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top)
+
+
+@njit("float64[:](float64[:], float64[:], float64[:], float64, float64)", cache=True)
+def least_run_times(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
+                    accel: float) -> np.ndarray:
+    """`least_run_time` of each (length, v0, v1)."""
+    out = np.empty(length.size)
+    for i in range(length.size):
+        out[i] = least_run_time(length[i], v0[i], v1[i], top, accel)
+    return out

@@ -23,7 +23,7 @@ from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
-from planner.primitives.speed_profile import SpeedProfile, time_optimal
+from planner.primitives.speed_profile import SpeedProfile, least_run_times, time_optimal
 from planner.primitives.unicycle_options import (
     NONE,
     TURN,
@@ -345,15 +345,17 @@ class UnicycleLocomotion(Primitive):
 
 def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
                  accel: float) -> np.ndarray:
-    """Least time to cover at least `length` from speed v0 to speed v1 under the top
-    speed and acceleration: accelerate, cruise, brake, over no less than the distance
-    the speed change itself takes (the time only grows with the distance from there)."""
-    v0, v1 = np.broadcast_arrays(np.asarray(v0, dtype=float), np.asarray(v1, dtype=float))
-    length = np.maximum(length, np.abs(v1 * v1 - v0 * v0) / (2 * accel))
-    peak = np.sqrt((v0 * v0 + v1 * v1) / 2 + accel * length)
-    triangle = (2 * peak - v0 - v1) / accel
-    cruise = length / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top)
-    return np.where(peak <= top, triangle, cruise)
+    """`speed_profile.least_run_time` of each (length, v0, v1), broadcast together."""
+    if not (type(length) is type(v0) is type(v1) is np.ndarray and length.ndim == 1
+            and length.shape == v0.shape == v1.shape
+            and length.dtype == v0.dtype == v1.dtype == np.float64):
+        length, v0, v1 = np.broadcast_arrays(np.asarray(length, dtype=float),
+                                             np.asarray(v0, dtype=float),
+                                             np.asarray(v1, dtype=float))
+        shape = length.shape
+        return least_run_times(length.ravel(), v0.ravel(), v1.ravel(), float(top),
+                               float(accel)).reshape(shape)
+    return least_run_times(length, v0, v1, float(top), float(accel))
 
 
 def _cut(lengths: tuple[float, float, float], total: float) -> tuple[float, float, float]:

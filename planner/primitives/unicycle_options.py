@@ -19,15 +19,16 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.collision import polyline_free
+from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
 from planner.primitives.dubins import (
-    polyline_of,
+    polyline_frames,
+    vertex_at,
     word_lands,
     word_lengths_into,
     word_solutions_into,
     wrap_compiled,
 )
-from planner.primitives.speed_profile import phases_into
+from planner.primitives.speed_profile import least_run_time, phases_into
 from planner.state import TAU, THETA, V, X, Y
 
 #: the word index of a turn on the spot (see the module docstring)
@@ -195,15 +196,89 @@ def option_table(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_sp
 
 
 @njit(cache=True)
-def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
-                        segments: np.ndarray, radii: np.ndarray, max_speed: float,
-                        turn_rate: float, accel: float, budget: float, max_sagitta: float,
-                        bounds: np.ndarray, boxes: np.ndarray, radius: float,
-                        work: np.ndarray) -> int:
-    """Whether the exact option (r, w) (a word's `segments` in metres) is cheaper than
+def _shaved(bound: float) -> float:
+    """A lower bound on a duration, lowered past the round-off and tolerances (TOL) of
+    the computed profiles, so that it never exceeds a computed duration."""
+    return bound * (1.0 - 1e-9) - 1e-7
+
+
+@njit(cache=True)
+def word_time_bound(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
+                    v_start: float, v_end: float, accel: float) -> float:
+    """A lower bound on `word_timing`'s duration along a word's segments (metres): each
+    segment at its speed limit, and the whole length at least as slow as the speed
+    change allows (inf where the word has no solution)."""
+    total = lengths[0] + lengths[1] + lengths[2]
+    if math.isnan(total):
+        return math.inf
+    straight = lengths[1] if word < 4 else 0.0
+    at_limits = (total - straight) / arc_speed + straight / max_speed
+    return _shaved(max(at_limits, least_run_time(total, v_start, v_end, max_speed, accel)))
+
+
+@njit(cache=True)
+def pair_time_bound(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn_rate: float,
+                    accel: float) -> float:
+    """A lower bound on every word's duration from z_from exactly onto z_to: the straight
+    line at the speed change's pace, and the heading change at the top turn rate."""
+    d = math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y])
+    turn = abs(_wrap(z_to[THETA] - z_from[THETA])) / turn_rate
+    return _shaved(max(least_run_time(d, z_from[V], z_to[V], max_speed, accel), turn))
+
+
+@njit(cache=True)
+def _solve_words(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
+                 turn_rate: float, accel: float, unit: np.ndarray, metres: np.ndarray,
+                 bound: np.ndarray) -> None:
+    """Every word for each radius: unit-radius solutions (R, 6, 3) before the landing
+    check, segment lengths in metres (R, 6, 3) and `word_time_bound` (R, 6) onto z_to's
+    speed."""
+    for r in range(radii.size):
+        radius = radii[r]
+        word_solutions_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
+                            radius, unit[r])
+        arc_speed = min(max_speed, turn_rate * radius)
+        for w in range(N_WORDS):
+            m = metres[r, w]
+            m[0], m[1], m[2] = radius * unit[r, w, 0], radius * unit[r, w, 1], \
+                radius * unit[r, w, 2]
+            bound[r, w] = word_time_bound(m, w, arc_speed, max_speed, z_from[V], z_to[V], accel)
+
+
+@njit(cache=True)
+def _lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
+           unit: np.ndarray, landing: np.ndarray) -> bool:
+    """`word_lands` of word (r, w), remembered in `landing` (-1: not checked yet)."""
+    if landing[r, w] < 0:
+        landing[r, w] = word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
+                                   z_to[THETA], radii[r], w, unit[r, w])
+    return landing[r, w] == 1
+
+
+@njit(cache=True)
+def _timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
+           max_speed: float, turn_rate: float, accel: float, metres: np.ndarray,
+           timing: np.ndarray, work: np.ndarray) -> float:
+    """The exact `word_timing` of word (r, w) onto z_to's speed, remembered in `timing`
+    (R, 6, 2): duration (NaN: not timed yet) and the profile's length."""
+    if math.isnan(timing[r, w, 0]):
+        timing[r, w, 0], timing[r, w, 1] = word_timing(
+            metres[r, w], w, min(max_speed, turn_rate * radii[r]), max_speed, z_from[V],
+            z_to[V], accel, False, work)
+    return timing[r, w, 0]
+
+
+@njit(cache=True)
+def _option_free(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int, metres: np.ndarray,
+                 timing: np.ndarray, radii: np.ndarray, max_speed: float, turn_rate: float,
+                 accel: float, budget: float, max_sagitta: float, bounds: np.ndarray,
+                 boxes: np.ndarray, radius: float, work: np.ndarray, vertices: np.ndarray,
+                 marks: np.ndarray, frames: np.ndarray) -> int:
+    """Whether the exact option (r, w), a timed word or the turn, is cheaper than
     `budget` (1), free of the obstacles as well (2), or neither (0): the edge the
     primitive would build, swept as `Edge.geometry` sweeps it (a Dubins path cut to its
-    profile's length; a turn's straight drive onto z_to)."""
+    profile's length; a turn's straight drive onto z_to). `work`, `vertices`, `marks`
+    and `frames` are scratch (see `_word_free`)."""
     if w == TURN:
         _, _, _, turn1, turn2, _, drive, _ = point_turn_plan(z_from, z_to, max_speed, turn_rate,
                                                              accel, True, work)
@@ -213,56 +288,147 @@ def _exact_option_valid(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
         pts = np.empty((2, 2))
         pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = z_from[X], z_from[Y], z_to[X], z_to[Y]
         return 2 if polyline_free(pts, bounds, boxes, radius, 0.0) else 1
-    seg = segments.copy()
-    arc_speed = min(max_speed, turn_rate * radii[r])
-    cost, length = word_timing(seg, w, arc_speed, max_speed, z_from[V], z_to[V], accel, False,
-                               work)
-    if not cost < budget:
+    if not timing[r, w, 0] < budget:
         return 0
+    seg = work[9, 4:7]
+    seg[:] = metres[r, w]
+    length = timing[r, w, 1]
     if length < seg[0] + seg[1] + seg[2]:  # the profile ends a hair short: so does the path
         left = length
         for k in range(3):
             take = min(seg[k], max(left, 0.0))
             left -= take
             seg[k] = take
-    pts, sagitta = polyline_of(z_from[X], z_from[Y], z_from[THETA], radii[r], w, seg, max_sagitta)
-    return 2 if polyline_free(pts, bounds, boxes, radius + sagitta, sagitta) else 1
+    return 2 if _word_free(z_from, radii[r], w, seg, max_sagitta, bounds, boxes, radius, vertices,
+                           marks, frames) else 1
 
 
 @njit(cache=True)
-def _first_exact_option(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
-                        max_speed: float, turn_rate: float, accel: float, turn_in_place: bool,
-                        unit: np.ndarray, segments: np.ndarray, work: np.ndarray
-                        ) -> tuple[float, int, int]:
-    """(rank, radius index, word index) of the first row of the exact `option_table`,
-    word NONE if it has none, without timing the words it would rank after it."""
+def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
+               max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float,
+               vertices: np.ndarray, marks: np.ndarray, frames: np.ndarray) -> bool:
+    """`polyline_free` of the word's `polyline_of`, computing its vertices in a spread
+    order (every 2^k-th first, then the ones halfway between, ...) and stopping at the
+    first one out of bounds or inside a box: where a path collides, a few vertices
+    tell. `vertices` (K, 2), `marks` (K,) and `frames` (4, 5) are scratch."""
+    marks, sagitta = polyline_frames(z_from[X], z_from[Y], z_from[THETA], turn_radius, w, seg,
+                                     max_sagitta, frames, marks)
+    m = marks.size
+    pts = vertices if vertices.shape[0] >= m else np.empty((m, 2))
+    r = radius + sagitta
+    r2 = r * r
+    gap = 1
+    while gap * 2 < m:
+        gap *= 2
+    start, step = 0, gap  # the multiples of gap, then those of each half with an odd factor
+    while step >= 1:
+        for i in range(start, m, step):
+            x, y = vertex_at(frames, seg, marks[i])
+            if not (point_in_bounds(x, y, bounds, sagitta) and point_clear(x, y, boxes, r2)):
+                return False
+            pts[i, 0], pts[i, 1] = x, y
+        gap //= 2
+        start, step = gap, 2 * gap
+        if gap == 0:
+            break
+    return m == 1 or segments_clear(pts[:m], boxes, r)
+
+
+@njit(cache=True)
+def _insert_option(rows: np.ndarray, n: int, rank: float, key: int, r: int, w: int) -> int:
+    """Insert (rank, key, r, w) into rows[:n], sorted by rank, then by key."""
+    k = n
+    while k > 0 and (rows[k - 1, 0] > rank or (rows[k - 1, 0] == rank and rows[k - 1, 1] > key)):
+        rows[k] = rows[k - 1]
+        k -= 1
+    rows[k, 0], rows[k, 1], rows[k, 2], rows[k, 3] = rank, key, r, w
+    return n + 1
+
+
+@njit(cache=True)
+def _first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
+                        radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
+                        turn_in_place: bool, alternatives: int, max_sagitta: float,
+                        bounds: np.ndarray, boxes: np.ndarray, radius: float,
+                        unit: np.ndarray, metres: np.ndarray, bound: np.ndarray,
+                        landing: np.ndarray, timing: np.ndarray, shortest: np.ndarray,
+                        rows: np.ndarray, work: np.ndarray, vertices: np.ndarray,
+                        marks: np.ndarray, frames: np.ndarray) -> tuple[int, int]:
+    """`first_valid_option` with the caller's scratch. The exact `option_table` order
+    is kept, but no word is timed or checked for landing that cannot beat `budget`
+    (its `word_time_bound` reaches it): such a word would end the search wherever it
+    ranked."""
+    if z_from[TAU] != z_to[TAU]:
+        return -1, NONE  # locomotion keeps tau
+    n_r = radii.size
+    _solve_words(z_from, z_to, radii, max_speed, turn_rate, accel, unit, metres, bound)
+    landing[:] = -1
+    timing[:] = math.nan
+    # the first option: the fastest of each radius's shortest word (and the turn)
     best, best_r, best_w = math.inf, -1, NONE
-    for r in range(radii.size):
-        radius = radii[r]
-        word_solutions_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
-                            radius, unit)
-        w_short, short = 0, math.inf
-        for w in range(N_WORDS):  # the shortest word that lands
-            segments[0], segments[1], segments[2] = radius * unit[w, 0], radius * unit[w, 1], \
-                radius * unit[w, 2]
-            total = segments[0] + segments[1] + segments[2]
-            if total < short and word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
-                                            z_to[THETA], radius, w, unit[w]):
+    for r in range(n_r):
+        w_short, short = -1, math.inf
+        for w in range(N_WORDS):
+            total = metres[r, w, 0] + metres[r, w, 1] + metres[r, w, 2]
+            if total < short and _lands(z_from, z_to, radii, r, w, unit, landing):
                 w_short, short = w, total
-        if not math.isfinite(short):
-            continue
-        segments[0], segments[1], segments[2] = radius * unit[w_short, 0], \
-            radius * unit[w_short, 1], radius * unit[w_short, 2]
-        duration = word_timing(segments, w_short, min(max_speed, turn_rate * radius), max_speed,
-                               z_from[V], z_to[V], accel, False, work)[0]
+        shortest[r] = w_short
+        if w_short < 0 or not bound[r, w_short] < budget:
+            continue  # it cannot beat the budget: first or not, it ends the search
+        duration = _timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, metres,
+                          timing, work)
         if math.isfinite(duration) and duration < best:
             best, best_r, best_w = duration, r, w_short
+    turn_rank = math.inf
     if turn_in_place:
         ok, _, _, _, _, _, _, total = point_turn_plan(z_from, z_to, max_speed, turn_rate, accel,
                                                       True, work)
-        if ok and total < best:
-            best, best_r, best_w = total, -1, TURN
-    return best, best_r, best_w
+        if ok:
+            turn_rank = total
+            if total < best:
+                best, best_r, best_w = total, -1, TURN
+    if best_w == NONE or not best < budget:
+        return -1, NONE
+    verdict = _option_free(z_from, z_to, best_r, best_w, metres, timing, radii, max_speed,
+                           turn_rate, accel, budget, max_sagitta, bounds, boxes, radius, work,
+                           vertices, marks, frames)
+    if verdict != 1:
+        return (best_r, best_w) if verdict == 2 else (-1, NONE)
+    # the alternatives that beat the budget, in `option_table`'s order: the other first
+    # options (key: their place in it), then every other word (key: after them)
+    n = 0
+    for r in range(n_r):
+        for w in range(N_WORDS):
+            if (r == best_r and w == best_w) or not bound[r, w] < budget \
+                    or not _lands(z_from, z_to, radii, r, w, unit, landing):
+                continue
+            duration = _timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, metres,
+                              timing, work)
+            if duration < budget:
+                key = r if w == shortest[r] else n_r + 1 + r * N_WORDS + w
+                n = _insert_option(rows, n, duration, key, r, w)
+    if best_w != TURN and turn_rank < budget:
+        n = _insert_option(rows, n, turn_rank, n_r, -1, TURN)
+    for k in range(min(alternatives, n)):
+        r, w = int(rows[k, 2]), int(rows[k, 3])
+        verdict = _option_free(z_from, z_to, r, w, metres, timing, radii, max_speed, turn_rate,
+                               accel, budget, max_sagitta, bounds, boxes, radius, work,
+                               vertices, marks, frames)
+        if verdict == 0:
+            break
+        if verdict == 2:
+            return r, w
+    return -1, NONE
+
+
+@njit(cache=True)
+def _option_scratch(n_r: int) -> tuple:
+    """unit, metres, bound, landing, timing, shortest, rows, work, vertices, marks,
+    frames: the scratch of `_first_valid_option`."""
+    return (np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS)),
+            np.empty((n_r, N_WORDS), dtype=np.int64), np.empty((n_r, N_WORDS, 2)),
+            np.empty(n_r, dtype=np.int64), np.empty((n_r * N_WORDS + 1, 4)),
+            np.empty(WORK_SHAPE), np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
 
 
 @njit("UniTuple(int64, 2)(float64[:], float64[:], float64, float64[:], float64, float64,"
@@ -275,37 +441,10 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     """(radius index, word index) of the first exact option, in `option_table`'s order,
     that is cheaper than `budget` and collision-free; word NONE when the options run out
     or one that is not cheaper comes first."""
-    if z_from[TAU] != z_to[TAU]:
-        return -1, NONE  # locomotion keeps tau
-    work, unit = np.empty(WORK_SHAPE), np.empty((N_WORDS, 3))
-    segments = np.empty(3)
-    # the first option alone, as `option_table` ranks it: most often it is taken
-    rank, r, w = _first_exact_option(z_from, z_to, radii, max_speed, turn_rate, accel,
-                                     turn_in_place, unit, segments, work)
-    if w == NONE or not rank < budget:
-        return -1, NONE
-    if w != TURN:
-        word_lengths_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
-                          radii[r], unit)
-        segments[:] = unit[w]
-    verdict = _exact_option_valid(z_from, z_to, r, w, segments, radii, max_speed, turn_rate,
-                                  accel, budget, max_sagitta, bounds, boxes, radius, work)
-    if verdict != 1:
-        return (r, w) if verdict == 2 else (-1, NONE)
-    rows, lengths = option_table(z_from, z_to, radii, max_speed, turn_rate, accel, True,
-                                 turn_in_place, alternatives)
-    for k in range(1, rows.shape[0]):
-        if not rows[k, 0] < budget:
-            break
-        r, w = int(rows[k, 1]), int(rows[k, 2])
-        verdict = _exact_option_valid(z_from, z_to, r, w, lengths[r, w] if w != TURN
-                                      else segments, radii, max_speed, turn_rate, accel,
-                                      budget, max_sagitta, bounds, boxes, radius, work)
-        if verdict == 0:
-            break
-        if verdict == 2:
-            return r, w
-    return -1, NONE
+    scratch = _option_scratch(radii.size)
+    return _first_valid_option(z_from, z_to, budget, radii, max_speed, turn_rate, accel,
+                               turn_in_place, alternatives, max_sagitta, bounds, boxes, radius,
+                               *scratch)
 
 
 @njit("Tuple((int64, int64, int64))(float64[:, :], float64[:], float64[:], float64[:],"
@@ -318,10 +457,11 @@ def first_valid_start(starts: np.ndarray, z_to: np.ndarray, budgets: np.ndarray,
                       ) -> tuple[int, int, int]:
     """The first start (index, radius index, word index) with a `first_valid_option`
     onto z_to under its budget; index -1 if none."""
+    scratch = _option_scratch(radii.size)
     for i in range(starts.shape[0]):
-        r, w = first_valid_option(starts[i], z_to, budgets[i], radii, max_speed, turn_rate,
-                                  accel, turn_in_place, alternatives, max_sagitta, bounds,
-                                  boxes, radius)
+        r, w = _first_valid_option(starts[i], z_to, budgets[i], radii, max_speed, turn_rate,
+                                   accel, turn_in_place, alternatives, max_sagitta, bounds,
+                                   boxes, radius, *scratch)
         if w != NONE:
             return i, r, w
     return -1, -1, NONE
@@ -339,10 +479,11 @@ def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
     indices and (M,) word indices (NONE where there is none)."""
     rs = np.full(ends.shape[0], -1, dtype=np.int64)
     ws = np.full(ends.shape[0], NONE, dtype=np.int64)
+    scratch = _option_scratch(radii.size)
     for i in range(ends.shape[0]):
-        rs[i], ws[i] = first_valid_option(z_from, ends[i], budgets[i], radii, max_speed,
-                                          turn_rate, accel, turn_in_place, alternatives,
-                                          max_sagitta, bounds, boxes, radius)
+        rs[i], ws[i] = _first_valid_option(z_from, ends[i], budgets[i], radii, max_speed,
+                                           turn_rate, accel, turn_in_place, alternatives,
+                                           max_sagitta, bounds, boxes, radius, *scratch)
     return rs, ws
 
 
@@ -352,40 +493,39 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
                   max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
     exactly onto ends[i] (inf where none lands with a feasible profile). Where that
-    least duration is at least budgets[i], the pair may stop early with inf: no word
-    is timed that cannot beat the budget at the top speed."""
+    least duration is at least budgets[i], the pair may stop early with inf: the words
+    are timed in the order of their `word_time_bound`, none whose bound reaches the
+    budget or the fastest found, and none of a pair whose `pair_time_bound` does."""
+    n_r = radii.size
     out = np.full(starts.shape[0], np.inf)
     work = np.empty(WORK_SHAPE)
-    unit, rows, totals = np.empty((N_WORDS, 3)), np.empty((N_WORDS, 3)), np.empty(N_WORDS)
-    order = np.empty(N_WORDS, dtype=np.int64)
+    unit, metres, bound = np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), \
+        np.empty((n_r, N_WORDS))
+    order = np.empty(n_r * N_WORDS, dtype=np.int64)
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
-        if not math.hypot(b[X] - a[X], b[Y] - a[Y]) / max_speed < budgets[i]:
-            continue  # every path is at least the straight line
-        for r in range(radii.size):
-            radius = radii[r]
-            word_solutions_into(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radius, unit)
-            n = 0
-            for w in range(N_WORDS):  # the words with a solution, shortest first
-                rows[w, 0], rows[w, 1], rows[w, 2] = radius * unit[w, 0], \
-                    radius * unit[w, 1], radius * unit[w, 2]
-                totals[w] = rows[w, 0] + rows[w, 1] + rows[w, 2]
-                if math.isnan(totals[w]):
-                    continue
-                k = n
-                while k > 0 and totals[order[k - 1]] > totals[w]:
-                    order[k] = order[k - 1]
-                    k -= 1
-                order[k] = w
-                n += 1
-            arc_speed = min(max_speed, max_turn_rate * radius)
-            for k in range(n):
-                w = order[k]
-                if not totals[w] / max_speed < min(out[i], budgets[i]):
-                    break  # no longer word can be faster at the top speed
-                if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radius, w, unit[w]):
-                    continue  # checked only for the words worth timing
-                out[i] = min(out[i], word_timing(rows[w], w, arc_speed, max_speed, a[V],
-                                                 b[V], accel, False, work)[0])
+        if not pair_time_bound(a, b, max_speed, max_turn_rate, accel) < budgets[i]:
+            continue
+        _solve_words(a, b, radii, max_speed, max_turn_rate, accel, unit, metres, bound)
+        flat = bound.ravel()
+        n = 0
+        for j in range(flat.size):  # the words with a solution, least bound first
+            if not math.isfinite(flat[j]):
+                continue
+            k = n
+            while k > 0 and flat[order[k - 1]] > flat[j]:
+                order[k] = order[k - 1]
+                k -= 1
+            order[k] = j
+            n += 1
+        for k in range(n):
+            r, w = order[k] // N_WORDS, order[k] % N_WORDS
+            if not flat[order[k]] < min(out[i], budgets[i]):
+                break  # no later word can be faster
+            if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radii[r], w,
+                              unit[r, w]):
+                continue  # checked only for the words worth timing
+            out[i] = min(out[i], word_timing(metres[r, w], w,
+                                             min(max_speed, max_turn_rate * radii[r]),
+                                             max_speed, a[V], b[V], accel, False, work)[0])
     return out
-
