@@ -61,6 +61,11 @@ class DubinsPath:
 
 @njit(cache=True)
 def mod2pi(a: float) -> float:
+    """a % TWO_PI, skipping the division where a is within a turn of [0, TWO_PI)."""
+    if 0.0 <= a < TWO_PI:
+        return a + 0.0  # (-0.0 % TWO_PI is +0.0)
+    if -TWO_PI < a < 0.0:
+        return a + TWO_PI
     return a % TWO_PI
 
 

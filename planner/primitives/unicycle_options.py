@@ -28,7 +28,7 @@ from planner.primitives.dubins import (
     word_solutions_into,
     wrap_compiled,
 )
-from planner.primitives.speed_profile import least_run_time, phases_into
+from planner.primitives.speed_profile import TOL, least_run_time, phases_into
 from planner.state import TAU, THETA, V, X, Y
 
 #: the word index of a turn on the spot (see the module docstring)
@@ -207,9 +207,13 @@ def word_time_bound(lengths: np.ndarray, word: int, arc_speed: float, max_speed:
                     v_start: float, v_end: float, accel: float) -> float:
     """A lower bound on `word_timing`'s duration along a word's segments (metres): each
     segment at its speed limit, and the whole length at least as slow as the speed
-    change allows (inf where the word has no solution)."""
+    change allows. Inf where the word has no solution, or no profile: ending on an arc
+    (the last segment longer than TOL, as `phases_into` keeps them) above its speed limit."""
     total = lengths[0] + lengths[1] + lengths[2]
     if math.isnan(total):
+        return math.inf
+    if v_end > arc_speed + TOL and (lengths[2] > TOL or (lengths[1] > TOL and word >= 4)
+                                    or (lengths[1] <= TOL and lengths[0] > TOL)):
         return math.inf
     straight = lengths[1] if word < 4 else 0.0
     at_limits = (total - straight) / arc_speed + straight / max_speed
@@ -217,32 +221,38 @@ def word_time_bound(lengths: np.ndarray, word: int, arc_speed: float, max_speed:
 
 
 @njit(cache=True)
-def pair_time_bound(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn_rate: float,
-                    accel: float) -> float:
-    """A lower bound on every word's duration from z_from exactly onto z_to: the straight
-    line at the speed change's pace, and the heading change at the top turn rate."""
+def radius_time_bound(z_from: np.ndarray, z_to: np.ndarray, radius: float, max_speed: float,
+                      turn_rate: float, accel: float) -> float:
+    """A lower bound on the duration of every word of this turning radius from z_from
+    exactly onto z_to: its arcs turn at least by the heading change, at most at the arc
+    speed, and the whole path is at least the straight line, at the speed change's pace.
+    Every word begins with an arc: none has a profile (inf) from above its speed limit
+    (`phases_into`'s first test)."""
+    arc_speed = min(max_speed, turn_rate * radius)
+    if z_from[V] > arc_speed + TOL:
+        return math.inf
     d = math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y])
-    turn = abs(_wrap(z_to[THETA] - z_from[THETA])) / turn_rate
-    return _shaved(max(least_run_time(d, z_from[V], z_to[V], max_speed, accel), turn))
+    arcs = radius * abs(_wrap(z_to[THETA] - z_from[THETA]))
+    at_limits = arcs / arc_speed + max(d - arcs, 0.0) / max_speed
+    return _shaved(max(at_limits, least_run_time(max(d, arcs), z_from[V], z_to[V], max_speed,
+                                                 accel)))
 
 
 @njit(cache=True)
-def _solve_words(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
-                 turn_rate: float, accel: float, unit: np.ndarray, metres: np.ndarray,
-                 bound: np.ndarray) -> None:
-    """Every word for each radius: unit-radius solutions (R, 6, 3) before the landing
-    check, segment lengths in metres (R, 6, 3) and `word_time_bound` (R, 6) onto z_to's
-    speed."""
-    for r in range(radii.size):
-        radius = radii[r]
-        word_solutions_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
-                            radius, unit[r])
-        arc_speed = min(max_speed, turn_rate * radius)
-        for w in range(N_WORDS):
-            m = metres[r, w]
-            m[0], m[1], m[2] = radius * unit[r, w, 0], radius * unit[r, w, 1], \
-                radius * unit[r, w, 2]
-            bound[r, w] = word_time_bound(m, w, arc_speed, max_speed, z_from[V], z_to[V], accel)
+def _solve_radius(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int,
+                  max_speed: float, turn_rate: float, accel: float, unit: np.ndarray,
+                  metres: np.ndarray, bound: np.ndarray) -> None:
+    """Every word of radius r: unit-radius solutions unit[r] (6, 3) before the landing
+    check, segment lengths in metres[r] (6, 3) and `word_time_bound` bound[r] (6,) onto
+    z_to's speed."""
+    radius = radii[r]
+    word_solutions_into(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
+                        radius, unit[r])
+    arc_speed = min(max_speed, turn_rate * radius)
+    for w in range(N_WORDS):
+        m = metres[r, w]
+        m[0], m[1], m[2] = radius * unit[r, w, 0], radius * unit[r, w, 1], radius * unit[r, w, 2]
+        bound[r, w] = word_time_bound(m, w, arc_speed, max_speed, z_from[V], z_to[V], accel)
 
 
 @njit(cache=True)
@@ -361,12 +371,16 @@ def _first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
     n_r = radii.size
-    _solve_words(z_from, z_to, radii, max_speed, turn_rate, accel, unit, metres, bound)
     landing[:] = -1
     timing[:] = math.nan
     # the first option: the fastest of each radius's shortest word (and the turn)
     best, best_r, best_w = math.inf, -1, NONE
     for r in range(n_r):
+        if not radius_time_bound(z_from, z_to, radii[r], max_speed, turn_rate, accel) < budget:
+            bound[r] = math.inf  # no word of this radius can beat the budget
+            shortest[r] = -1
+            continue
+        _solve_radius(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound)
         w_short, short = -1, math.inf
         for w in range(N_WORDS):
             total = metres[r, w, 0] + metres[r, w, 1] + metres[r, w, 2]
@@ -493,39 +507,49 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
                   max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
     exactly onto ends[i] (inf where none lands with a feasible profile). Where that
-    least duration is at least budgets[i], the pair may stop early with inf: the words
-    are timed in the order of their `word_time_bound`, none whose bound reaches the
-    budget or the fastest found, and none of a pair whose `pair_time_bound` does."""
+    least duration is at least budgets[i], the pair may stop early with inf: the radii
+    go in the order of their `radius_time_bound`, each radius's words in the order of
+    their `word_time_bound`, and none is solved or timed whose bound reaches the budget
+    or the fastest found."""
     n_r = radii.size
     out = np.full(starts.shape[0], np.inf)
     work = np.empty(WORK_SHAPE)
     unit, metres, bound = np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), \
         np.empty((n_r, N_WORDS))
-    order = np.empty(n_r * N_WORDS, dtype=np.int64)
+    radius_bound, radius_order = np.empty(n_r), np.empty(n_r, dtype=np.int64)
+    order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
-        if not pair_time_bound(a, b, max_speed, max_turn_rate, accel) < budgets[i]:
-            continue
-        _solve_words(a, b, radii, max_speed, max_turn_rate, accel, unit, metres, bound)
-        flat = bound.ravel()
-        n = 0
-        for j in range(flat.size):  # the words with a solution, least bound first
-            if not math.isfinite(flat[j]):
-                continue
-            k = n
-            while k > 0 and flat[order[k - 1]] > flat[j]:
-                order[k] = order[k - 1]
+        for r in range(n_r):  # the radii, least bound first
+            radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
+            k = r
+            while k > 0 and radius_bound[radius_order[k - 1]] > radius_bound[r]:
+                radius_order[k] = radius_order[k - 1]
                 k -= 1
-            order[k] = j
-            n += 1
-        for k in range(n):
-            r, w = order[k] // N_WORDS, order[k] % N_WORDS
-            if not flat[order[k]] < min(out[i], budgets[i]):
-                break  # no later word can be faster
-            if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radii[r], w,
-                              unit[r, w]):
-                continue  # checked only for the words worth timing
-            out[i] = min(out[i], word_timing(metres[r, w], w,
-                                             min(max_speed, max_turn_rate * radii[r]),
-                                             max_speed, a[V], b[V], accel, False, work)[0])
+            radius_order[k] = r
+        for q in range(n_r):
+            r = radius_order[q]
+            if not radius_bound[r] < min(out[i], budgets[i]):
+                break
+            _solve_radius(a, b, radii, r, max_speed, max_turn_rate, accel, unit, metres, bound)
+            n = 0
+            for w in range(N_WORDS):  # the words with a solution, least bound first
+                if not math.isfinite(bound[r, w]):
+                    continue
+                k = n
+                while k > 0 and bound[r, order[k - 1]] > bound[r, w]:
+                    order[k] = order[k - 1]
+                    k -= 1
+                order[k] = w
+                n += 1
+            for k in range(n):
+                w = order[k]
+                if not bound[r, w] < min(out[i], budgets[i]):
+                    break  # no later word can be faster
+                if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radii[r], w,
+                                  unit[r, w]):
+                    continue  # checked only for the words worth timing
+                out[i] = min(out[i], word_timing(metres[r, w], w,
+                                                 min(max_speed, max_turn_rate * radii[r]),
+                                                 max_speed, a[V], b[V], accel, False, work)[0])
     return out
