@@ -23,6 +23,7 @@ TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
 _CURVATURE_SIGN = {"L": 1.0, "S": 0.0, "R": -1.0}
 _SIGNS = np.array([[_CURVATURE_SIGN[c] for c in word] for word in WORDS])
+_WORD_INDEX = {word: i for i, word in enumerate(WORDS)}
 
 
 @dataclass(frozen=True)
@@ -47,10 +48,7 @@ class DubinsPath:
 
     def end(self) -> tuple[float, float, float]:
         """The end pose, in scalar arithmetic (it is checked for every candidate word)."""
-        x, y, th = self.start
-        for c, seg_len in zip(self.word, self.lengths, strict=True):
-            x, y, th = _step(x, y, th, _CURVATURE_SIGN[c] / self.radius, seg_len)
-        return x, y, th
+        return path_end(*self.start, self.radius, _WORD_INDEX[self.word], *self.lengths)
 
     def polyline(self, max_sagitta: float) -> tuple[np.ndarray, float]:
         """Chord vertices (M, 2) along the path and the largest sagitta of their arcs."""
@@ -86,6 +84,16 @@ def _step_from(x: float, y: float, th: float, sin_th: float, cos_th: float, k: f
 def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
     """The pose after arc length ds at curvature k (0: straight), in closed form."""
     return _step_from(x, y, th, math.sin(th), math.cos(th), k, ds)
+
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, int64, float64, float64,"
+      " float64)", cache=True)
+def path_end(x: float, y: float, th: float, radius: float, word: int, l0: float, l1: float,
+             l2: float) -> tuple[float, float, float]:
+    """The end pose of the path of WORDS[word] with segments l0, l1, l2 (metres)."""
+    x, y, th = _step(x, y, th, _SIGNS[word, 0] / radius, l0)
+    x, y, th = _step(x, y, th, _SIGNS[word, 1] / radius, l1)
+    return _step(x, y, th, _SIGNS[word, 2] / radius, l2)
 
 
 @njit(cache=True)

@@ -204,14 +204,20 @@ class UnicycleLocomotion(Primitive):
         on the spot is not computed here: from a standstill its analytic bound stands in.
         Pairs that cannot beat their budget come back with some value >= it."""
         lim = self.limits
-        starts, ends = np.broadcast_arrays(starts, ends)
-        n = starts.shape[0]
-        budgets = np.full(n, np.inf) if budgets is None \
-            else np.array(np.broadcast_to(budgets, (n,)), dtype=float)
-        costs = fastest_words(np.ascontiguousarray(starts), np.ascontiguousarray(ends),
-                              self._radii, lim.max_speed, lim.max_turn_rate,
+        starts = np.ascontiguousarray(starts, dtype=float)
+        ends = np.ascontiguousarray(ends, dtype=float)
+        n = max(starts.shape[0], ends.shape[0])
+        if min(starts.shape[0], ends.shape[0]) not in (1, n):
+            raise ValueError(f"connect_costs: {starts.shape[0]} starts and {ends.shape[0]} ends")
+        if budgets is None:
+            budgets = np.full(n, np.inf)
+        elif not (type(budgets) is np.ndarray and budgets.shape == (n,)
+                  and budgets.dtype == np.float64 and budgets.flags.c_contiguous):
+            budgets = np.array(np.broadcast_to(budgets, (n,)), dtype=float)
+        costs = fastest_words(starts, ends, self._radii, lim.max_speed, lim.max_turn_rate,
                               lim.max_accel, budgets)
         if self.turn_in_place:
+            starts, ends = np.broadcast_arrays(starts, ends)
             standing = starts[:, V] <= 1e-12
             costs[standing] = np.minimum(costs[standing],
                                          self.cost_many(starts[standing], ends[standing]))

@@ -506,20 +506,22 @@ def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
                   max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
-    exactly onto ends[i] (inf where none lands with a feasible profile). Where that
+    exactly onto ends[i] (inf where none lands with a feasible profile); either array
+    may be one row, for every pair (and budgets (N,)). Where that
     least duration is at least budgets[i], the pair may stop early with inf: the radii
     go in the order of their `radius_time_bound`, each radius's words in the order of
     their `word_time_bound`, and none is solved or timed whose bound reaches the budget
     or the fastest found."""
     n_r = radii.size
-    out = np.full(starts.shape[0], np.inf)
+    n = max(starts.shape[0], ends.shape[0])
+    out = np.full(n, np.inf)
     work = np.empty(WORK_SHAPE)
     unit, metres, bound = np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), \
         np.empty((n_r, N_WORDS))
     radius_bound, radius_order = np.empty(n_r), np.empty(n_r, dtype=np.int64)
     order = np.empty(N_WORDS, dtype=np.int64)
-    for i in range(starts.shape[0]):
-        a, b = starts[i], ends[i]
+    for i in range(n):
+        a, b = starts[i if starts.shape[0] > 1 else 0], ends[i if ends.shape[0] > 1 else 0]
         for r in range(n_r):  # the radii, least bound first
             radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
             k = r
