@@ -58,3 +58,17 @@ def test_batched_sweep_matches_the_scalar_check():
     scalar = [WORLD.polyline_free(np.stack([a, b])) for a, b in zip(p0, p1, strict=True)]
     assert batched.tolist() == scalar
     assert 0 < batched.sum() < len(batched)
+
+
+def test_polyline_check_is_every_segment_checked_alone():
+    """The whole-polyline sweep (one bounding-box test per box first) against checking
+    each of its segments on its own."""
+    rng = np.random.default_rng(8)
+    verdicts = []
+    for _ in range(400):
+        start = rng.uniform(0.5, 4.5, 2)
+        points = start + np.cumsum(rng.normal(0, 0.15, (rng.integers(2, 30), 2)), axis=0)
+        alone = all(WORLD.polyline_free(points[i:i + 2]) for i in range(len(points) - 1))
+        assert WORLD.polyline_free(points) == alone
+        verdicts.append(alone)
+    assert 0 < sum(verdicts) < len(verdicts)

@@ -1,5 +1,7 @@
 """Dubins curves: every returned path lands on the goal pose and is the shortest word."""
 
+import math
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -41,3 +43,57 @@ def test_polyline_sagitta_bounds_the_arc():
     u = np.clip(((dense[:, None] - a) * d).sum(-1) / (d * d).sum(-1), 0, 1)
     dist = np.linalg.norm(a + u[..., None] * d - dense[:, None], axis=-1).min(axis=1)
     assert dist.max() <= sagitta + 1e-9
+
+
+def _reference_vertices(start, word, radius, lengths, step):
+    """The chord vertices the slow way: each one integrated from the start afresh."""
+    from planner.primitives.dubins import _CURVATURE_SIGN
+    curv = [_CURVATURE_SIGN[c] / radius for c in word]
+
+    def step_pose(x, y, th, k, ds):
+        if k == 0.0:
+            return x + ds * math.cos(th), y + ds * math.sin(th), th
+        th1 = th + k * ds
+        return (x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k,
+                th1)
+
+    marks, s0 = [0.0], 0.0
+    for k in range(3):
+        pieces = 0 if not lengths[k] > 0 else \
+            int(math.ceil(lengths[k] / step)) if curv[k] != 0.0 else 1
+        marks += [s0 + lengths[k] * j / pieces for j in range(1, pieces + 1)]
+        s0 += lengths[k]
+    out = []
+    for s in marks:
+        x, y, th = start
+        left = s
+        for k in range(3):
+            if left < lengths[k] or k == 2:
+                x, y, th = step_pose(x, y, th, curv[k], min(left, lengths[k]) if k < 2 else left)
+                break
+            x, y, th = step_pose(x, y, th, curv[k], lengths[k])
+            left -= lengths[k]
+        out.append((x, y))
+    return np.array(out)
+
+
+@settings(max_examples=150, deadline=None)
+@given(coord, coord, angle, coord, coord, angle, st.floats(0.1, 0.8))
+def test_polyline_vertices_are_the_poses_integrated_from_the_start(x0, y0, t0, x1, y1, t1,
+                                                                   radius):
+    """Vertices computed from each segment's start pose are bit for bit the ones
+    integrated from the path's start through every segment before them."""
+    for path in all_paths(np.array([x0, y0, t0]), np.array([x1, y1, t1]), radius):
+        points, _ = path.polyline(0.003)
+        step = 2.0 * radius * math.acos(max(1.0 - 0.003 / radius, -1.0))
+        np.testing.assert_array_equal(points, _reference_vertices(path.start, path.word, radius,
+                                                                  path.lengths, step))
+
+
+def test_mod2pi_is_the_floor_modulo():
+    from planner.primitives.dubins import TWO_PI, mod2pi
+    rng = np.random.default_rng(0)
+    for a in [*rng.uniform(-20, 20, 3000), 0.0, -0.0, TWO_PI, -TWO_PI, -1e-300, 1e-300,
+              np.nextafter(TWO_PI, 0), np.nextafter(-TWO_PI, 0)]:
+        got, want = mod2pi(float(a)), float(a) % TWO_PI
+        assert got == want and math.copysign(1, got) == math.copysign(1, want)

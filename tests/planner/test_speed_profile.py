@@ -57,3 +57,23 @@ def test_rest_to_rest_duration_is_exact_even_when_the_length_is_off_by_an_ulp():
         peak = min(np.sqrt(0.4 * length), 0.3)
         exact = 2 * peak / 0.4 + max(length - peak**2 / 0.4, 0.0) / peak
         assert abs(prof.duration - exact) < 1e-12
+
+
+def test_least_run_time_is_the_closed_form_bit_for_bit():
+    """The compiled bound (informed search's and the locomotion choice's) against the
+    closed form in numpy: accelerate, cruise, brake, over no less than the speed change
+    needs."""
+    from planner.primitives.unicycle import min_run_time
+
+    rng = np.random.default_rng(0)
+    length = np.r_[rng.uniform(0, 3, 5000), np.zeros(50)]
+    v0 = np.r_[rng.uniform(0, 0.4, 5000), np.full(50, 0.3)]
+    v1 = np.r_[rng.uniform(0, 0.4, 5000), np.zeros(50)]
+    for top, accel in ((0.3, 0.4), (0.7, 0.5)):
+        floor = np.maximum(length, np.abs(v1 * v1 - v0 * v0) / (2 * accel))
+        peak = np.sqrt((v0 * v0 + v1 * v1) / 2 + accel * floor)
+        want = np.where(peak <= top, (2 * peak - v0 - v1) / accel,
+                        floor / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top))
+        np.testing.assert_array_equal(min_run_time(length, v0, v1, top, accel), want)
+        assert np.any(peak <= top) and np.any(peak > top)
+    assert min_run_time(np.array([0.95]), 0.3, 0.0, 0.3, 0.4).shape == (1,)
