@@ -148,8 +148,9 @@ def _chord_pieces(length: float, curvature: float, step: float) -> int:
 @njit(cache=True)
 def chord_marks_into(curvatures: np.ndarray, lengths: np.ndarray, step: float,
                      marks: np.ndarray) -> np.ndarray:
-    """The arc lengths of `chord_vertices` into marks[:M] (a new array where marks is
-    shorter): the start, each arc's equal chords' ends, each straight segment's end."""
+    """The arc lengths of a path's chord vertices into marks[:M] (a new array where
+    marks is shorter): the start, each arc cut into equal chords no longer than `step`
+    of arc, each straight segment's end."""
     m = 1
     for k in range(lengths.size):
         m += _chord_pieces(lengths[k], curvatures[k], step)
@@ -163,15 +164,6 @@ def chord_marks_into(curvatures: np.ndarray, lengths: np.ndarray, step: float,
             m += 1
         s0 += lengths[k]
     return out
-
-
-@njit("float64[:, :](float64[:], float64[:], float64[:], float64)", cache=True)
-def chord_vertices(start: np.ndarray, curvatures: np.ndarray, lengths: np.ndarray,
-                   step: float) -> np.ndarray:
-    """(M, 2) vertices: the start, each arc cut into equal chords no longer than `step`
-    of arc, each straight segment's end."""
-    marks = chord_marks_into(curvatures, lengths, step, np.empty(0))
-    return poses_along(start, curvatures, lengths, marks)[:, :2].copy()
 
 
 @njit(cache=True)

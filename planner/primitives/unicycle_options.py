@@ -356,7 +356,7 @@ def _insert_option(rows: np.ndarray, n: int, rank: float, key: int, r: int, w: i
 
 
 @njit(cache=True)
-def _first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
+def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
                         radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
                         turn_in_place: bool, alternatives: int, max_sagitta: float,
                         bounds: np.ndarray, boxes: np.ndarray, radius: float,
@@ -364,10 +364,12 @@ def _first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
                         landing: np.ndarray, timing: np.ndarray, shortest: np.ndarray,
                         rows: np.ndarray, work: np.ndarray, vertices: np.ndarray,
                         marks: np.ndarray, frames: np.ndarray) -> tuple[int, int]:
-    """`first_valid_option` with the caller's scratch. The exact `option_table` order
-    is kept, but no word is timed or checked for landing that cannot beat `budget`
-    (its `word_time_bound` reaches it): such a word would end the search wherever it
-    ranked."""
+    """(radius index, word index) of the first exact option, in `option_table`'s order,
+    that is cheaper than `budget` and collision-free; word NONE when the options run out
+    or one that is not cheaper comes first. No word is solved, timed or checked for
+    landing that cannot beat `budget` (its radius's or its own bound reaches it): such
+    a word would end the search wherever it ranked. The arrays after `radius` are
+    `option_scratch`."""
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
     n_r = radii.size
@@ -436,29 +438,13 @@ def _first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
 
 
 @njit(cache=True)
-def _option_scratch(n_r: int) -> tuple:
+def option_scratch(n_r: int) -> tuple:
     """unit, metres, bound, landing, timing, shortest, rows, work, vertices, marks,
-    frames: the scratch of `_first_valid_option`."""
+    frames: the scratch of `first_valid_option`, for a kernel to reuse across calls."""
     return (np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS)),
             np.empty((n_r, N_WORDS), dtype=np.int64), np.empty((n_r, N_WORDS, 2)),
             np.empty(n_r, dtype=np.int64), np.empty((n_r * N_WORDS + 1, 4)),
             np.empty(WORK_SHAPE), np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
-
-
-@njit("UniTuple(int64, 2)(float64[:], float64[:], float64, float64[:], float64, float64,"
-      " float64, boolean, int64, float64, float64[:], float64[:, :], float64)", cache=True)
-def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
-                       radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
-                       turn_in_place: bool, alternatives: int, max_sagitta: float,
-                       bounds: np.ndarray, boxes: np.ndarray, radius: float
-                       ) -> tuple[int, int]:
-    """(radius index, word index) of the first exact option, in `option_table`'s order,
-    that is cheaper than `budget` and collision-free; word NONE when the options run out
-    or one that is not cheaper comes first."""
-    scratch = _option_scratch(radii.size)
-    return _first_valid_option(z_from, z_to, budget, radii, max_speed, turn_rate, accel,
-                               turn_in_place, alternatives, max_sagitta, bounds, boxes, radius,
-                               *scratch)
 
 
 @njit("Tuple((int64, int64, int64))(float64[:, :], float64[:], float64[:], float64[:],"
@@ -471,9 +457,9 @@ def first_valid_start(starts: np.ndarray, z_to: np.ndarray, budgets: np.ndarray,
                       ) -> tuple[int, int, int]:
     """The first start (index, radius index, word index) with a `first_valid_option`
     onto z_to under its budget; index -1 if none."""
-    scratch = _option_scratch(radii.size)
+    scratch = option_scratch(radii.size)
     for i in range(starts.shape[0]):
-        r, w = _first_valid_option(starts[i], z_to, budgets[i], radii, max_speed, turn_rate,
+        r, w = first_valid_option(starts[i], z_to, budgets[i], radii, max_speed, turn_rate,
                                    accel, turn_in_place, alternatives, max_sagitta, bounds,
                                    boxes, radius, *scratch)
         if w != NONE:
@@ -493,9 +479,9 @@ def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
     indices and (M,) word indices (NONE where there is none)."""
     rs = np.full(ends.shape[0], -1, dtype=np.int64)
     ws = np.full(ends.shape[0], NONE, dtype=np.int64)
-    scratch = _option_scratch(radii.size)
+    scratch = option_scratch(radii.size)
     for i in range(ends.shape[0]):
-        rs[i], ws[i] = _first_valid_option(z_from, ends[i], budgets[i], radii, max_speed,
+        rs[i], ws[i] = first_valid_option(z_from, ends[i], budgets[i], radii, max_speed,
                                            turn_rate, accel, turn_in_place, alternatives,
                                            max_sagitta, bounds, boxes, radius, *scratch)
     return rs, ws
