@@ -43,8 +43,8 @@ class DiscWorld:
 
     def points_free(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N, 2) centres -> (N,) True where the disc is in bounds and off every box."""
-        p = np.ascontiguousarray(np.atleast_2d(points), dtype=float)
-        return points_free(p, self._bounds, self.boxes, self.radius + margin, margin)
+        return points_free(_float_rows(points), self._bounds, self.boxes, self.radius + margin,
+                           margin)
 
     def segments_free(self, p0: np.ndarray, p1: np.ndarray, margin: float = 0.0) -> np.ndarray:
         """(N, 2) start and end centres -> (N,) True where the swept disc is free.
@@ -52,9 +52,8 @@ class DiscWorld:
         `margin` inflates the disc further, e.g. by the sagitta of an arc's chords, which
         makes the chord test conservative for the arc itself.
         """
-        p0 = np.array(np.atleast_2d(p0), dtype=float)  # writable, contiguous copies
-        p1 = np.array(np.atleast_2d(p1), dtype=float)
-        return segments_free(p0, p1, self._bounds, self.boxes, self.radius + margin, margin)
+        return segments_free(_float_rows(p0), _float_rows(p1), self._bounds, self.boxes,
+                             self.radius + margin, margin)
 
     def polyline_free(self, points: np.ndarray, margin: float = 0.0) -> bool:
         """True when the disc swept along the polyline `points` (M, 2) is free."""
@@ -64,6 +63,15 @@ class DiscWorld:
     def arrays(self) -> tuple[np.ndarray, np.ndarray, float]:
         """(bounds (4,), boxes (K, 4), radius) as the compiled checks take them."""
         return self._bounds, self.boxes, self.radius
+
+
+def _float_rows(points: np.ndarray) -> np.ndarray:
+    """(N, 2) writable float64 rows as the compiled checks take them (a read-only view,
+    e.g. a broadcast, would not match their signatures): the array itself if it is one."""
+    if type(points) is np.ndarray and points.ndim == 2 and points.dtype == np.float64 \
+            and points.flags.writeable:
+        return points
+    return np.array(np.atleast_2d(points), dtype=float)
 
 
 @njit(cache=True)
