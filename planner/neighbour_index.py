@@ -1,4 +1,4 @@
-"""The members of one image space, with a KD-tree over their weighted coordinates so that
+"""The members of one image space, with a grid over their weighted coordinates so that
 Nearest and Near stay cheap on large trees.
 
 The index only narrows the search: it returns every member that can be in the answer
@@ -6,9 +6,12 @@ The index only narrows the search: it returns every member that can be in the an
 neighbours from that subset with the space's own metric, exactly as it would from all
 members. So neighbours, and plans, are the same as a brute-force scan's.
 
-The KD-tree (scipy's cKDTree, periodic along the circular dimensions) covers the oldest
-members and is rebuilt whenever the newest ones, scanned by brute force, outgrow a fixed
-share of it: rebuilds cost O(log n) amortised per member.
+The grid's cells hold a few members each (circular coordinates wrap around); its
+members are stored cell by cell, so that a ball query scans the cells the ball's box
+touches, contiguously. The newest members, not yet in the grid, are scanned whole. The
+grid is rebuilt, in linear time, whenever they outgrow a fixed share of it.
+A query with k nearest guesses its ball from the last k-th distance and widens it until
+it holds k members (or reaches the range): one compiled scan, however large k is.
 """
 
 from __future__ import annotations
@@ -16,14 +19,18 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from scipy.spatial import cKDTree
+from numba import njit
 
-#: below this many members a brute-force scan is faster than any query
-MIN_INDEXED = 2048
+#: below this many members a brute-force scan is as fast as any query
+MIN_INDEXED = 256
 #: the unindexed tail may grow to this share of the indexed members before a rebuild
 TAIL_SHARE = 1 / 16
+#: members per grid cell, on average
+OCCUPANCY = 8.0
 MARGIN = 1e-9
-#: the ball of Near is guessed this much wider than the last k-th nearest distance
+#: a ball that holds too few members is widened by this factor
+WIDEN = 1.5
+#: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
 
 
@@ -38,11 +45,10 @@ class NeighbourIndex:
         self.coords = np.zeros((capacity, dimension))
         self.n = 0
         self._periods = np.asarray(periods, dtype=float)
-        self._circular = self._periods > 0
         self._distance = distance
-        self._kth_guess = 0.0
-        self._kd: cKDTree | None = None
-        self._n_kd = 0
+        self._guess = {True: 0.0, False: 0.0}  # last k-th distance, for k = 1 and k > 1
+        self._grid: _Grid | None = None
+        self._scratch = (np.zeros(0, dtype=np.int64), np.zeros(0))  # the query's buffers
 
     def add(self, node: int, coord: np.ndarray) -> None:
         if self.n == self.ids.shape[0]:
@@ -60,70 +66,217 @@ class NeighbourIndex:
         """Whether queries narrow the search (else the caller scans every member)."""
         return self.n >= MIN_INDEXED
 
-    def within(self, coord: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    def within(self, coord: np.ndarray, radius: float,
+               admit: Callable[[np.ndarray], np.ndarray] | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and coordinates of every member within `radius` of `coord` (and perhaps a
-        few just beyond it), in insertion order."""
-        self._refresh()
-        r = radius * (1 + MARGIN) + MARGIN
-        inside = np.asarray(self._kd.query_ball_point(self._wrap(coord), r, return_sorted=True),
-                            dtype=np.int64)
-        tail = self._n_kd + np.flatnonzero(self._distance(self.coords[self._n_kd:self.n],
-                                                          coord) <= r)
-        pos = np.concatenate([inside, tail])
-        return self.ids[pos], self.coords[pos]
+        few just beyond it), in insertion order; `admit(ids)` -> bool mask, if given,
+        keeps only the members it admits."""
+        pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
+        return self._picked(pos, admit)
 
-    def nearest(self, coord: np.ndarray, k: int,
-                radius: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+    def nearest(self, coord: np.ndarray, k: int, radius: float = np.inf,
+                admit: Callable[[np.ndarray], np.ndarray] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and coordinates, in insertion order, of a few members among which lie the
-        k nearest to `coord` that are within `radius` (ties at the k-th included)."""
-        self._refresh()
-        if k >= self._n_kd:
-            return self.within(coord, radius)
-        if k > 1:
-            return self._ball_around(coord, k, radius)
-        r = radius * (1 + MARGIN) + MARGIN
-        d, pos = self._kd.query(self._wrap(coord), k=k + 1, distance_upper_bound=r)
-        if np.isfinite(d[k]) and d[k] <= d[k - 1] * (1 + 4 * MARGIN) + 4 * MARGIN:
-            return self.within(coord, min(radius, d[k - 1]))  # a tie at the k-th: all of it
-        pos = np.sort(pos[:k][np.isfinite(d[:k])])
-        tail = self._n_kd + np.flatnonzero(
-            self._distance(self.coords[self._n_kd:self.n], coord) <= r)
-        pos = np.concatenate([pos, tail])
-        return self.ids[pos], self.coords[pos]
-
-    def _ball_around(self, coord: np.ndarray, k: int,
-                     radius: float) -> tuple[np.ndarray, np.ndarray]:
-        """Many nearest at once: a ball query (far cheaper than a k-nearest query for
-        large k) with a radius guessed from the last k-th distance, widened until it
-        holds k members or reaches `radius`."""
-        guess = min(radius, self._kth_guess * BALL_SLACK) if self._kth_guess else radius
+        k nearest to `coord` that are within `radius` (ties at the k-th included), among
+        those `admit(ids)` admits if given."""
+        single = k == 1
+        limit = radius * (1 + MARGIN) + MARGIN
+        r = min(limit, self._guess[single] * BALL_SLACK) if self._guess[single] else \
+            min(limit, self._grid_width())
         while True:
-            ids, coords = self.within(coord, guess)
-            d = self._distance(coords, coord)
-            if guess >= radius or np.count_nonzero(d <= guess) >= k:
+            pos, n_inside, kth = self._ball(coord, r, 0 if admit is not None else k)
+            ids, coords = self._picked(pos, admit)
+            if ids.size >= k or r >= limit or n_inside == self.n:
                 break
-            guess = min(radius, guess * BALL_SLACK ** 2)
-        if d.size >= k:
-            self._kth_guess = float(np.partition(d, k - 1)[k - 1])
+            r = min(limit, r * WIDEN)
+        if admit is not None and ids.size >= k:
+            kth = float(np.partition(self._distance(coords, coord), k - 1)[k - 1])
+        if kth >= 0:
+            self._guess[single] = kth
         return ids, coords
 
+    def _picked(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
+                ) -> tuple[np.ndarray, np.ndarray]:
+        ids = self.ids[pos]
+        if admit is not None:
+            keep = admit(ids)
+            ids, pos = ids[keep], pos[keep]
+        return ids, self.coords[pos]
+
+    def _ball(self, coord: np.ndarray, r: float, k: int) -> tuple[np.ndarray, int, float]:
+        """Positions of the members within r of coord (k > 0: only those as near as the
+        k-th nearest of them, with a margin), sorted; how many lie within r; the k-th
+        distance (-1 if k = 0 or fewer lie within r)."""
+        self._refresh()
+        g = self._grid
+        if self._scratch[0].shape[0] < self.n:
+            size = self.ids.shape[0]
+            self._scratch = (np.empty(size, dtype=np.int64), np.empty(size))
+        return _query(np.asarray(coord, dtype=np.float64), float(r), int(k), MARGIN,
+                      self.coords, self.n, g.order, g.sorted_coords, g.start, g.lo,
+                      g.width, g.cells, self._periods, *self._scratch)
+
+    def _grid_width(self) -> float:
+        self._refresh()
+        return float(self._grid.width.min())
+
     def _refresh(self) -> None:
-        if self._kd is not None and self.n - self._n_kd <= TAIL_SHARE * self._n_kd:
+        g = self._grid
+        if g is not None and self.n - g.size <= TAIL_SHARE * g.size:
             return
-        self._n_kd = self.n
-        data = self._wrap(self.coords[: self.n])
-        boxsize = np.where(self._circular, self._periods, 0.0)
-        self._kd = cKDTree(data, boxsize=boxsize if self._circular.any() else None,
-                           balanced_tree=False, compact_nodes=False)
+        self._grid = _Grid(self.coords[: self.n], self._periods)
 
-    def _wrap(self, coords: np.ndarray) -> np.ndarray:
-        """Circular coordinates shifted into [0, period), as the periodic tree wants."""
-        if not self._circular.any():
-            return coords
-        out = np.array(coords, dtype=float)
-        p = self._periods[self._circular]
-        out[..., self._circular] = np.mod(out[..., self._circular] + p / 2, p)
-        out[..., self._circular] = np.where(out[..., self._circular] >= p, 0.0,
-                                            out[..., self._circular])
-        return out
 
+class _Grid:
+    """Members 0 .. size-1 bucketed into cells of about OCCUPANCY members: `order` lists
+    their positions cell by cell (in insertion order within a cell), `start[c]` where
+    cell c begins, `sorted_coords` their coordinates in that order."""
+
+    def __init__(self, coords: np.ndarray, periods: np.ndarray):
+        self.size = n = coords.shape[0]
+        circular = periods > 0
+        lo = np.where(circular, -periods / 2, coords.min(axis=0) if n else 0.0)
+        extent = np.where(circular, periods, coords.max(axis=0) - lo if n else 1.0)
+        extent = np.maximum(extent, 1e-12)
+        self.cells = _cells_per_axis(extent, max(1.0, n / OCCUPANCY))
+        self.lo = lo.astype(np.float64)
+        self.width = (extent / self.cells).astype(np.float64)
+        self.order, self.start = _bucket(np.ascontiguousarray(coords, dtype=np.float64),
+                                         self.lo, self.width, self.cells, periods)
+        self.sorted_coords = np.ascontiguousarray(coords[self.order])
+
+
+def _cells_per_axis(extent: np.ndarray, target: float) -> np.ndarray:
+    """Cells along each axis, of one common width, about `target` cells in all."""
+    lo, hi = 1e-12, float(extent.max())
+    for _ in range(60):  # bisect the width: fewer cells the wider
+        mid = np.sqrt(lo * hi)
+        if np.prod(np.maximum(1.0, np.floor(extent / mid))) > target:
+            lo = mid
+        else:
+            hi = mid
+    return np.maximum(1, np.floor(extent / hi)).astype(np.int64)
+
+
+@njit("int64(float64[:], float64[:], float64[:], int64[:], float64[:])", cache=True)
+def _cell_of(c: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.ndarray,
+             periods: np.ndarray) -> int:
+    """The flat grid cell of coordinates c (outside the grid: the nearest edge cell)."""
+    flat = 0
+    for j in range(c.shape[0]):
+        u = c[j] - lo[j]
+        if periods[j] > 0.0:
+            u = u % periods[j]
+        i = int(np.floor(u / width[j]))
+        i = min(max(i, 0), cells[j] - 1)
+        flat = flat * cells[j] + i
+    return flat
+
+
+@njit("Tuple((int64[:], int64[:]))(float64[:, :], float64[:], float64[:], int64[:], "
+      "float64[:])", cache=True)
+def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.ndarray,
+            periods: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Counting sort of the members by cell: (positions in cell order, cell starts)."""
+    n = coords.shape[0]
+    total = 1
+    for j in range(cells.shape[0]):
+        total *= cells[j]
+    cell = np.empty(n, dtype=np.int64)
+    start = np.zeros(total + 1, dtype=np.int64)
+    for i in range(n):
+        cell[i] = _cell_of(coords[i], lo, width, cells, periods)
+        start[cell[i] + 1] += 1
+    for c in range(total):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        order[fill[cell[i]]] = i
+        fill[cell[i]] += 1
+    return order, start
+
+
+@njit("Tuple((int64[:], int64, float64))(float64[:], float64, int64, float64, "
+      "float64[:, :], int64, int64[:], float64[:, :], int64[:], float64[:], float64[:], "
+      "int64[:], float64[:], int64[:], float64[:])", cache=True)
+def _query(q: np.ndarray, r: float, k: int, margin: float, coords: np.ndarray, n: int,
+           order: np.ndarray, sorted_coords: np.ndarray, start: np.ndarray, lo: np.ndarray,
+           width: np.ndarray, cells: np.ndarray, periods: np.ndarray, pos: np.ndarray,
+           dist2: np.ndarray) -> tuple[np.ndarray, int, float]:
+    """Sorted positions of the members within r of q, how many there are, and with
+    k > 0 the k-th smallest distance among them (-1 if fewer), keeping only the
+    members within it (with a margin). The grid's cells that the ball's bounding box
+    touches are scanned, then the tail (the members from len(order) on). `pos` and
+    `dist2` are scratch buffers of at least n entries."""
+    d = q.shape[0]
+    r2 = r * r
+    found = 0
+    first = np.empty(d, dtype=np.int64)  # per axis: first cell of the box, its span
+    span = np.empty(d, dtype=np.int64)
+    for j in range(d):
+        pad = 1e-9 * (r + width[j])  # round-off at cell borders
+        a = int(np.floor((q[j] - r - pad - lo[j]) / width[j]))
+        b = int(np.floor((q[j] + r + pad - lo[j]) / width[j]))
+        if periods[j] > 0.0:
+            if b - a + 1 >= cells[j]:
+                a, b = 0, cells[j] - 1
+        else:
+            a = min(max(a, 0), cells[j] - 1)
+            b = min(max(b, 0), cells[j] - 1)
+        first[j] = a
+        span[j] = b - a + 1
+    offset = np.zeros(d, dtype=np.int64)
+    while True:
+        flat = 0
+        for j in range(d):
+            i = first[j] + offset[j]
+            if periods[j] > 0.0:
+                i = i % cells[j]
+            flat = flat * cells[j] + i
+        for s in range(start[flat], start[flat + 1]):
+            acc = 0.0
+            for j in range(d):
+                diff = sorted_coords[s, j] - q[j]
+                if periods[j] > 0.0:
+                    diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
+                acc += diff * diff
+            if acc <= r2:
+                pos[found] = order[s]
+                dist2[found] = acc
+                found += 1
+        j = d - 1  # the next cell of the box, odometer-wise
+        while j >= 0:
+            offset[j] += 1
+            if offset[j] < span[j]:
+                break
+            offset[j] = 0
+            j -= 1
+        if j < 0:
+            break
+    for s in range(order.shape[0], n):
+        acc = 0.0
+        for j in range(d):
+            diff = coords[s, j] - q[j]
+            if periods[j] > 0.0:
+                diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
+            acc += diff * diff
+        if acc <= r2:
+            pos[found] = s
+            dist2[found] = acc
+            found += 1
+    inside = found
+    kth = -1.0
+    if 0 < k <= found:
+        kth = np.sqrt(np.partition(dist2[:found], k - 1)[k - 1])
+        bar = kth * (1 + 4 * margin) + 4 * margin
+        bar2 = bar * bar
+        kept = 0
+        for i in range(found):
+            if dist2[i] <= bar2:
+                pos[kept] = pos[i]
+                kept += 1
+        found = kept
+    return np.sort(pos[:found]), inside, kth

@@ -302,35 +302,45 @@ class PSearch:
         to z), or None."""
         tree, p = self.tree, self.prims[pi]
         ids, coords = tree.members(pi)
-        index = None if p.filters_candidates else tree.neighbour_index(pi)
-        if p.filters_candidates:
-            mask = p.candidate_mask(tree.states[ids], z)
-            ids, coords = ids[mask], coords[mask]
-            if ids.size == 0:
-                return None
-        elif index is not None:  # only the members as near as the nearest one
-            ids, coords = index.nearest(p.space.weighted(z), 1)
+        admit = self._admit(p.filters_candidates, p.candidate_mask, z)
+        index = tree.neighbour_index(pi)
+        if index is not None:  # only the members as near as the nearest one
+            ids, coords = index.nearest(p.space.weighted(z), 1, admit=admit)
+        elif admit is not None:
+            keep = admit(ids)
+            ids, coords = ids[keep], coords[keep]
+        if ids.size == 0:
+            return None
         return int(ids[np.argmin(p.space.distance(coords, z))])
 
     def _near_set(self, qi: int, z: np.ndarray,
                   mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
-        """Near in image space qi around z, among the members `mask` admits. A primitive
-        that filters its candidates scans them all; any other asks the neighbour index
-        for the few members that can be in the Near set, with the same result."""
+        """Near in image space qi around z, among the members `mask` admits (if the
+        primitive filters its candidates). The neighbour index, once the space is large
+        enough, hands over the few members that can be in the Near set, with the same
+        result as a scan of them all."""
         tree, q = self.tree, self.prims[qi]
         ids, coords = tree.members(qi)
         if ids.size == 0:
             return ids
-        index = None if q.filters_candidates else tree.neighbour_index(qi)
-        if q.filters_candidates:
-            keep = mask(tree.states[ids], z)
-            ids, coords = ids[keep], coords[keep]
-        elif index is not None:
+        admit = self._admit(q.filters_candidates, mask, z)
+        index = tree.neighbour_index(qi)
+        if index is not None:
             w, s = q.space.weighted(z), self.settings
-            ids, coords = index.nearest(w, self._k(ids.size), s.neighbour_range) \
-                if s.neighbours == "k_nearest" else index.within(w, self._radius(qi))
-        return self._near(ids, q.space.distance(coords, z), qi,
-                          in_order=not q.filters_candidates)
+            ids, coords = index.nearest(w, self._k(ids.size), s.neighbour_range, admit) \
+                if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
+        elif admit is not None:
+            keep = admit(ids)
+            ids, coords = ids[keep], coords[keep]
+        return self._near(ids, q.space.distance(coords, z), qi)
+
+    def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
+               z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
+        """Which of some member ids `mask` admits as candidates around z (None: all)."""
+        if not filters:
+            return None
+        states = self.tree.states
+        return lambda ids: mask(states[ids], z)
 
     def _k(self, n_members: int) -> int:
         """How many nearest members Near takes (k-nearest form), at most n_members."""
@@ -342,26 +352,20 @@ class PSearch:
         n = len(self.tree)
         return self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
 
-    def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int,
-              in_order: bool = False) -> np.ndarray:
-        """The Near set among candidates `ids` at distances `dist`. `in_order`: the k
-        nearest come in the candidates' order, ties broken by it, so that any candidate
-        subset holding them gives the same set in the same order."""
+    def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int) -> np.ndarray:
+        """The Near set among candidates `ids` at distances `dist`. The k nearest come
+        in the candidates' order, ties broken by it, so that any candidate subset
+        holding them gives the same set in the same order."""
         s = self.settings
         if s.neighbours == "k_nearest":
             k = self._k(ids.size)
-            if k >= ids.size:
-                sel = np.arange(ids.size)
-            elif in_order:
-                sel = _k_smallest_in_order(dist, k)
-            else:
-                sel = np.argpartition(dist, k - 1)[:k]
+            sel = np.arange(ids.size) if k >= ids.size else _k_smallest_in_order(dist, k)
             if s.neighbour_range < math.inf:
                 sel = sel[dist[sel] <= s.neighbour_range]
         else:
             sel = np.flatnonzero(dist <= self._radius(pi))
             if sel.size > s.max_neighbours:
-                sel = sel[np.argpartition(dist[sel], s.max_neighbours - 1)[: s.max_neighbours]]
+                sel = sel[_k_smallest_in_order(dist[sel], s.max_neighbours)]
         return ids[sel]
 
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,

@@ -41,6 +41,33 @@ def test_within_holds_every_member_in_the_ball_in_insertion_order(angled_space, 
             assert np.all(np.diff(got) > 0)
             order = np.argsort(d, kind="stable")[:k]
             assert set(order[d[order] <= r]) <= set(got)
+            odd = ids % 2 == 1  # a filter: only odd ids may be neighbours
+            got, _ = index.within(w, r, admit=lambda i: i % 2 == 1)
+            assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
+            assert set(ids[odd & (d <= r)]) <= set(got)
+            got, _ = index.nearest(w, k, admit=lambda i: i % 2 == 1)
+            assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
+            order = np.flatnonzero(odd)[np.argsort(d[odd], kind="stable")[:k]]
+            assert set(order) <= set(got)
+
+
+def test_far_queries_wrap_around_and_small_sets_are_found_whole(angled_space, monkeypatch):
+    """A query beyond the grid's edges, or across the angle's wrap, still finds its
+    nearest; a filter that admits fewer than k members gets all of them."""
+    monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 1)
+    rng = np.random.default_rng(5)
+    index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
+    for node in range(600):
+        z = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi), 0.0, 0.0]
+        index.add(node, angled_space.weighted(z))
+    ids, coords = index.members()
+    for q in ([5.0, -7.0, 3.1], [0.0, 0.0, -3.14159], [0.3, 0.2, 9.0], [-9.0, 9.0, 0.0]):
+        w = angled_space.weighted(np.r_[q, 0.0, 0.0])
+        d = angled_space.weighted_distance(coords, w)
+        got, _ = index.nearest(w, 1)
+        assert ids[np.argmin(d)] in got
+        got, _ = index.nearest(w, 50, admit=lambda i: i < 20)
+        np.testing.assert_array_equal(got, np.arange(20))
 
 
 def test_indexed_search_grows_the_same_tree_as_brute_force(monkeypatch):
@@ -60,6 +87,25 @@ def test_indexed_search_grows_the_same_tree_as_brute_force(monkeypatch):
         trees.append(PSearch(bench.reference_problem(), settings).solve().tree)
     brute, indexed = trees
     assert len(brute) == len(indexed) > 500
+    n = len(brute)
+    np.testing.assert_array_equal(brute.states[:n], indexed.states[:n])
+    np.testing.assert_array_equal(brute.parent[:n], indexed.parent[:n])
+    np.testing.assert_array_equal(brute.cost[:n], indexed.cost[:n])
+
+
+def test_indexed_scenario_search_grows_the_same_tree_as_brute_force(monkeypatch):
+    """Locomotion and manipulation filter their candidates (by tau): the index answers
+    through the filter, and the tree is the same as the brute-force scan's."""
+    from scenarios.problem import plan_scenario
+    from scenarios.schema import load_scenario
+
+    scenario = load_scenario("mm_table_grasp")
+    trees = []
+    for threshold in (10**9, 32):
+        monkeypatch.setattr(neighbour_index, "MIN_INDEXED", threshold)
+        trees.append(plan_scenario(scenario, seed=1, max_iterations=400, time_limit=1e9)[1].tree)
+    brute, indexed = trees
+    assert len(brute) == len(indexed) > 300
     n = len(brute)
     np.testing.assert_array_equal(brute.states[:n], indexed.states[:n])
     np.testing.assert_array_equal(brute.parent[:n], indexed.parent[:n])
