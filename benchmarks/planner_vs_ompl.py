@@ -5,8 +5,8 @@ of radius 0.17 m in a 5 x 5 m room with three boxes, state [x y theta v] as a pl
 Euclidean box, path-length cost, goal ball of 0.05, k-nearest RRT* with rewire factor 1.1,
 goal bias 0.05 and range 0.2 * maximum extent. P-Search* runs with one StraightLine
 primitive (so it is an RRT* here); what differs is the implementation: exact swept-disc
-segment checks (compiled) and a KD-tree neighbour index (planner/neighbour_index.py, from
-2048 nodes on) against OMPL's C++ loop, its nearest-neighbour structure and a Python
+segment checks (compiled) and a compiled grid neighbour index (planner/neighbour_index.py,
+from 2048 nodes on) against OMPL's C++ loop, its nearest-neighbour structure and a Python
 validity checker called every 0.005 * extent.
 
 Why one process per (planner, seed, budget): `ou.RNG.setSeed` only takes once per
@@ -22,12 +22,12 @@ to solve():
 - P-Search*: its own `first_solution_time_s` (taken from a clock started inside solve())
   plus the measured set-up time between our call and that clock.
 
-Differences that remain (measured; planner changes are proposed, not made here):
-OMPL's k-nearest RRT* uses k = ceil(1.1 * 2^(d+1) e (1 + 1/d) ln(n+1)) (about 1,000
-neighbours here) and drops neighbours beyond the range, where P-Search* uses the older
-1.1 (e + e/d) (about 30, capped at 48), so OMPL does more work per vertex and converges
-faster per iteration; OMPL also stops goal biasing once a goal vertex exists, where
-P-Search* keeps adding zero-length duplicates at the goal (about 8% of its vertices).
+Both use OMPL's k-nearest rule, k = ceil(1.1 * 2^(d+1) e (1 + 1/d) ln(n+1)) (about 1,000
+neighbours here), drop neighbours beyond the range, and stop goal biasing once a goal
+vertex exists. What remains different is the work per iteration: at small trees
+P-Search*'s loop is a few dozen numpy calls per iteration (about 100 us of CPU), which is
+what its time to the first solution is made of (no set-up or compilation: the first
+search in a fresh process costs what the third does).
 
 Vertices are OMPL's PlannerData vertex count and len(tree) for P-Search*; vertices/s is
 vertices over the budget. The last line is machine-readable; `vertices_per_s_ratio` uses

@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 #: below this many members a brute-force scan is as fast as any query
-MIN_INDEXED = 256
+MIN_INDEXED = 2048
 #: the unindexed tail may grow to this share of the indexed members before a rebuild
 TAIL_SHARE = 1 / 16
 #: members per grid cell, on average
@@ -46,7 +46,8 @@ class NeighbourIndex:
         self.n = 0
         self._periods = np.asarray(periods, dtype=float)
         self._distance = distance
-        self._guess = {True: 0.0, False: 0.0}  # last k-th distance, for k = 1 and k > 1
+        #: the last k-th distance, by (k = 1, filtered)
+        self._guess: dict[tuple[bool, bool], float] = {}
         self._grid: _Grid | None = None
         self._scratch = (np.zeros(0, dtype=np.int64), np.zeros(0))  # the query's buffers
 
@@ -61,17 +62,14 @@ class NeighbourIndex:
     def members(self) -> tuple[np.ndarray, np.ndarray]:
         return self.ids[: self.n], self.coords[: self.n]
 
-    @property
-    def active(self) -> bool:
-        """Whether queries narrow the search (else the caller scans every member)."""
-        return self.n >= MIN_INDEXED
-
     def within(self, coord: np.ndarray, radius: float,
                admit: Callable[[np.ndarray], np.ndarray] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and coordinates of every member within `radius` of `coord` (and perhaps a
         few just beyond it), in insertion order; `admit(ids)` -> bool mask, if given,
         keeps only the members it admits."""
+        if admit is not None and self.n < MIN_INDEXED:
+            return self._picked(np.arange(self.n), admit)
         pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
         return self._picked(pos, admit)
 
@@ -81,20 +79,27 @@ class NeighbourIndex:
         """Ids and coordinates, in insertion order, of a few members among which lie the
         k nearest to `coord` that are within `radius` (ties at the k-th included), among
         those `admit(ids)` admits if given."""
-        single = k == 1
         limit = radius * (1 + MARGIN) + MARGIN
-        r = min(limit, self._guess[single] * BALL_SLACK) if self._guess[single] else \
-            min(limit, self._grid_width())
+        if self.n < MIN_INDEXED:  # one scan of them all
+            if admit is not None:
+                return self._picked(np.arange(self.n), admit)
+            return self._picked(self._ball(coord, limit, k)[0], None)
+        kind = (k == 1, admit is not None)
+        r = min(limit, self._guess[kind] * BALL_SLACK if kind in self._guess
+                else self._grid_width())
         while True:
             pos, n_inside, kth = self._ball(coord, r, 0 if admit is not None else k)
             ids, coords = self._picked(pos, admit)
             if ids.size >= k or r >= limit or n_inside == self.n:
                 break
-            r = min(limit, r * WIDEN)
+            # wider by what the missing members need if spread evenly (at least WIDEN)
+            grow = (k / ids.size) ** (1 / self.coords.shape[1]) * BALL_SLACK if ids.size \
+                else WIDEN ** 2
+            r = min(limit, r * min(max(grow, WIDEN), WIDEN ** 4))
         if admit is not None and ids.size >= k:
             kth = float(np.partition(self._distance(coords, coord), k - 1)[k - 1])
         if kth >= 0:
-            self._guess[single] = kth
+            self._guess[kind] = kth
         return ids, coords
 
     def _picked(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
@@ -123,10 +128,13 @@ class NeighbourIndex:
         return float(self._grid.width.min())
 
     def _refresh(self) -> None:
-        g = self._grid
-        if g is not None and self.n - g.size <= TAIL_SHARE * g.size:
+        """Rebuild the grid once the tail outgrows its share (no grid below MIN_INDEXED:
+        the whole set is the tail)."""
+        g, n = self._grid, self.n
+        if g is not None and (n - g.size <= TAIL_SHARE * g.size
+                              or g.size == 0 and n < MIN_INDEXED):
             return
-        self._grid = _Grid(self.coords[: self.n], self._periods)
+        self._grid = _Grid(self.coords[: n if n >= MIN_INDEXED else 0], self._periods)
 
 
 class _Grid:
@@ -217,9 +225,12 @@ def _query(q: np.ndarray, r: float, k: int, margin: float, coords: np.ndarray, n
     first = np.empty(d, dtype=np.int64)  # per axis: first cell of the box, its span
     span = np.empty(d, dtype=np.int64)
     for j in range(d):
-        pad = 1e-9 * (r + width[j])  # round-off at cell borders
-        a = int(np.floor((q[j] - r - pad - lo[j]) / width[j]))
-        b = int(np.floor((q[j] + r + pad - lo[j]) / width[j]))
+        if r >= width[j] * cells[j]:  # (an infinite r included)
+            a, b = 0, cells[j] - 1
+        else:
+            pad = 1e-9 * (r + width[j])  # round-off at cell borders
+            a = int(np.floor((q[j] - r - pad - lo[j]) / width[j]))
+            b = int(np.floor((q[j] + r + pad - lo[j]) / width[j]))
         if periods[j] > 0.0:
             if b - a + 1 >= cells[j]:
                 a, b = 0, cells[j] - 1

@@ -301,14 +301,11 @@ class PSearch:
         """The member of image space pi nearest to z (among those that may start an edge
         to z), or None."""
         tree, p = self.tree, self.prims[pi]
-        ids, coords = tree.members(pi)
-        admit = self._admit(p.filters_candidates, p.candidate_mask, z)
         index = tree.neighbour_index(pi)
-        if index is not None:  # only the members as near as the nearest one
-            ids, coords = index.nearest(p.space.weighted(z), 1, admit=admit)
-        elif admit is not None:
-            keep = admit(ids)
-            ids, coords = ids[keep], coords[keep]
+        if index is None:
+            return None
+        admit = self._admit(p.filters_candidates, p.candidate_mask, z)
+        ids, coords = index.nearest(p.space.weighted(z), 1, admit=admit)  # (a few)
         if ids.size == 0:
             return None
         return int(ids[np.argmin(p.space.distance(coords, z))])
@@ -316,22 +313,17 @@ class PSearch:
     def _near_set(self, qi: int, z: np.ndarray,
                   mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
         """Near in image space qi around z, among the members `mask` admits (if the
-        primitive filters its candidates). The neighbour index, once the space is large
-        enough, hands over the few members that can be in the Near set, with the same
-        result as a scan of them all."""
+        primitive filters its candidates). The neighbour index hands over the few
+        members that can be in the Near set, with the same result as a scan of them
+        all."""
         tree, q = self.tree, self.prims[qi]
-        ids, coords = tree.members(qi)
-        if ids.size == 0:
-            return ids
-        admit = self._admit(q.filters_candidates, mask, z)
         index = tree.neighbour_index(qi)
-        if index is not None:
-            w, s = q.space.weighted(z), self.settings
-            ids, coords = index.nearest(w, self._k(ids.size), s.neighbour_range, admit) \
-                if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
-        elif admit is not None:
-            keep = admit(ids)
-            ids, coords = ids[keep], coords[keep]
+        if index is None:
+            return np.zeros(0, dtype=np.int64)
+        admit = self._admit(q.filters_candidates, mask, z)
+        w, s = q.space.weighted(z), self.settings
+        ids, coords = index.nearest(w, self._k(index.n), s.neighbour_range, admit) \
+            if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
         return self._near(ids, q.space.distance(coords, z), qi)
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],

@@ -70,9 +70,8 @@ class Tree:
         return index.members() if index is not None else (np.zeros(0, dtype=np.int64), None)
 
     def neighbour_index(self, space: int) -> NeighbourIndex | None:
-        """The KD-tree side of image space `space`, when it is large enough to pay."""
-        index = self._spaces[space]
-        return index if index is not None and index.active else None
+        """The neighbour index of image space `space` (None while it has no members)."""
+        return self._spaces[space]
 
     def count(self, space: int) -> int:
         index = self._spaces[space]
