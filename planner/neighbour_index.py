@@ -68,8 +68,8 @@ class NeighbourIndex:
         """Ids and coordinates of every member within `radius` of `coord` (and perhaps a
         few just beyond it), in insertion order; `admit(ids)` -> bool mask, if given,
         keeps only the members it admits."""
-        if admit is not None and self.n < MIN_INDEXED:
-            return self._picked(np.arange(self.n), admit)
+        if self.n < MIN_INDEXED:
+            return self._all(admit)
         pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
         return self._picked(pos, admit)
 
@@ -80,10 +80,8 @@ class NeighbourIndex:
         k nearest to `coord` that are within `radius` (ties at the k-th included), among
         those `admit(ids)` admits if given."""
         limit = radius * (1 + MARGIN) + MARGIN
-        if self.n < MIN_INDEXED:  # one scan of them all
-            if admit is not None:
-                return self._picked(np.arange(self.n), admit)
-            return self._picked(self._ball(coord, limit, k)[0], None)
+        if self.n < MIN_INDEXED:
+            return self._all(admit)
         kind = (k == 1, admit is not None)
         r = min(limit, self._guess[kind] * BALL_SLACK if kind in self._guess
                 else self._grid_width())
@@ -101,6 +99,16 @@ class NeighbourIndex:
         if kth >= 0:
             self._guess[kind] = kth
         return ids, coords
+
+    def _all(self, admit: Callable[[np.ndarray], np.ndarray] | None
+             ) -> tuple[np.ndarray, np.ndarray]:
+        """Every member (that `admit` admits): below MIN_INDEXED the caller's own scan
+        of them is the cheapest query."""
+        ids, coords = self.members()
+        if admit is None:
+            return ids, coords
+        keep = admit(ids)
+        return ids[keep], coords[keep]
 
     def _picked(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -128,13 +136,11 @@ class NeighbourIndex:
         return float(self._grid.width.min())
 
     def _refresh(self) -> None:
-        """Rebuild the grid once the tail outgrows its share (no grid below MIN_INDEXED:
-        the whole set is the tail)."""
-        g, n = self._grid, self.n
-        if g is not None and (n - g.size <= TAIL_SHARE * g.size
-                              or g.size == 0 and n < MIN_INDEXED):
+        """Rebuild the grid once the tail outgrows its share."""
+        g = self._grid
+        if g is not None and self.n - g.size <= TAIL_SHARE * g.size:
             return
-        self._grid = _Grid(self.coords[: n if n >= MIN_INDEXED else 0], self._periods)
+        self._grid = _Grid(self.coords[: self.n], self._periods)
 
 
 class _Grid:
