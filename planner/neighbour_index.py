@@ -127,9 +127,17 @@ class NeighbourIndex:
         if self._scratch[0].shape[0] < self.n:
             size = self.ids.shape[0]
             self._scratch = (np.empty(size, dtype=np.int64), np.empty(size))
-        return _query(np.asarray(coord, dtype=np.float64), float(r), int(k), MARGIN,
-                      self.coords, self.n, g.order, g.sorted_coords, g.start, g.lo,
-                      g.width, g.cells, self._periods, *self._scratch)
+        found = _query(np.asarray(coord, dtype=np.float64), float(r), self.coords, self.n,
+                       g.order, g.sorted_coords, g.start, g.lo, g.width, g.cells,
+                       self._periods, *self._scratch)
+        pos, dist2 = self._scratch[0][:found], self._scratch[1][:found]
+        kth = -1.0
+        if 0 < k <= found:
+            kth2 = np.partition(dist2, k - 1)[k - 1]
+            kth = float(np.sqrt(kth2))
+            bar = kth * (1 + 4 * MARGIN) + 4 * MARGIN
+            pos = pos[dist2 <= bar * bar]
+        return np.sort(pos), found, kth
 
     def _grid_width(self) -> float:
         self._refresh()
@@ -213,18 +221,15 @@ def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.nda
     return order, start
 
 
-@njit("Tuple((int64[:], int64, float64))(float64[:], float64, int64, float64, "
-      "float64[:, :], int64, int64[:], float64[:, :], int64[:], float64[:], float64[:], "
-      "int64[:], float64[:], int64[:], float64[:])", cache=True)
-def _query(q: np.ndarray, r: float, k: int, margin: float, coords: np.ndarray, n: int,
-           order: np.ndarray, sorted_coords: np.ndarray, start: np.ndarray, lo: np.ndarray,
-           width: np.ndarray, cells: np.ndarray, periods: np.ndarray, pos: np.ndarray,
-           dist2: np.ndarray) -> tuple[np.ndarray, int, float]:
-    """Sorted positions of the members within r of q, how many there are, and with
-    k > 0 the k-th smallest distance among them (-1 if fewer), keeping only the
-    members within it (with a margin). The grid's cells that the ball's bounding box
-    touches are scanned, then the tail (the members from len(order) on). `pos` and
-    `dist2` are scratch buffers of at least n entries."""
+@njit("int64(float64[:], float64, float64[:, :], int64, int64[:], float64[:, :], int64[:], "
+      "float64[:], float64[:], int64[:], float64[:], int64[:], float64[:])", cache=True)
+def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarray,
+           sorted_coords: np.ndarray, start: np.ndarray, lo: np.ndarray, width: np.ndarray,
+           cells: np.ndarray, periods: np.ndarray, pos: np.ndarray, dist2: np.ndarray) -> int:
+    """How many members lie within r of q; their positions and squared distances go to
+    the front of `pos` and `dist2` (buffers of at least n entries), unordered. The
+    grid's cells that the ball's bounding box touches are scanned, then the tail (the
+    members from len(order) on)."""
     d = q.shape[0]
     r2 = r * r
     found = 0
@@ -284,16 +289,4 @@ def _query(q: np.ndarray, r: float, k: int, margin: float, coords: np.ndarray, n
             pos[found] = s
             dist2[found] = acc
             found += 1
-    inside = found
-    kth = -1.0
-    if 0 < k <= found:
-        kth = np.sqrt(np.partition(dist2[:found], k - 1)[k - 1])
-        bar = kth * (1 + 4 * margin) + 4 * margin
-        bar2 = bar * bar
-        kept = 0
-        for i in range(found):
-            if dist2[i] <= bar2:
-                pos[kept] = pos[i]
-                kept += 1
-        found = kept
-    return np.sort(pos[:found]), inside, kth
+    return found
