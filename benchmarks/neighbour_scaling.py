@@ -6,7 +6,9 @@ RRT*'s own work per iteration grows like k ~ log n (k-nearest Near); anything fa
 than that is the neighbour index's doing. The search runs once, by iterations, until the
 tree holds the largest size asked for; the CPU time between consecutive LocalRRT* calls
 (sampling and the loop included) is averaged over the iterations during which the tree
-held between 0.9 and 1.1 times each size. The last line is machine-readable; the ratios
+held between 0.9 and 1.1 times each size. Then, apart, the neighbour index alone: its
+Near query (k nearest within the range, k of that size) on the grown tree's first n
+members, at points near random members. The last line is machine-readable; the ratios
 are against the smallest size.
 
     .venv/bin/python benchmarks/neighbour_scaling.py [--sizes 1000 10000 100000] [--seed 1]
@@ -21,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.neighbour_index import NeighbourIndex
 from planner.psearch import PSearch, SearchSettings
 
 WINDOW = 0.1  # an iteration counts for size n while the tree holds n (1 +- WINDOW) nodes
@@ -65,6 +68,24 @@ def per_iteration(stamps: list[tuple[int, float]], sizes: list[int]) -> dict[int
     return out
 
 
+def query_time(search: PSearch, size: int, queries: int = 300, seed: int = 0) -> float:
+    """Mean CPU seconds of one Near query of the index over the tree's first `size`
+    members of the reference problem's one image space."""
+    ids, coords = search.tree.members(0)
+    space, s = search.prims[0].space, search.settings
+    index = NeighbourIndex(coords.shape[1], space.periods, space.weighted_distance)
+    for node, coord in zip(ids[:size], coords[:size], strict=True):
+        index.add(int(node), coord)
+    rng = np.random.default_rng(seed)
+    points = coords[rng.integers(0, size, queries)] + rng.normal(0.0, 0.1, (queries, 4))
+    k = min(int(np.ceil(search._k_rrt * np.log(size + 1))), size)
+    index.nearest(points[0], k, s.neighbour_range)  # (builds the grid)
+    start = time.process_time()
+    for w in points:
+        index.nearest(w, k, s.neighbour_range)
+    return (time.process_time() - start) / queries
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--sizes", type=int, nargs="+", default=[1000, 10000, 100000])
@@ -85,13 +106,15 @@ def main(argv: list[str] | None = None) -> None:
     wall = time.perf_counter() - wall
     times = per_iteration(search.stamps, sizes)
     base = times[sizes[0]]
+    queries = {size: query_time(search, size) for size in sizes}
     print(f"seed {args.seed}: {len(search.stamps)} iterations, {len(search.tree)} nodes, "
           f"{wall:.1f} s wall")
     for size in sizes:
         print(f"  {size:>7} nodes: {1e6 * times[size]:8.1f} us/iteration "
-              f"x{times[size] / base:.2f}")
+              f"x{times[size] / base:.2f}; index Near query {1e6 * queries[size]:7.1f} us")
     print(" ".join(f"us_per_iteration_{s}={1e6 * times[s]:.1f}" for s in sizes) + " "
-          + " ".join(f"ratio_{s}={times[s] / base:.3f}" for s in sizes[1:]))
+          + " ".join(f"ratio_{s}={times[s] / base:.3f}" for s in sizes[1:]) + " "
+          + " ".join(f"us_per_query_{s}={1e6 * queries[s]:.1f}" for s in sizes))
 
 
 if __name__ == "__main__":
