@@ -21,14 +21,14 @@ from numba import njit
 
 from planner.collision import DiscWorld, points_free
 from planner.image_space import ImageSpace
-from planner.planar import wrap_angle, wrap_angles
+from planner.planar import wrap_angle
 from planner.primitive import Edge, Primitive
+from planner.primitives.arc import ArcEdge, arc_end, arc_step
 from planner.primitives.arm_kinematics import ArmModel
-from planner.state import TAU, THETA, XY, V, X, Y, state, states
+from planner.primitives.manipulation_entries import EntryPlacement
+from planner.state import TAU, THETA, V, X, Y, state
 
 MIN_PROGRESS = 1e-3
-#: entry sampling checks this many candidates first, the rest only if none of them passes
-ENTRY_PREFIX = 48
 
 
 @dataclass(frozen=True)
@@ -64,98 +64,6 @@ class ManipulationTask:
         return v * (self.engage_tau * self.duration)
 
 
-@dataclass
-class ArcEdge(Edge):
-    """Constant speed v and curvature k for `duration`, tau rising linearly."""
-
-    v: float
-    curvature: float
-    tau_rate: float
-    max_sagitta: float
-
-    def geometry(self) -> tuple[np.ndarray, float]:
-        return arc_chords(self.start, self.v, self.curvature, self.duration, self.max_sagitta)
-
-    def sample(self, times: np.ndarray) -> np.ndarray:
-        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        return _arc_states(self.start[None], self.v, self.curvature, self.tau_rate, t)
-
-    def controls(self, times: np.ndarray) -> np.ndarray:
-        n = np.asarray(times).size
-        return np.tile([self.v, self.v * self.curvature], (n, 1))
-
-
-def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
-    """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
-    out = np.empty((np.size(t), 3))
-    out[:, 0], out[:, 1], out[:, 2] = _arcs(start[X], start[Y], start[THETA], k, v * t)
-    return out
-
-
-def _arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
-                tau_rate: np.ndarray | float, t: np.ndarray) -> np.ndarray:
-    """`ArcEdge.sample` of many edges at once: the state (N, 5) t (N,) seconds along the
-    arc of speed v, curvature k and tau rate from starts (N or 1, 5) (each broadcast)."""
-    out = states(t.size)
-    x, y, th = _arcs(starts[:, X], starts[:, Y], starts[:, THETA], k, v * t)
-    out[:, X], out[:, Y], out[:, THETA] = x, y, wrap_angles(th)
-    out[:, V] = v
-    out[:, TAU] = np.minimum(starts[:, TAU] + tau_rate * t, 1.0)
-    return out
-
-
-def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
-    """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
-    x, y, th = start[:THETA + 1].tolist()
-    return arc_step(x, y, th, float(k), float(v * t))
-
-
-def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
-               ) -> tuple[np.ndarray, float]:
-    """`ArcEdge.geometry`: chord vertices (M, 2) of the arc, each chord at most
-    max_sagitta from it, and the chords' actual sagitta."""
-    length = v * duration
-    if length > 0 and abs(k) > 1e-12:
-        step = 2.0 * math.acos(max(1.0 - max_sagitta * abs(k), -1.0)) / abs(k)
-        n = max(1, int(math.ceil(length / step)))
-        angle = min(length, step) * abs(k)
-        sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
-    else:
-        n, sagitta = 1, 0.0
-    ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
-    return arc_pose(start, v, k, ts)[:, :2], sagitta
-
-
-def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
-          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`arc_step` element-wise over arrays (broadcast together), one curvature for all or
-    each its own."""
-    if np.ndim(k) == 0:
-        if abs(k) < 1e-12:
-            return x + s * np.cos(th), y + s * np.sin(th), th
-        th1 = th + k * s
-        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
-    straight = np.abs(k) < 1e-12
-    if straight.all():
-        return x + s * np.cos(th), y + s * np.sin(th), th + 0.0 * s
-    th1 = th + k * s
-    if not straight.any():
-        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
-    kk = np.where(straight, 1.0, k)
-    return (np.where(straight, x + s * np.cos(th), x + (np.sin(th1) - np.sin(th)) / kk),
-            np.where(straight, y + s * np.sin(th), y - (np.cos(th1) - np.cos(th)) / kk),
-            np.where(straight, th, th1))
-
-
-def _arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
-    negative s backward; the other columns copied from starts."""
-    out = np.repeat(starts[:, None, :], s.size, axis=1)
-    x, y, th = _arcs(starts[:, X, None], starts[:, Y, None], starts[:, THETA, None],
-                     k[:, None], s[None, :])
-    out[:, :, X], out[:, :, Y], out[:, :, THETA] = x, y, wrap_angles(th)
-    return out
-
 
 def _mount(x, y, theta, mount_xy: tuple[float, float], sin, cos):
     """World x, y of the arm's yaw axis, mount_xy in the base frame at (x, y, theta);
@@ -188,13 +96,10 @@ class Manipulation(Primitive):
         self._rate = task.rate
         self._fastest = self._speed_cap() + 1e-12    # trim speeds up to this manipulate
         self._tightest = 1.0 / task.min_turn_radius  # curvature limit at low speed
-        #: where the robot heads after the manipulation (the goal), for entry samples
-        self.toward = toward
-        #: share of entry samples standing still (the rest split between the fastest
-        #: trim speed and any speed below it)
-        self.entry_stop_share = entry_stop_share
         self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
                                     task.arm_radius)
+        #: where a manipulation can begin (toward: the goal the robot heads to after it)
+        self.entries = EntryPlacement(self, toward, entry_stop_share)
 
     # -- where the primitive lives ---------------------------------------------------
     def trigger(self, states: np.ndarray) -> np.ndarray:
@@ -247,131 +152,8 @@ class Manipulation(Primitive):
         return z
 
     def entry_sample(self, rng: np.random.Generator, tries: int = 400) -> np.ndarray:
-        """A free base state where the trigger holds and from which the manipulation can
-        succeed by construction: biasing locomotion toward these is how the tree finds
-        the manipulation at all. The search reaches it exactly (see BiasSampler).
-
-        A stop is placed with the arm's yaw axis anywhere on the reach disc. A moving
-        entry works back from the grasp: the yaw axis passes the object at its closest
-        halfway through the engaged window (tau from engage_tau to 1 at the full rate),
-        so running on at the trim speed, straight or on a gentle arc, has the object
-        within reach wherever the hand needs it. Candidates are drawn until that run is
-        free and within the arm's reach."""
-        task = self.task
-        stop = self.entry_stop_share
-        # the engaged window is a run of v (1 - engage_tau) duration metres past the
-        # object: no faster than a straight one leaves a band of closest approaches (a tenth of the
-        # reach) to draw from
-        r_min = task.reach * math.sqrt(0.3)
-        r_band = r_min + 0.1 * task.reach
-        window = (1.0 - task.engage_tau) * task.duration
-        fastest = min(self._speed_cap(), 2.0 * math.sqrt(task.reach ** 2 - r_band ** 2) / window)
-        u = rng.random()  # stopped, at the fastest trim speed, or in between, drawn once
-        v = fastest * (0.0 if u < stop else 1.0 if u < (1 + stop) / 2
-                       else rng.random())  # (so rejections cannot skew the mix)
-        # where no straight pass at this speed fits, try half of it, then a stop
-        for speed in (v, v / 2.0, 0.0) if v > 0.0 else (0.0,):
-            z, completes = self._place_entry(rng, speed, r_min, tries)
-            if completes:
-                break
-        return z
-
-    def _place_entry(self, rng: np.random.Generator, v: float, r_min: float,
-                     tries: int) -> tuple[np.ndarray, bool]:
-        """An entry at speed v and whether its completion (`completion_target`) is free
-        and in reach (else the last of `tries` candidates). A moving candidate runs a
-        constant-curvature arc (a third straight, the rest bending either way up to the
-        manipulation's limit), tangent to the reach circle in the engaged window's
-        middle. All candidates are drawn at once; the trigger and points along each
-        arc are tested on many of them together (the first few dozen, then the rest),
-        the full check on the survivors in order until one passes."""
-        a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
-        heading = a + math.pi + rng.choice([-0.5, 0.5], tries) * math.pi  # tangent there
-        if self.toward is not None:
-            # mostly the tangent that carries on toward where the robot goes next
-            gx, gy = self.toward[0] - self._obj[0], self.toward[1] - self._obj[1]
-            flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
-            heading = heading + np.where(flip, math.pi, 0.0)
-        if v == 0.0:  # a stop: any heading near the tangent
-            k = np.zeros(tries)
-            heading = heading + rng.normal(0.0, 0.3, tries)
-        else:
-            k_max = self._max_curvature(v)
-            k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
-        u = rng.random(tries)
-        ends = sorted({0, min(ENTRY_PREFIX, tries), tries})
-        for lo, hi in zip(ends[:-1], ends[1:], strict=True):
-            z, ok = self._entry_candidates(v, r_min, a[lo:hi], heading[lo:hi], k[lo:hi],
-                                           u[lo:hi])
-            survivors = np.flatnonzero(ok)
-            for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
-                passing = self._first_completing(z[chunk])
-                if passing is not None:
-                    return z[chunk[passing]], True
-        return z[-1], False
-
-    def _entry_candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
-                          k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`_place_entry`'s candidates (N, 5) at speed v from their draws (yaw axis at
-        angle a from the object, heading, curvature, u for the radius), and which of
-        them survive the trigger and the free points along their arc."""
-        task = self.task
-        mx, my = task.arm.mount_xy
-        theta = wrap_angles(heading)
-        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
-        # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
-        # within reach
-        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
-        r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
-        c, sn = np.cos(theta), np.sin(theta)
-        mid = states(a.size)  # the base where its yaw axis is in the window's middle
-        mid[:, X] = self._obj[0] + r * np.cos(a) - (c * mx - sn * my)
-        mid[:, Y] = self._obj[1] + r * np.sin(a) - (sn * mx + c * my)
-        mid[:, THETA] = theta
-        # back along the arc from the window's middle to the entry
-        z = _arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
-        z[:, V] = v
-        z[:, TAU] = 0.0
-        ok = (r_max > r_min) & self.trigger(z) & self.space.world.points_free(z[:, XY])
-        if v > 0.0:
-            along = _arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
-            ok &= self.space.world.points_free(along[:, :, :2].reshape(-1, 2)
-                                               ).reshape(a.size, -1).all(axis=1)
-        return z, ok
-
-    def _first_completing(self, entries: np.ndarray) -> int | None:
-        """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
-        on (`completion_target`, connected exactly) is free and within the arm's reach,
-        or None (the balance, the dearest check, is left to the search). The reach is
-        checked on all of them at once, the swept path then in order."""
-        if not entries.shape[0]:
-            return None
-        targets = self._completion_targets(entries)
-        found = [(i, arc) for i, (a, b) in enumerate(zip(entries, targets, strict=True))
-                 if (arc := self._connection(a, b)) is not None]
-        if not found:
-            return None
-        index = np.array([i for i, _ in found])
-        v, k, duration, rate = np.array([arc for _, arc in found]).T
-        # the checks' sample times of each edge, end to end: linspace(0, duration, n) (a
-        # stopped base holds one pose: its start and end decide as all samples would)
-        n = np.where(v == 0.0, 2, np.maximum(2, np.ceil(duration / self.check_step
-                                                        ).astype(int) + 1))
-        edge = np.repeat(np.arange(index.size), n)
-        first = np.cumsum(n) - n
-        step = np.arange(edge.size) - first[edge]
-        t = step * (duration / (n - 1))[edge]
-        t[first + n - 1] = duration
-        samples = _arc_states(entries[index][edge], v[edge], k[edge], rate[edge],
-                              np.clip(t, 0.0, duration[edge]))
-        reaches = self._arm_reaches_each(samples, edge, index.size)
-        world = self.space.world
-        for j in np.flatnonzero(reaches):
-            if world.polyline_free(*arc_chords(entries[index[j]], v[j], k[j], duration[j],
-                                               self.max_sagitta)):
-                return int(index[j])
-        return None
+        """A free state where the manipulation can begin and succeed (`EntryPlacement`)."""
+        return self.entries.sample(rng, tries)
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -540,15 +322,6 @@ class Manipulation(Primitive):
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
 
-
-@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
-def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
-    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
-    plain floats (compiled, for `completion_arcs` and `arc_end`; `_arcs` on arrays)."""
-    if abs(k) < 1e-12:
-        return x + s * math.cos(th), y + s * math.sin(th), th
-    th1 = th + k * s
-    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
 
 
 @njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"

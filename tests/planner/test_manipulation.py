@@ -144,7 +144,7 @@ def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
     manip = problems["parallel"].primitives[1]
     task = manip.task
     rng = np.random.default_rng(3)
-    placed = [manip._place_entry(rng, task.max_base_speed, task.reach * np.sqrt(0.3), 400)
+    placed = [manip.entries.place(rng, task.max_base_speed, task.reach * np.sqrt(0.3), 400)
               for _ in range(20)]
     entries = [z for z, ok in placed if ok]
     assert len(entries) >= 12
@@ -188,12 +188,12 @@ def test_batched_completion_check_picks_the_first_completing_entry(problems, mod
     z = z[manip.trigger(z)]
     verdicts = np.array([_completes_one_by_one(manip, e) for e in z])
     assert 10 < verdicts.sum() < len(z) - 10  # both outcomes are exercised
-    batched = np.array([manip._first_completing(e[None]) == 0 for e in z])
+    batched = np.array([manip.entries.first_completing(e[None]) == 0 for e in z])
     assert np.array_equal(batched, verdicts)
     for start in range(0, len(z), 37):
         later = np.flatnonzero(verdicts[start:])
         expected = int(later[0]) if later.size else None
-        assert manip._first_completing(z[start:]) == expected
+        assert manip.entries.first_completing(z[start:]) == expected
 
 
 def _plain_arc(x, y, th, k, s):

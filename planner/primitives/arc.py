@@ -1,0 +1,121 @@
+"""The constant-curvature arc edge and its geometry: the motion of a base at a constant
+speed and curvature, its poses, states and chords, on arrays (numpy) and on one pose in
+plain floats (a compiled kernel, which other kernels call too).
+
+The manipulation primitive drives on these arcs; its entry placement and completion
+target build on the same formulas, so each lives once, here.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from planner.planar import wrap_angles
+from planner.primitive import Edge
+from planner.state import TAU, THETA, V, X, Y, states
+
+
+@dataclass
+class ArcEdge(Edge):
+    """Constant speed v and curvature k for `duration`, tau rising linearly."""
+
+    v: float
+    curvature: float
+    tau_rate: float
+    max_sagitta: float
+
+    def geometry(self) -> tuple[np.ndarray, float]:
+        return arc_chords(self.start, self.v, self.curvature, self.duration, self.max_sagitta)
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
+        return arc_states(self.start[None], self.v, self.curvature, self.tau_rate, t)
+
+    def controls(self, times: np.ndarray) -> np.ndarray:
+        n = np.asarray(times).size
+        return np.tile([self.v, self.v * self.curvature], (n, 1))
+
+
+def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
+    """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
+    out = np.empty((np.size(t), 3))
+    out[:, 0], out[:, 1], out[:, 2] = _arcs(start[X], start[Y], start[THETA], k, v * t)
+    return out
+
+
+def arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
+                tau_rate: np.ndarray | float, t: np.ndarray) -> np.ndarray:
+    """`ArcEdge.sample` of many edges at once: the state (N, 5) t (N,) seconds along the
+    arc of speed v, curvature k and tau rate from starts (N or 1, 5) (each broadcast)."""
+    out = states(t.size)
+    x, y, th = _arcs(starts[:, X], starts[:, Y], starts[:, THETA], k, v * t)
+    out[:, X], out[:, Y], out[:, THETA] = x, y, wrap_angles(th)
+    out[:, V] = v
+    out[:, TAU] = np.minimum(starts[:, TAU] + tau_rate * t, 1.0)
+    return out
+
+
+def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
+    """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
+    x, y, th = start[:THETA + 1].tolist()
+    return arc_step(x, y, th, float(k), float(v * t))
+
+
+def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
+               ) -> tuple[np.ndarray, float]:
+    """`ArcEdge.geometry`: chord vertices (M, 2) of the arc, each chord at most
+    max_sagitta from it, and the chords' actual sagitta."""
+    length = v * duration
+    if length > 0 and abs(k) > 1e-12:
+        step = 2.0 * math.acos(max(1.0 - max_sagitta * abs(k), -1.0)) / abs(k)
+        n = max(1, int(math.ceil(length / step)))
+        angle = min(length, step) * abs(k)
+        sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
+    else:
+        n, sagitta = 1, 0.0
+    ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
+    return arc_pose(start, v, k, ts)[:, :2], sagitta
+
+
+def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
+          ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`arc_step` element-wise over arrays (broadcast together), one curvature for all or
+    each its own."""
+    if np.ndim(k) == 0:
+        if abs(k) < 1e-12:
+            return x + s * np.cos(th), y + s * np.sin(th), th
+        th1 = th + k * s
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
+    straight = np.abs(k) < 1e-12
+    if straight.all():
+        return x + s * np.cos(th), y + s * np.sin(th), th + 0.0 * s
+    th1 = th + k * s
+    if not straight.any():
+        return x + (np.sin(th1) - np.sin(th)) / k, y - (np.cos(th1) - np.cos(th)) / k, th1
+    kk = np.where(straight, 1.0, k)
+    return (np.where(straight, x + s * np.cos(th), x + (np.sin(th1) - np.sin(th)) / kk),
+            np.where(straight, y + s * np.sin(th), y - (np.cos(th1) - np.cos(th)) / kk),
+            np.where(straight, th, th1))
+
+
+def arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
+    negative s backward; the other columns copied from starts."""
+    out = np.repeat(starts[:, None, :], s.size, axis=1)
+    x, y, th = _arcs(starts[:, X, None], starts[:, Y, None], starts[:, THETA, None],
+                     k[:, None], s[None, :])
+    out[:, :, X], out[:, :, Y], out[:, :, THETA] = x, y, wrap_angles(th)
+    return out
+
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
+def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
+    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
+    plain floats (compiled, for `completion_arcs` and `arc_end`; `_arcs` on arrays)."""
+    if abs(k) < 1e-12:
+        return x + s * math.cos(th), y + s * math.sin(th), th
+    th1 = th + k * s
+    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
