@@ -27,14 +27,12 @@ from planner.primitives.speed_profile import SpeedProfile, least_run_times, time
 from planner.primitives.unicycle_options import (
     NONE,
     TURN,
-    WORK_SHAPE,
     fastest_words,
     first_valid_start,
     option_table,
-    point_turn_plan,
-    turn_drive_turn_time,
     valid_option_each,
 )
+from planner.primitives.unicycle_timing import WORK_SHAPE, point_turn_plan, turn_drive_turn_time
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 

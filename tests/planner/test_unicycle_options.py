@@ -9,11 +9,10 @@ from numba import njit
 
 from planner.collision import DiscWorld, polyline_free
 from planner.primitives.dubins import polyline_of, word_lengths
-from planner.primitives.unicycle_options import (
+from planner.primitives.unicycle_options import _word_free, fastest_words
+from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
-    _word_free,
-    fastest_words,
     radius_time_bound,
     word_table,
     word_time_bound,
