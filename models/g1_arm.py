@@ -58,7 +58,11 @@ class G1ManipulationParams:
     # object from above, so the grip point stops this far above the object's top, the
     # height the planner's reach grids are solved at (sim/robots/humanoid.py)
     hand_depth: float = 0.045
-    reach_margin: float = 0.95     # share of the grid's reach the trigger trusts
+    # share of the grid's reach the trigger trusts: at 0.95 (trusted 0.556 m) the plans pass
+    # at the arm's very limit and humanoid_remove_object seed 0 parallel dropped the box
+    # (object_dropped) once the informed sampler moved its pass; 0.92 took seeds 0-2 in
+    # both modes (tests/sim/test_humanoid_grasp.py)
+    reach_margin: float = 0.92
     min_turn_radius: float = 0.8   # m while manipulating
     zmp_margin: float = 0.01       # m inside the support polygon
     min_surface: float = 0.6       # m: manipulable objects stand on surfaces this high...
