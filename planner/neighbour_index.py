@@ -221,6 +221,19 @@ def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.nda
     return order, start
 
 
+@njit("float64(float64[:], float64[:], float64[:])", cache=True)
+def _squared_distance(a: np.ndarray, q: np.ndarray, periods: np.ndarray) -> float:
+    """Squared distance between weighted coordinates a and q, the shorter way round on
+    axes with a period (> 0)."""
+    acc = 0.0
+    for j in range(q.shape[0]):
+        diff = a[j] - q[j]
+        if periods[j] > 0.0:
+            diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
+        acc += diff * diff
+    return acc
+
+
 @njit("int64(float64[:], float64, float64[:, :], int64, int64[:], float64[:, :], int64[:], "
       "float64[:], float64[:], int64[:], float64[:], int64[:], float64[:])", cache=True)
 def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarray,
@@ -259,12 +272,7 @@ def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarra
                 i = i % cells[j]
             flat = flat * cells[j] + i
         for s in range(start[flat], start[flat + 1]):
-            acc = 0.0
-            for j in range(d):
-                diff = sorted_coords[s, j] - q[j]
-                if periods[j] > 0.0:
-                    diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
-                acc += diff * diff
+            acc = _squared_distance(sorted_coords[s], q, periods)
             if acc <= r2:
                 pos[found] = order[s]
                 dist2[found] = acc
@@ -279,12 +287,7 @@ def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarra
         if j < 0:
             break
     for s in range(order.shape[0], n):
-        acc = 0.0
-        for j in range(d):
-            diff = coords[s, j] - q[j]
-            if periods[j] > 0.0:
-                diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
-            acc += diff * diff
+        acc = _squared_distance(coords[s], q, periods)
         if acc <= r2:
             pos[found] = s
             dist2[found] = acc

@@ -13,7 +13,7 @@ import json
 import os
 import sys
 import traceback
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from planner.graph import DisconnectedPrimitiveGraph
@@ -328,26 +328,21 @@ def result_seed(scenario, seed: int | None) -> int:
     return scenario.planner.seed if seed is None else seed
 
 
-def _seed(text: str) -> int:
-    """argparse type of --seed: an integer the planner's generator accepts."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED}, got {value}")
-    return value
+def _int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in lo..hi."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be in {lo}..{hi}, got {value}")
+        return value
+    return parse
 
 
-def _warmup_iterations(text: str) -> int:
-    """argparse type of warmup --iterations: a positive number of planner iterations."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
-    if not 1 <= value <= MAX_WARMUP_ITERATIONS:
-        raise argparse.ArgumentTypeError(f"must be in 1..{MAX_WARMUP_ITERATIONS}, got {value}")
-    return value
+_seed = _int_in(0, MAX_SEED)  # what the planner's generator accepts
+_warmup_iterations = _int_in(1, MAX_WARMUP_ITERATIONS)
 
 
 def _output(path: Path | None, flag: str) -> Output | None:
