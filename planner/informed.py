@@ -37,6 +37,7 @@ import numpy as np
 from planner.collision import DiscWorld
 from planner.geodesic import GeodesicDistance
 from planner.goal import GoalRegion, PoseGoal
+from planner.planar import wrap_angle
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
@@ -291,7 +292,7 @@ class InformedSearch:
         lo, hi = self.prims[pi].space.bounds.T
         z[dims] = np.clip(z[dims], lo, hi)
         if THETA in dims:
-            z[THETA] = (z[THETA] + math.pi) % (2 * math.pi) - math.pi
+            z[THETA] = wrap_angle(z[THETA])
         return z, False
 
     def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -304,7 +305,7 @@ class InformedSearch:
         z[Y] -= back * math.sin(z[THETA])
         z[V] = v
         z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
-        z[THETA] = (z[THETA] + rng.normal(0.0, ENTRY_STEP) + math.pi) % (2 * math.pi) - math.pi
+        z[THETA] = wrap_angle(z[THETA] + rng.normal(0.0, ENTRY_STEP))
         return z
 
     def _record_best(self, tree: Tree, best_node: int) -> None:

@@ -191,7 +191,7 @@ class UnicycleLocomotion(Primitive):
         path is at least that long, and at least as long as the speed change needs)."""
         lim = self.limits
         d = np.hypot(ends[:, X] - starts[:, X], ends[:, Y] - starts[:, Y])
-        turn = np.abs((ends[:, THETA] - starts[:, THETA] + np.pi) % (2 * np.pi) - np.pi)
+        turn = np.abs(wrap_angles(ends[:, THETA] - starts[:, THETA]))
         run = min_run_time(d, starts[:, V], ends[:, V], lim.max_speed, lim.max_accel)
         return np.maximum(run, turn / lim.max_turn_rate)
 
