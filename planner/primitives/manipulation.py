@@ -323,7 +323,6 @@ class Manipulation(Primitive):
                        self.max_sagitta)
 
 
-
 @njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
       " float64, float64)", cache=True)
 def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
