@@ -37,11 +37,12 @@ KEEP_EARLIER = 4
 
 def kernel_sources(root: Path = ROOT) -> list[Path]:
     """The sources that use numba and the project modules they import from."""
-    using = [path for package in KERNEL_PACKAGES for path in (root / package).rglob("*.py")
-             if MARK in path.read_bytes()]
+    texts = {path: path.read_bytes() for package in KERNEL_PACKAGES
+             for path in (root / package).rglob("*.py")}
+    using = [path for path, text in texts.items() if MARK in text]
     found = set(using)
     for path in using:
-        for module in IMPORT.findall(path.read_bytes()):
+        for module in IMPORT.findall(texts[path]):
             stem = root.joinpath(*module.decode().split("."))
             found.update(p for p in (stem.with_suffix(".py"), stem / "__init__.py") if p.is_file())
     return sorted(found)
