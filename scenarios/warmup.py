@@ -18,11 +18,10 @@ from dataclasses import dataclass, field
 
 from numba.core.registry import CPUDispatcher
 
+from planner.kernel_cache import KERNEL_PACKAGES  # where kernels may be (scenarios calls them)
 from scenarios.problem import plan_scenario
 from scenarios.schema import MODES, SCENARIO_DIR, load_scenario
 
-#: the packages whose modules may define kernels (scenarios only calls them)
-KERNEL_PACKAGES = ("planner", "models", "controllers", "sim")
 #: iterations planned per scenario and mode: enough to reach every kernel of the search
 DEFAULT_ITERATIONS = 60
 #: bundled files that are not scenarios
