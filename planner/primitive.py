@@ -144,9 +144,8 @@ class Primitive(ABC):
         exact connection from starts[k] onto z_to cheaper than budgets[k], and that edge
         (`after[k]`: the primitive that made starts[k]). Per start the options are tried
         as `connect_options` offers them, and none after one that is not cheaper."""
-        for k in range(len(starts)):
-            edge = self._first_valid(self.connect_options(starts[k], z_to, budgets[k]),
-                                     budgets[k], after[k])
+        for k, options in self.connection_options_each(starts, z_to[None], budgets):
+            edge = self._first_valid(options, budgets[k], after[k])
             if edge is not None:
                 return k, edge
         return None
@@ -156,9 +155,21 @@ class Primitive(ABC):
         """Rewire's candidates: per end, the first valid exact connection from z_from
         cheaper than its budget that reproduces the end's full state (`same_state`), or
         None (`after`: the primitive that made z_from)."""
-        return [self._first_valid(self.connect_options(z_from, end, budget), budget, after,
-                                  target=end)
-                for end, budget in zip(ends, budgets, strict=True)]
+        out: list[Edge | None] = [None] * len(ends)
+        for j, options in self.connection_options_each(z_from[None], ends, budgets):
+            out[j] = self._first_valid(options, budgets[j], after, target=ends[j])
+        return out
+
+    def connection_options_each(self, starts: np.ndarray, ends: np.ndarray,
+                                budgets: np.ndarray) -> Iterator[tuple[int, Iterator[Edge]]]:
+        """Per pair k of starts and ends (N or 1, STATE_SIZE each, broadcast), in order:
+        k and `connect_options` of the pair under budgets[k]. Pairs that surely offer
+        nothing cheaper may be left out: a primitive that can tell for all at once
+        (compiled) saves building and asking each."""
+        last_start, last_end = len(starts) - 1, len(ends) - 1
+        for k in range(len(budgets)):
+            yield k, self.connect_options(starts[min(k, last_start)], ends[min(k, last_end)],
+                                          budgets[k])
 
     def _first_valid(self, options: Iterator[Edge], budget: float, after: str | None,
                      target: np.ndarray | None = None) -> Edge | None:

@@ -193,31 +193,34 @@ class Manipulation(Primitive):
         if arc is not None and arc[2] < budget:
             yield self._connection_edge(z_from, z_to, *arc)
 
+    def connection_options_each(self, starts: np.ndarray, ends: np.ndarray,
+                                budgets: np.ndarray) -> Iterator[tuple[int, Iterator[Edge]]]:
+        """Every pair's arc at once (`_connections`): only the pairs that have one
+        cheaper than their budget get an edge, built when the caller comes to it."""
+        arcs = self._connections(starts, ends)
+        last_start, last_end = len(starts) - 1, len(ends) - 1
+        for k in np.flatnonzero(arcs[:, 2] < budgets).tolist():
+            z_from, z_to = starts[min(k, last_start)], ends[min(k, last_end)]
+            yield k, iter((self._connection_edge(z_from, z_to, *arcs[k].tolist()),))
+
     def _connection(self, z_from: np.ndarray, z_to: np.ndarray
                     ) -> tuple[float, float, float, float] | None:
         """The exact arc onto z_to: v, curvature, duration and tau's rate, or None."""
-        x0, y0, th0, v, tau0 = z_from.tolist()
-        x1, y1, _, _, tau1 = z_to.tolist()
-        progress = tau1 - tau0
-        if progress < 1e-9 or tau1 > 1.0 or v > self._fastest:
-            return None
-        dx, dy = x1 - x0, y1 - y0
-        d = math.hypot(dx, dy)
-        if v <= 1e-9:
-            if d > 1e-9:
-                return None
-            return 0.0, 0.0, progress / self._rate, self._rate
-        if d < 1e-9:
-            return None
-        alpha = wrap_angle(math.atan2(dy, dx) - th0)
-        k = 2.0 * math.sin(alpha) / d
-        if abs(k) > self._max_curvature(v):
-            return None
-        arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
-        duration = arc / v
-        if progress / duration > self._rate * (1 + 1e-9):
-            return None  # tau cannot keep up with the base: the arm is too slow
-        return v, k, duration, progress / duration
+        arc = self._connections(z_from[None], z_to[None])[0].tolist()
+        return None if math.isnan(arc[2]) else tuple(arc)
+
+    def _connections(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """`connection_arcs` of pairs of starts and ends (N or 1, 5), broadcast: rows (N, 4)
+        v, curvature, duration, tau's rate, NaN where none exists. The distances come
+        from math.hypot, which rounds correctly (libm's hypot, which compiled code and
+        numpy call, may be an ulp off): the same durations as everywhere else."""
+        dx = ends[:, X] - starts[:, X]
+        dy = ends[:, Y] - starts[:, Y]
+        d = np.fromiter(map(math.hypot, dx.tolist(), dy.tolist()), float, dx.size)
+        task = self.task
+        return connection_arcs(np.ascontiguousarray(starts, dtype=float),
+                               np.ascontiguousarray(ends, dtype=float), d, self._fastest,
+                               self._rate, task.max_turn_rate, self._tightest)
 
     def _connection_edge(self, z_from: np.ndarray, z_to: np.ndarray, v: float, k: float,
                          duration: float, tau_rate: float) -> Edge:
@@ -304,7 +307,7 @@ class Manipulation(Primitive):
         return 0.0 if self.task.sequential else self.task.max_base_speed
 
     def _max_curvature(self, v: float) -> float:
-        return min(self.task.max_turn_rate / v, self._tightest)
+        return max_curvature(v, self.task.max_turn_rate, self._tightest)
 
     def _mount_world(self, s: np.ndarray) -> np.ndarray:
         out = np.empty((s.shape[0], 2))
@@ -321,6 +324,52 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
+
+
+compiled_wrap_angle = njit("float64(float64)", cache=True)(wrap_angle)  # the one definition
+
+
+@njit("float64(float64, float64, float64)", cache=True)
+def max_curvature(v: float, max_turn_rate: float, tightest: float) -> float:
+    """The tightest arc a base at speed v > 0 may drive while manipulating: its turn
+    rate, and the turn radius the arm can follow at low speed."""
+    return min(max_turn_rate / v, tightest)
+
+
+@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[::1], float64, float64,"
+      " float64, float64)", cache=True)
+def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest: float,
+                    rate: float, max_turn_rate: float, tightest: float) -> np.ndarray:
+    """The exact arc from each start onto its end (N or 1, 5 each, broadcast; d (N,) the
+    distances between them), as rows (N, 4) v, curvature, duration and tau's rate; NaN
+    rows where none exists: tau must rise (to at most 1) no faster than `rate`, the
+    start be no faster than `fastest`, a standing base stay put, and a moving one reach
+    the end's x, y on an arc at its speed no tighter than `max_curvature`. (Compiled:
+    ChooseParent and Rewire ask for every Near candidate.)"""
+    n = d.size
+    out = np.full((n, 4), np.nan)
+    for i in range(n):
+        s, e = starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)]
+        x0, y0, th0, v, tau0 = s[0], s[1], s[2], s[3], s[4]
+        progress = e[4] - tau0
+        if progress < 1e-9 or e[4] > 1.0 or v > fastest:
+            continue
+        if v <= 1e-9:
+            if d[i] <= 1e-9:
+                out[i, 0], out[i, 1], out[i, 2], out[i, 3] = 0.0, 0.0, progress / rate, rate
+            continue
+        if d[i] < 1e-9:
+            continue
+        alpha = compiled_wrap_angle(math.atan2(e[1] - y0, e[0] - x0) - th0)
+        k = 2.0 * math.sin(alpha) / d[i]
+        if abs(k) > max_curvature(v, max_turn_rate, tightest):
+            continue
+        arc = d[i] * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d[i]
+        duration = arc / v
+        if progress / duration > rate * (1 + 1e-9):
+            continue  # tau cannot keep up with the base: the arm is too slow
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = v, k, duration, progress / duration
+    return out
 
 
 @njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
@@ -344,13 +393,13 @@ def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: fl
         x, y, th, v = entries[n, 0], entries[n, 1], entries[n, 2], entries[n, 3]
         k = 0.0
         if v > 1e-9:
-            k_max = min(max_turn_rate / v, tightest) * (1.0 - 1e-9)
+            k_max = max_curvature(v, max_turn_rate, tightest) * (1.0 - 1e-9)
             step = (k_max - (-k_max)) / (m - 1)
             s = v * (engage_tau * duration) + v * (1.0 - engage_tau) * duration / 2.0
             for i in range(m):
                 ks[i] = i * step + (-k_max) if i < m - 1 else k_max
                 px, py, pth = arc_step(x, y, th, ks[i], s)
-                pth = (pth + np.pi) % (2 * np.pi) - np.pi
+                pth = compiled_wrap_angle(pth)
                 c, sn = math.cos(pth), math.sin(pth)
                 ax, ay = px + c * mount_x - sn * mount_y, py + sn * mount_x + c * mount_y
                 f[i] = (obj_x - ax) * c + (obj_y - ay) * sn
@@ -363,5 +412,5 @@ def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: fl
                         best, k = abs(root), root
         ex, ey, eth = arc_step(x, y, th, k, v * duration)
         out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
-        out[n, 3] = (eth + np.pi) % (2 * np.pi) - np.pi
+        out[n, 3] = compiled_wrap_angle(eth)
     return out
