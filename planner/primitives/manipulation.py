@@ -21,7 +21,7 @@ from numba import njit
 
 from planner.collision import DiscWorld, points_free
 from planner.image_space import ImageSpace
-from planner.planar import wrap_angle
+from planner.planar import to_local, to_world, wrap_angle
 from planner.primitive import Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end, arc_step
 from planner.primitives.arm_kinematics import ArmModel
@@ -272,26 +272,23 @@ class Manipulation(Primitive):
     def _arm_reaches_each(self, states: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
         """`_arm_reaches` of n edges at once: states (M, 5) of all, group (M,) which edge
         each belongs to; each check only on the edges that passed the cheaper ones."""
-        ok = np.ones(n, dtype=bool)
-        engaged = states[:, TAU] >= self.task.engage_tau
-        s, g = states[engaged], group[engaged]
-        if not g.size:
-            return ok
-        local = self.object_in_base(s)
-        mount = np.asarray(self.task.arm.mount_xy)
+        task = self.task
+        mount_x, mount_y = task.arm.mount_xy
         # the same margin on the reach as the trigger trusts
-        ok[g[np.hypot(*(local[:, :2] - mount).T) > self._reach]] = False
-        keep = ok[g]
-        s, g, local = s[keep], g[keep], local[keep]
-        if g.size:
-            ok[g[~self.task.arm.reachable(local)]] = False
+        ok, rows, local, reach_from = engaged_in_reach(
+            np.ascontiguousarray(states, dtype=float), np.ascontiguousarray(group, np.int64),
+            n, self._obj_xy[0], self._obj_xy[1], mount_x, mount_y, task.engage_tau,
+            self._reach)
+        if rows.size:
+            g = group[rows]
+            targets = np.column_stack([local, np.full(rows.size, self._obj[2])])
+            ok[g[~task.arm.reachable(targets)]] = False
             keep = ok[g]
-            s, g = s[keep], g[keep]
-        if g.size:
-            # the arm reaching from its yaw axis to the object must clear other obstacles
-            reach_from = self._mount_world(s)
-            to = np.broadcast_to(self._obj[:2], reach_from.shape)
-            ok[g[~self._arm_world.segments_free(reach_from, to)]] = False
+            if keep.any():
+                # the arm reaching from its yaw axis to the object must clear other obstacles
+                reach_from = reach_from[keep]
+                to = np.broadcast_to(self._obj[:2], reach_from.shape)
+                ok[g[keep][~self._arm_world.segments_free(reach_from, to)]] = False
         return ok
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
@@ -327,6 +324,52 @@ class Manipulation(Primitive):
 
 
 compiled_wrap_angle = njit("float64(float64)", cache=True)(wrap_angle)  # the one definition
+
+
+compiled_to_local = njit("UniTuple(float64, 2)(UniTuple(float64, 3), float64, float64)",
+                         cache=True)(to_local)  # the one definition
+compiled_to_world = njit("UniTuple(float64, 2)(UniTuple(float64, 3), float64, float64)",
+                         cache=True)(to_world)  # the one definition
+
+
+@njit("Tuple((boolean[::1], int64[::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1],"
+      " int64[::1], int64, float64, float64, float64, float64, float64, float64)", cache=True)
+def engaged_in_reach(states: np.ndarray, group: np.ndarray, n: int, obj_x: float,
+                     obj_y: float, mount_x: float, mount_y: float, engage_tau: float,
+                     reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The reach check of `_arm_reaches_each`, the cheapest: per edge (n; group (M,) the
+    edge of each state (M, 5)), whether at each of its engaged states (tau >=
+    engage_tau) the object (obj_x, obj_y) lies within `reach` of the arm's yaw axis
+    (mount_x, mount_y in the base frame). And, for the engaged states of the edges that
+    pass, what the next checks need: their rows, the object in their base frame (K, 2)
+    and the yaw axis in the world (K, 2). (Compiled: every manipulation edge checked
+    and every entry placed asks.)"""
+    m = states.shape[0]
+    ok = np.ones(n, dtype=np.bool_)
+    engaged = np.zeros(m, dtype=np.bool_)
+    local = np.empty((m, 2))
+    for i in range(m):
+        if states[i, 4] >= engage_tau:
+            engaged[i] = True
+            pose = (states[i, 0], states[i, 1], states[i, 2])
+            local[i, 0], local[i, 1] = compiled_to_local(pose, obj_x, obj_y)
+            if math.hypot(local[i, 0] - mount_x, local[i, 1] - mount_y) > reach:
+                ok[group[i]] = False
+    count = 0
+    for i in range(m):
+        if engaged[i] and ok[group[i]]:
+            count += 1
+    rows = np.empty(count, dtype=np.int64)
+    kept, world = np.empty((count, 2)), np.empty((count, 2))
+    count = 0
+    for i in range(m):
+        if engaged[i] and ok[group[i]]:
+            rows[count] = i
+            kept[count, 0], kept[count, 1] = local[i, 0], local[i, 1]
+            pose = (states[i, 0], states[i, 1], states[i, 2])
+            world[count, 0], world[count, 1] = compiled_to_world(pose, mount_x, mount_y)
+            count += 1
+    return ok, rows, kept, world
 
 
 @njit("float64(float64, float64, float64)", cache=True)
