@@ -1,0 +1,168 @@
+"""The manipulation primitive's compiled batch paths (a whole Near set's arcs, the reach
+check of many states) against plain per-candidate references, over random states."""
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.planar import wrap_angle
+from planner.primitive import Primitive
+from planner.primitives.arc import arc_end
+from planner.state import TAU, THETA, V, X, Y
+from scenarios.problem import build_problem
+from scenarios.schema import load_scenario
+
+
+@pytest.fixture(scope="module", params=["parallel", "sequential"])
+def manip(request):
+    return build_problem(load_scenario("mm_table_grasp"), mode=request.param)[0].primitives[1]
+
+
+def reference_connection(m, z_from, z_to):
+    """The exact arc onto z_to, one pair in plain floats (v, curvature, duration, rate)."""
+    x0, y0, th0, v, tau0 = z_from.tolist()
+    x1, y1, _, _, tau1 = z_to.tolist()
+    progress = tau1 - tau0
+    if progress < 1e-9 or tau1 > 1.0 or v > m._fastest:
+        return None
+    d = math.hypot(x1 - x0, y1 - y0)
+    if v <= 1e-9:
+        return None if d > 1e-9 else (0.0, 0.0, progress / m._rate, m._rate)
+    if d < 1e-9:
+        return None
+    alpha = wrap_angle(math.atan2(y1 - y0, x1 - x0) - th0)
+    k = 2.0 * math.sin(alpha) / d
+    if abs(k) > min(m.task.max_turn_rate / v, 1.0 / m.task.min_turn_radius):
+        return None
+    arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
+    duration = arc / v
+    if progress / duration > m._rate * (1 + 1e-9):
+        return None
+    return v, k, duration, progress / duration
+
+
+def random_pairs(m, rng, n):
+    """Starts around the object, some standing, some too fast, and ends mostly on arcs
+    from them (reachable or a little too tight, tau a little too fast or not) or
+    anywhere."""
+    ox, oy, _ = m.task.object_position
+    cap = m.task.max_base_speed
+    starts = np.c_[ox + rng.uniform(-0.6, 0.6, n), oy + rng.uniform(-0.6, 0.6, n),
+                   rng.uniform(-math.pi, math.pi, n),
+                   rng.choice([0.0, 0.5 * cap, cap, 1.2 * cap], n) * rng.random(n) ** 0.2,
+                   rng.uniform(0, 1, n) * (rng.random(n) < 0.7)]
+    ends = starts.copy()
+    for i in range(n):
+        v = starts[i, V]
+        k = rng.uniform(-1.3, 1.3) * min(m.task.max_turn_rate / max(v, 1e-9),
+                                         1 / m.task.min_turn_radius)
+        t = rng.uniform(0.0, 3.0)
+        ends[i, :THETA + 1] = arc_end(starts[i], v, k, t)
+        ends[i, TAU] = starts[i, TAU] + rng.uniform(-0.1, 1.3) * m._rate * t
+    anywhere = rng.random(n) < 0.2
+    ends[anywhere, X] += rng.normal(0, 0.3, anywhere.sum())
+    ends[anywhere, Y] += rng.normal(0, 0.3, anywhere.sum())
+    ends[:, TAU] = np.clip(ends[:, TAU], 0.0, 1.05)
+    return starts, ends
+
+
+def test_compiled_arcs_are_the_plain_arcs_bit_for_bit(manip):
+    rng = np.random.default_rng(3)
+    starts, ends = random_pairs(manip, rng, 3000)
+    arcs = manip._connections(starts, ends)
+    found = 0
+    for z_from, z_to, arc in zip(starts, ends, arcs, strict=True):
+        expected = reference_connection(manip, z_from, z_to)
+        if expected is None:
+            assert np.isnan(arc).all()
+        else:
+            found += 1
+            assert tuple(arc.tolist()) == expected
+    assert found >= 100
+    # one start against many ends and many starts against one end broadcast alike
+    np.testing.assert_array_equal(manip._connections(starts[:1], ends[:50]),
+                                  manip._connections(starts[:1].repeat(50, 0), ends[:50]))
+    np.testing.assert_array_equal(manip._connections(starts[:50], ends[:1]),
+                                  manip._connections(starts[:50], ends[:1].repeat(50, 0)))
+
+
+def same_edges(a, b):
+    assert (a is None) == (b is None)
+    if a is not None:
+        assert (a.cost, a.duration, a.v, a.curvature, a.tau_rate) \
+            == (b.cost, b.duration, b.v, b.curvature, b.tau_rate)
+        np.testing.assert_array_equal(a.start, b.start)
+        np.testing.assert_array_equal(a.end, b.end)
+
+
+def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip, monkeypatch):
+    """The batch leaves out only pairs without an option, so the first valid connection
+    and every rewiring edge are those of trying each candidate in turn."""
+    rng = np.random.default_rng(11)
+    starts, ends = random_pairs(manip, rng, 400)
+    budgets = rng.uniform(0.0, 2.0 * manip.task.duration, len(starts))
+    batched = [(k, list(edges)) for k, edges in manip.connection_options_each(
+        starts, ends, budgets)]
+    each = [(k, list(edges)) for k, edges in Primitive.connection_options_each(
+        manip, starts, ends, budgets)]
+    offered = [(k, edges) for k, edges in each if edges]
+    assert len(offered) == len(batched) >= 20
+    for (k, edges), (j, fast) in zip(offered, batched, strict=True):
+        assert k == j and len(edges) == len(fast) == 1
+        same_edges(fast[0], edges[0])
+    # through ChooseParent's and Rewire's entry points, once batched, once per candidate
+    after = ["locomotion"] * len(starts)
+    choices, rewires = [], []
+    for per_candidate in (False, True):
+        if per_candidate:
+            monkeypatch.setattr(manip, "connection_options_each",
+                                lambda *a: Primitive.connection_options_each(manip, *a))
+        for first in range(0, 400, 40):
+            end = ends[first]
+            choices.append(manip.first_valid_connection(
+                starts[first:], end, budgets[first:], after[first:]))
+        rewires.append(manip.valid_connections(starts[0], ends, budgets, "locomotion"))
+    half = len(choices) // 2
+    assert sum(c is not None for c in choices[:half]) >= 1
+    for fast, slow in zip(choices[:half], choices[half:], strict=True):
+        assert (fast is None) == (slow is None)
+        if fast is not None:
+            assert fast[0] == slow[0]
+            same_edges(fast[1], slow[1])
+    for fast, slow in zip(*rewires, strict=True):
+        same_edges(fast, slow)
+
+
+def reference_arm_reaches_each(m, states, group, n):
+    """`_arm_reaches_each` in plain numpy: every check on every engaged state."""
+    ok = np.ones(n, dtype=bool)
+    for i in np.flatnonzero(states[:, TAU] >= m.task.engage_tau):
+        x, y, th = states[i, :THETA + 1]
+        c, s = math.cos(th), math.sin(th)
+        dx, dy = m._obj[0] - x, m._obj[1] - y
+        local = np.array([c * dx + s * dy, -s * dx + c * dy, m._obj[2]])
+        mx, my = m.task.arm.mount_xy
+        mount = np.array([[x + c * mx - s * my, y + s * mx + c * my]])
+        ok[group[i]] &= bool(
+            math.hypot(local[0] - mx, local[1] - my) <= m._reach
+            and m.task.arm.reachable(local[None])[0]
+            and m._arm_world.segments_free(mount, m._obj[None, :2])[0])
+    return ok
+
+
+def test_compiled_reach_check_matches_checking_each_state(manip):
+    rng = np.random.default_rng(5)
+    ox, oy, _ = manip.task.object_position
+    n_edges = 300
+    group = np.sort(rng.integers(0, n_edges, 3000))
+    # each edge's states near one pose, whose distance from the object decides the most
+    r, a = rng.uniform(0.0, 0.7, n_edges)[group], rng.uniform(-math.pi, math.pi, n_edges)[group]
+    states = np.c_[ox + r * np.cos(a), oy + r * np.sin(a),
+                   rng.uniform(-math.pi, math.pi, n_edges)[group], np.zeros(group.size),
+                   rng.uniform(0.0, 1.0, group.size)]
+    states[:, :THETA + 1] += rng.normal(0.0, 0.01, (group.size, 3))
+    ok = manip._arm_reaches_each(states, group, n_edges)
+    np.testing.assert_array_equal(ok, reference_arm_reaches_each(manip, states, group, n_edges))
+    assert 10 <= ok.sum() <= n_edges - 10, ok.sum()
+    assert manip._arm_reaches_each(states[:0], group[:0], 4).all()
