@@ -206,11 +206,15 @@ class Manipulation(Primitive):
     def _connection(self, z_from: np.ndarray, z_to: np.ndarray
                     ) -> tuple[float, float, float, float] | None:
         """The exact arc onto z_to: v, curvature, duration and tau's rate, or None."""
-        arc = self._connections(z_from[None], z_to[None])[0].tolist()
-        return None if math.isnan(arc[2]) else tuple(arc)
+        x0, y0, th0, v, tau0 = z_from.tolist()
+        x1, y1, _, _, tau1 = z_to.tolist()
+        arc = connection_arc(x0, y0, th0, v, tau0, x1, y1, tau1, math.hypot(x1 - x0, y1 - y0),
+                             self._fastest, self._rate, self.task.max_turn_rate,
+                             self._tightest)
+        return None if math.isnan(arc[2]) else arc
 
     def _connections(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """`connection_arcs` of pairs of starts and ends (N or 1, 5), broadcast: rows (N, 4)
+        """`_connection` of pairs of starts and ends (N or 1, 5), broadcast: rows (N, 4)
         v, curvature, duration, tau's rate, NaN where none exists. The distances come
         from math.hypot, which rounds correctly (libm's hypot, which compiled code and
         numpy call, may be an ulp off): the same durations as everywhere else."""
@@ -379,39 +383,48 @@ def max_curvature(v: float, max_turn_rate: float, tightest: float) -> float:
     return min(max_turn_rate / v, tightest)
 
 
+@njit("UniTuple(float64, 4)(float64, float64, float64, float64, float64, float64, float64,"
+      " float64, float64, float64, float64, float64, float64)", cache=True)
+def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: float,
+                   y1: float, tau1: float, d: float, fastest: float, rate: float,
+                   max_turn_rate: float, tightest: float) -> tuple[float, float, float, float]:
+    """The exact arc from (x0, y0, th0) at speed v and progress tau0 onto (x1, y1) and
+    tau1, d apart: v, curvature, duration and tau's rate; NaNs where none exists. Tau
+    must rise (to at most 1) no faster than `rate`, the start be no faster than
+    `fastest`, a standing base stay put, and a moving one reach x1, y1 on an arc at its
+    speed no tighter than `max_curvature`."""
+    none = (math.nan, math.nan, math.nan, math.nan)
+    progress = tau1 - tau0
+    if progress < 1e-9 or tau1 > 1.0 or v > fastest:
+        return none
+    if v <= 1e-9:
+        return none if d > 1e-9 else (0.0, 0.0, progress / rate, rate)
+    if d < 1e-9:
+        return none
+    alpha = compiled_wrap_angle(math.atan2(y1 - y0, x1 - x0) - th0)
+    k = 2.0 * math.sin(alpha) / d
+    if abs(k) > max_curvature(v, max_turn_rate, tightest):
+        return none
+    arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
+    duration = arc / v
+    if progress / duration > rate * (1 + 1e-9):
+        return none  # tau cannot keep up with the base: the arm is too slow
+    return v, k, duration, progress / duration
+
+
 @njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[::1], float64, float64,"
       " float64, float64)", cache=True)
 def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest: float,
                     rate: float, max_turn_rate: float, tightest: float) -> np.ndarray:
-    """The exact arc from each start onto its end (N or 1, 5 each, broadcast; d (N,) the
-    distances between them), as rows (N, 4) v, curvature, duration and tau's rate; NaN
-    rows where none exists: tau must rise (to at most 1) no faster than `rate`, the
-    start be no faster than `fastest`, a standing base stay put, and a moving one reach
-    the end's x, y on an arc at its speed no tighter than `max_curvature`. (Compiled:
-    ChooseParent and Rewire ask for every Near candidate.)"""
-    n = d.size
-    out = np.full((n, 4), np.nan)
-    for i in range(n):
+    """`connection_arc` from each start onto its end (N or 1, 5 each, broadcast; d (N,)
+    the distances between them), as rows (N, 4). (Compiled as a whole: ChooseParent and
+    Rewire ask for every Near candidate.)"""
+    out = np.empty((d.size, 4))
+    for i in range(d.size):
         s, e = starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)]
-        x0, y0, th0, v, tau0 = s[0], s[1], s[2], s[3], s[4]
-        progress = e[4] - tau0
-        if progress < 1e-9 or e[4] > 1.0 or v > fastest:
-            continue
-        if v <= 1e-9:
-            if d[i] <= 1e-9:
-                out[i, 0], out[i, 1], out[i, 2], out[i, 3] = 0.0, 0.0, progress / rate, rate
-            continue
-        if d[i] < 1e-9:
-            continue
-        alpha = compiled_wrap_angle(math.atan2(e[1] - y0, e[0] - x0) - th0)
-        k = 2.0 * math.sin(alpha) / d[i]
-        if abs(k) > max_curvature(v, max_turn_rate, tightest):
-            continue
-        arc = d[i] * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d[i]
-        duration = arc / v
-        if progress / duration > rate * (1 + 1e-9):
-            continue  # tau cannot keep up with the base: the arm is too slow
-        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = v, k, duration, progress / duration
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = connection_arc(
+            s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], d[i], fastest, rate,
+            max_turn_rate, tightest)
     return out
 
 
