@@ -97,7 +97,8 @@ def _half_planes(polygons: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(n), np.ascontiguousarray((n * a).sum(axis=-1))
 
 
-@njit(cache=True)
+@njit("boolean(float64, float64, float64, float64, float64[:, :, :], float64[:, :])",
+      cache=True)
 def _blocked(ax: float, ay: float, bx: float, by: float, normals: np.ndarray,
              offsets: np.ndarray) -> bool:
     """Whether segment a-b passes through the interior of any polygon (Cyrus-Beck
@@ -124,7 +125,7 @@ def _blocked(ax: float, ay: float, bx: float, by: float, normals: np.ndarray,
     return False
 
 
-@njit(cache=True)
+@njit("boolean[:](float64[:, :], float64[:, :], float64[:, :, :], float64[:, :])", cache=True)
 def _segments_clear(a: np.ndarray, b: np.ndarray, normals: np.ndarray,
                     offsets: np.ndarray) -> np.ndarray:
     out = np.empty(a.shape[0], dtype=np.bool_)
@@ -133,7 +134,8 @@ def _segments_clear(a: np.ndarray, b: np.ndarray, normals: np.ndarray,
     return out
 
 
-@njit(cache=True)
+@njit("float64[:](float64[:, :], float64[:], float64[:, :], float64[:], float64[:, :, :],"
+      " float64[:, :])", cache=True)
 def _distances(points: np.ndarray, source: np.ndarray, vertices: np.ndarray,
                to_vertex: np.ndarray, normals: np.ndarray,
                offsets: np.ndarray) -> np.ndarray:

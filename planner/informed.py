@@ -7,7 +7,7 @@ the time from the start to z and h_lb the time from z to the goal from below. Bo
 admissible (never above the true time) and built from what every plan must do:
 
 - drive at least the straight-line distance, no faster than the top speed, with the
-  speed changes the acceleration limit allows (`unicycle.min_run_time`);
+  speed changes the acceleration limit allows (`speed_profile.least_run_time`);
 - pass within reach of the object before tau can rise (the manipulation's trigger
   holds only there), so a state before the task must still detour by the object and a
   state after it has detoured already;
@@ -28,11 +28,13 @@ lists, image-space indices) holds anew.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from planner.collision import DiscWorld
 from planner.geodesic import GeodesicDistance
@@ -40,7 +42,8 @@ from planner.goal import GoalRegion, PoseGoal
 from planner.planar import wrap_angle
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
-from planner.primitives.unicycle import UnicycleLocomotion, min_run_time
+from planner.primitives.speed_profile import least_run_time
+from planner.primitives.unicycle import UnicycleLocomotion
 from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
 
@@ -103,59 +106,95 @@ class TimeBounds:
     to_object: Callable[[np.ndarray], np.ndarray] | None = None
 
     def cost_to_come(self, states: np.ndarray) -> np.ndarray:
-        s = np.atleast_2d(states)
-        tau = s[:, TAU]
-        direct = _path_length(self.from_start, s[:, XY], self.start[XY])
-        v0 = np.full(len(s), self.start[V])
-        if self.task is None:
-            return self._run(direct, v0, s[:, V])
-        via = np.maximum(direct, self._to_disc(self.start[None, XY])
-                         + self._to_disc(s[:, XY]))
-        length = np.where(tau >= 1.0, via, direct)  # done: it detoured by the object
-        return self._with_task(length, v0, s[:, V], tau * self.task.duration)
+        """Lower bound on the time from the start to each state."""
+        return self._bounds(states)[:, 0]
 
     def cost_to_go(self, states: np.ndarray) -> np.ndarray:
-        s = np.atleast_2d(states)
-        tau = s[:, TAU]
-        goal = np.array(self.goal_xy, dtype=float)
-        direct = np.maximum(_path_length(self.to_goal, s[:, XY], goal) - self.goal_tolerance,
-                            0.0)
-        stop = np.zeros(len(s))
-        if self.task is None:
-            return self._run(direct, s[:, V], stop)
-        via = np.maximum(direct, self._to_disc(s[:, XY])
-                         + np.maximum(self._to_disc(goal[None, :]) - self.goal_tolerance, 0.0))
-        length = np.where(tau <= 0.0, via, direct)  # not begun: it must detour by it
-        owed = np.maximum(self.goal_tau - tau, 0.0) * self.task.duration
-        return self._with_task(length, s[:, V], stop, owed)
+        """Lower bound on the time from each state to the goal."""
+        return self._bounds(states)[:, 1]
 
     def through(self, states: np.ndarray) -> np.ndarray:
         """Lower bound on the cost of any plan through each state."""
-        return self.cost_to_come(states) + self.cost_to_go(states)
+        b = self._bounds(states)
+        return b[:, 0] + b[:, 1]
 
-    def _to_disc(self, points: np.ndarray) -> np.ndarray:
-        """Least path length from points (N, 2) into the disc around the object."""
-        far = _path_length(self.to_object, points, np.asarray(self.task.object_xy))
-        return np.maximum(far - self.task.radius, 0.0)
+    def _bounds(self, states: np.ndarray) -> np.ndarray:
+        """(N, 2) the bounds from the start to each state and from it to the goal
+        (`time_bounds_kernel`), from the states' path lengths to the start, the goal and
+        the object."""
+        s = np.ascontiguousarray(np.atleast_2d(states), dtype=float)
+        xy = s[:, XY]
+        from_start = _path_length(self.from_start, xy, self.start[XY])
+        to_goal = _path_length(self.to_goal, xy, np.asarray(self.goal_xy, dtype=float))
+        task = self.task
+        if task is None:
+            return time_bounds_kernel(s, from_start, to_goal, to_goal, self.start[V],
+                                      self.goal_tolerance, self.goal_tau, self.top_speed,
+                                      self.accel, False, 0.0, 0.0, 0.0, 0.0, 0.0)
+        to_object = _path_length(self.to_object, xy, np.asarray(task.object_xy, dtype=float))
+        start_disc, goal_disc = self._task_discs
+        return time_bounds_kernel(s, from_start, to_goal, to_object, self.start[V],
+                                  self.goal_tolerance, self.goal_tau, self.top_speed,
+                                  self.accel, True, task.radius, task.duration,
+                                  task.trim_speed, start_disc, goal_disc)
 
-    def _run(self, length: np.ndarray, v0: np.ndarray, v1: np.ndarray) -> np.ndarray:
-        """Least driving time over `length` from speed v0 to v1 (NaN: any speed)."""
-        known = ~(np.isnan(v0) | np.isnan(v1))
-        out = length / self.top_speed
-        if known.any():
-            out[known] = min_run_time(length[known], v0[known], v1[known], self.top_speed,
-                                      self.accel)
-        return out
+    @functools.cached_property
+    def _task_discs(self) -> tuple[float, float]:
+        """Least path lengths from the start and from the goal into the object's disc."""
+        ends = np.array([self.start[XY], self.goal_xy], dtype=float)
+        far = _path_length(self.to_object, ends, np.asarray(self.task.object_xy, dtype=float))
+        near = np.maximum(far - self.task.radius, 0.0)
+        return float(near[0]), float(near[1])
 
-    def _with_task(self, length: np.ndarray, v0: np.ndarray, v1: np.ndarray,
-                   owed: np.ndarray) -> np.ndarray:
-        """Least time to drive `length` and manipulate for `owed` seconds meanwhile."""
-        run = self._run(length, v0, v1)
-        trim = self.task.trim_speed
-        if trim <= 0.0:
-            return run + owed  # standing still while manipulating
-        slowed = owed + np.maximum(length - trim * owed, 0.0) / self.top_speed
-        return np.maximum(run, slowed)
+
+@njit("float64(float64, float64, float64, float64, float64)", cache=True)
+def _run(length: float, v0: float, v1: float, top: float, accel: float) -> float:
+    """Least driving time over `length` from speed v0 to v1 (NaN: any speed)."""
+    if math.isnan(v0) or math.isnan(v1):
+        return length / top
+    return least_run_time(length, v0, v1, top, accel)
+
+
+@njit("float64(float64, float64, float64, float64, float64, float64, float64)", cache=True)
+def _with_task(length: float, v0: float, v1: float, owed: float, top: float, accel: float,
+               trim: float) -> float:
+    """Least time to drive `length` and manipulate for `owed` seconds meanwhile."""
+    run = _run(length, v0, v1, top, accel)
+    if trim <= 0.0:
+        return run + owed  # standing still while manipulating
+    return max(run, owed + max(length - trim * owed, 0.0) / top)
+
+
+@njit("float64[:, :](float64[:, :], float64[:], float64[:], float64[:], float64, float64,"
+      " float64, float64, float64, boolean, float64, float64, float64, float64, float64)",
+      cache=True)
+def time_bounds_kernel(states: np.ndarray, from_start: np.ndarray, to_goal: np.ndarray,
+                       to_object: np.ndarray, start_v: float, goal_tolerance: float,
+                       goal_tau: float, top: float, accel: float, task: bool, radius: float,
+                       duration: float, trim: float, start_disc: float,
+                       goal_disc: float) -> np.ndarray:
+    """`TimeBounds` of each state (N, 5) as rows (N, 2): cost-to-come, cost-to-go, from
+    its path lengths to the start, the goal and the object (N,) each (to_object unused
+    without a task) and, with a task, the start's and the goal's path lengths into the
+    object's disc of `radius` (see the module docstring for the terms)."""
+    out = np.empty((states.shape[0], 2))
+    for i in range(states.shape[0]):
+        v, tau = states[i, V], states[i, TAU]
+        come = from_start[i]
+        go = max(to_goal[i] - goal_tolerance, 0.0)
+        if not task:
+            out[i, 0] = _run(come, start_v, v, top, accel)
+            out[i, 1] = _run(go, v, 0.0, top, accel)
+            continue
+        disc = max(to_object[i] - radius, 0.0)
+        if tau >= 1.0:  # done: it detoured by the object
+            come = max(come, start_disc + disc)
+        if tau <= 0.0:  # not begun: it must detour by it
+            go = max(go, disc + max(goal_disc - goal_tolerance, 0.0))
+        out[i, 0] = _with_task(come, start_v, v, tau * duration, top, accel, trim)
+        owed = max(goal_tau - tau, 0.0) * duration
+        out[i, 1] = _with_task(go, v, 0.0, owed, top, accel, trim)
+    return out
 
 
 def time_bounds(start: np.ndarray, primitives: list[Primitive],
@@ -247,27 +286,22 @@ class InformedSearch:
         cheaper than `best` could pass, with tau pinned where only one sheet can; None if
         none. Dimensions outside the primitive's image space are left open unless the
         sample is to be reached exactly (a full state)."""
-        rows, owner = [], []
-        for k, (z, exact) in enumerate(batch):
-            probe = z.copy()
-            if not exact:
-                probe[self._open[pi]] = np.nan
-            for tau in (self._sheets if np.isnan(probe[TAU]) else (probe[TAU],)):
-                probe = probe.copy()
-                probe[TAU] = tau
-                rows.append(probe)
-                owner.append(k)
-        ok = self.bounds.through(np.array(rows)) < best - EPS
-        owner = np.array(owner)
-        if not ok.any():
+        probes = np.array([z for z, _ in batch])
+        loose = ~np.array([exact for _, exact in batch])
+        probes[np.ix_(loose, self._open[pi])] = np.nan
+        # each probe on every sheet: where its tau is open, tau set to the sheet
+        rows = np.repeat(probes, len(self._sheets), axis=0)
+        open_tau = np.isnan(rows[:, TAU])
+        rows[open_tau, TAU] = np.tile(self._sheets, len(batch))[open_tau]
+        ok = (self.bounds.through(rows) < best - EPS).reshape(len(batch), -1)
+        hits = np.flatnonzero(ok.any(axis=1))
+        if not hits.size:
             return None
-        k = int(owner[np.argmax(ok)])
-        z, exact = batch[k]
-        mine = ok[owner == k]
-        if mine.size == 1 or mine.all():
+        z, exact = batch[hits[0]]
+        if ok[hits[0]].all():
             return z, exact
         pinned = z.copy()
-        pinned[TAU] = self._sheets[np.argmax(mine)]
+        pinned[TAU] = self._sheets[np.argmax(ok[hits[0]])]
         return pinned, exact
 
     def near_best(self, pi: int, rng: np.random.Generator) -> tuple[np.ndarray, bool] | None:
