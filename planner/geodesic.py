@@ -11,7 +11,7 @@ informed set of a search exclude the far side of a pillar.
 
 The distances from one fixed source point (the start or the goal) to every polygon
 vertex are found once (Dijkstra over the visibility graph); a query point then costs
-one visibility test per vertex, compiled.
+a visibility test per vertex nearer than the nearest in sight, compiled.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ class GeodesicDistance:
         """(N, 2) points -> (N,) lower bounds on the free path length to the source
         (the straight-line distance for a point inside a polygon, where no free path
         starts)."""
-        p = np.ascontiguousarray(np.atleast_2d(points)[:, :2], dtype=float)
+        p = np.atleast_2d(np.asarray(points, dtype=float))[:, :2]
         return _distances(p, self.source, self.vertices, self.to_vertex, self.normals,
                           self.offsets)
 
@@ -147,11 +147,16 @@ def _distances(points: np.ndarray, source: np.ndarray, vertices: np.ndarray,
         if not _blocked(px, py, sx, sy, normals, offsets):
             out[i] = direct
             continue
-        best = math.inf
+        # via the vertex that makes the shortest path among those in sight: judged in
+        # order of the path's length, the first in sight is it
+        via = np.empty(vertices.shape[0])
         for j in range(vertices.shape[0]):
-            vx, vy = vertices[j, 0], vertices[j, 1]
-            d = math.hypot(px - vx, py - vy) + to_vertex[j]
-            if d < best and not _blocked(px, py, vx, vy, normals, offsets):
-                best = d
-        out[i] = best if best < math.inf else direct
+            via[j] = math.hypot(px - vertices[j, 0], py - vertices[j, 1]) + to_vertex[j]
+        out[i] = direct
+        for j in np.argsort(via):
+            if via[j] == math.inf:
+                break
+            if not _blocked(px, py, vertices[j, 0], vertices[j, 1], normals, offsets):
+                out[i] = via[j]
+                break
     return out

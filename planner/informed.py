@@ -48,6 +48,8 @@ from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
+#: the one "sheet" of bounds on states whose tau is given: NaN, where it is open
+NO_SHEETS = np.full(1, np.nan)
 #: draws per informed sample before the round gives up (the set may be tiny), and
 #: how many are judged at once: one, then batches
 SAMPLE_TRIES = 16
@@ -107,42 +109,55 @@ class TimeBounds:
 
     def cost_to_come(self, states: np.ndarray) -> np.ndarray:
         """Lower bound on the time from the start to each state."""
-        return self._bounds(states)[:, 0]
+        return self._bounds(states, NO_SHEETS)[:, 0, 0]
 
     def cost_to_go(self, states: np.ndarray) -> np.ndarray:
         """Lower bound on the time from each state to the goal."""
-        return self._bounds(states)[:, 1]
+        return self._bounds(states, NO_SHEETS)[:, 0, 1]
 
     def through(self, states: np.ndarray) -> np.ndarray:
         """Lower bound on the cost of any plan through each state."""
-        b = self._bounds(states)
-        return b[:, 0] + b[:, 1]
+        return self.through_sheets(states, NO_SHEETS)[:, 0]
 
-    def _bounds(self, states: np.ndarray) -> np.ndarray:
-        """(N, 2) the bounds from the start to each state and from it to the goal
-        (`time_bounds_kernel`), from the states' path lengths to the start, the goal and
-        the object."""
-        s = np.ascontiguousarray(np.atleast_2d(states), dtype=float)
+    def through_sheets(self, states: np.ndarray, sheets: np.ndarray) -> np.ndarray:
+        """(N, S) `through` of each state (N, 5), where its tau is open (NaN) with tau
+        set to each of `sheets` (S,) in turn (the same S bounds where it is not)."""
+        b = self._bounds(states, sheets)
+        return b[:, :, 0] + b[:, :, 1]
+
+    def _bounds(self, states: np.ndarray, sheets: np.ndarray) -> np.ndarray:
+        """(N, S, 2) the bounds from the start to each state and from it to the goal on
+        each sheet (`time_bounds_kernel`), from the states' path lengths to the start,
+        the goal and the object."""
+        s = np.atleast_2d(np.asarray(states, dtype=float))
         xy = s[:, XY]
         from_start = _path_length(self.from_start, xy, self.start[XY])
-        to_goal = _path_length(self.to_goal, xy, np.asarray(self.goal_xy, dtype=float))
+        to_goal = _path_length(self.to_goal, xy, self._goal)
         task = self.task
         if task is None:
-            return time_bounds_kernel(s, from_start, to_goal, to_goal, self.start[V],
+            return time_bounds_kernel(s, sheets, from_start, to_goal, to_goal, self.start[V],
                                       self.goal_tolerance, self.goal_tau, self.top_speed,
                                       self.accel, False, 0.0, 0.0, 0.0, 0.0, 0.0)
-        to_object = _path_length(self.to_object, xy, np.asarray(task.object_xy, dtype=float))
+        to_object = _path_length(self.to_object, xy, self._object)
         start_disc, goal_disc = self._task_discs
-        return time_bounds_kernel(s, from_start, to_goal, to_object, self.start[V],
+        return time_bounds_kernel(s, sheets, from_start, to_goal, to_object, self.start[V],
                                   self.goal_tolerance, self.goal_tau, self.top_speed,
                                   self.accel, True, task.radius, task.duration,
                                   task.trim_speed, start_disc, goal_disc)
 
     @functools.cached_property
+    def _goal(self) -> np.ndarray:
+        return np.asarray(self.goal_xy, dtype=float)
+
+    @functools.cached_property
+    def _object(self) -> np.ndarray:
+        return np.asarray(self.task.object_xy, dtype=float)
+
+    @functools.cached_property
     def _task_discs(self) -> tuple[float, float]:
         """Least path lengths from the start and from the goal into the object's disc."""
         ends = np.array([self.start[XY], self.goal_xy], dtype=float)
-        far = _path_length(self.to_object, ends, np.asarray(self.task.object_xy, dtype=float))
+        far = _path_length(self.to_object, ends, self._object)
         near = np.maximum(far - self.task.radius, 0.0)
         return float(near[0]), float(near[1])
 
@@ -165,35 +180,38 @@ def _with_task(length: float, v0: float, v1: float, owed: float, top: float, acc
     return max(run, owed + max(length - trim * owed, 0.0) / top)
 
 
-@njit("float64[:, :](float64[:, :], float64[:], float64[:], float64[:], float64, float64,"
-      " float64, float64, float64, boolean, float64, float64, float64, float64, float64)",
-      cache=True)
-def time_bounds_kernel(states: np.ndarray, from_start: np.ndarray, to_goal: np.ndarray,
-                       to_object: np.ndarray, start_v: float, goal_tolerance: float,
-                       goal_tau: float, top: float, accel: float, task: bool, radius: float,
-                       duration: float, trim: float, start_disc: float,
-                       goal_disc: float) -> np.ndarray:
-    """`TimeBounds` of each state (N, 5) as rows (N, 2): cost-to-come, cost-to-go, from
-    its path lengths to the start, the goal and the object (N,) each (to_object unused
-    without a task) and, with a task, the start's and the goal's path lengths into the
-    object's disc of `radius` (see the module docstring for the terms)."""
-    out = np.empty((states.shape[0], 2))
+@njit("float64[:, :, :](float64[:, :], float64[:], float64[:], float64[:], float64[:],"
+      " float64, float64, float64, float64, float64, boolean, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def time_bounds_kernel(states: np.ndarray, sheets: np.ndarray, from_start: np.ndarray,
+                       to_goal: np.ndarray, to_object: np.ndarray, start_v: float,
+                       goal_tolerance: float, goal_tau: float, top: float, accel: float,
+                       task: bool, radius: float, duration: float, trim: float,
+                       start_disc: float, goal_disc: float) -> np.ndarray:
+    """`TimeBounds` of each state (N, 5) on each sheet (S,) (the tau it takes where its
+    own is NaN) as (N, S, 2): cost-to-come, cost-to-go; from the states' path lengths
+    to the start, the goal and the object (N,) each (to_object unused without a task)
+    and, with a task, the start's and the goal's path lengths into the object's disc
+    of `radius` (see the module docstring for the terms)."""
+    out = np.empty((states.shape[0], sheets.size, 2))
     for i in range(states.shape[0]):
-        v, tau = states[i, V], states[i, TAU]
-        come = from_start[i]
-        go = max(to_goal[i] - goal_tolerance, 0.0)
-        if not task:
-            out[i, 0] = _run(come, start_v, v, top, accel)
-            out[i, 1] = _run(go, v, 0.0, top, accel)
-            continue
-        disc = max(to_object[i] - radius, 0.0)
-        if tau >= 1.0:  # done: it detoured by the object
-            come = max(come, start_disc + disc)
-        if tau <= 0.0:  # not begun: it must detour by it
-            go = max(go, disc + max(goal_disc - goal_tolerance, 0.0))
-        out[i, 0] = _with_task(come, start_v, v, tau * duration, top, accel, trim)
-        owed = max(goal_tau - tau, 0.0) * duration
-        out[i, 1] = _with_task(go, v, 0.0, owed, top, accel, trim)
+        v = states[i, V]
+        for j in range(sheets.size):
+            tau = sheets[j] if math.isnan(states[i, TAU]) else states[i, TAU]
+            come = from_start[i]
+            go = max(to_goal[i] - goal_tolerance, 0.0)
+            if not task:
+                out[i, j, 0] = _run(come, start_v, v, top, accel)
+                out[i, j, 1] = _run(go, v, 0.0, top, accel)
+                continue
+            disc = max(to_object[i] - radius, 0.0)
+            if tau >= 1.0:  # done: it detoured by the object
+                come = max(come, start_disc + disc)
+            if tau <= 0.0:  # not begun: it must detour by it
+                go = max(go, disc + max(goal_disc - goal_tolerance, 0.0))
+            out[i, j, 0] = _with_task(come, start_v, v, tau * duration, top, accel, trim)
+            owed = max(goal_tau - tau, 0.0) * duration
+            out[i, j, 1] = _with_task(go, v, 0.0, owed, top, accel, trim)
     return out
 
 
@@ -289,11 +307,7 @@ class InformedSearch:
         probes = np.array([z for z, _ in batch])
         loose = ~np.array([exact for _, exact in batch])
         probes[np.ix_(loose, self._open[pi])] = np.nan
-        # each probe on every sheet: where its tau is open, tau set to the sheet
-        rows = np.repeat(probes, len(self._sheets), axis=0)
-        open_tau = np.isnan(rows[:, TAU])
-        rows[open_tau, TAU] = np.tile(self._sheets, len(batch))[open_tau]
-        ok = (self.bounds.through(rows) < best - EPS).reshape(len(batch), -1)
+        ok = self.bounds.through_sheets(probes, self._sheets) < best - EPS
         hits = np.flatnonzero(ok.any(axis=1))
         if not hits.size:
             return None
