@@ -102,15 +102,6 @@ def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.nda
             np.where(straight, th, th1))
 
 
-def arc_points(starts: np.ndarray, k: np.ndarray, s: np.ndarray) -> np.ndarray:
-    """States (N, M, 5) s metres (M,) along arcs of curvature k (N,) from starts (N, 5),
-    negative s backward; the other columns copied from starts."""
-    out = np.repeat(starts[:, None, :], s.size, axis=1)
-    x, y, th = _arcs(starts[:, X, None], starts[:, Y, None], starts[:, THETA, None],
-                     k[:, None], s[None, :])
-    out[:, :, X], out[:, :, Y], out[:, :, THETA] = x, y, wrap_angles(th)
-    return out
-
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
 def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
     """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in

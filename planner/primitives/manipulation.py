@@ -26,6 +26,7 @@ from planner.primitive import Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end, arc_step
 from planner.primitives.arm_kinematics import ArmModel
 from planner.primitives.manipulation_entries import EntryPlacement
+from planner.primitives.manipulation_trigger import trigger_holds, triggers_hold
 from planner.state import TAU, THETA, V, X, Y, state
 
 MIN_PROGRESS = 1e-3
@@ -96,6 +97,10 @@ class Manipulation(Primitive):
         self._rate = task.rate
         self._fastest = self._speed_cap() + 1e-12    # trim speeds up to this manipulate
         self._tightest = 1.0 / task.min_turn_radius  # curvature limit at low speed
+        #: the trigger's (`trigger_holds`) object x, y, yaw axis mount x, y, reach, lead
+        #: time and fastest speed
+        self.trigger_constants = (self._obj_xy[0], self._obj_xy[1], *task.arm.mount_xy,
+                                  task.reach, task.lead(1.0), self._fastest)
         self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
                                     task.arm_radius)
         #: where a manipulation can begin (toward: the goal the robot heads to after it)
@@ -106,20 +111,11 @@ class Manipulation(Primitive):
         states = np.asarray(states, dtype=float)
         if states.ndim == 1:
             return np.array([self._triggers(states)])
-        s = states
-        ok = (s[:, TAU] == 0.0) & (s[:, V] <= self._speed_cap() + 1e-12)
-        mount = self._mount_world(s)
-        reach = self._reach + self.task.lead(np.maximum(s[:, V], 0.0))
-        return ok & (np.hypot(*(self._obj[:2] - mount).T) <= reach)
+        return triggers_hold(states, *self.trigger_constants)
 
     def _triggers(self, z: np.ndarray) -> bool:
         """`trigger` of one state, in plain floats."""
-        x, y, theta, v, tau = z.tolist()
-        if tau != 0.0 or v > self._fastest:
-            return False
-        mount_x, mount_y = _mount(x, y, theta, self.task.arm.mount_xy, math.sin, math.cos)
-        reach = self._reach + self.task.lead(max(v, 0.0))
-        return bool(np.hypot(self._obj_xy[0] - mount_x, self._obj_xy[1] - mount_y) <= reach)
+        return trigger_holds(*z.tolist(), *self.trigger_constants)
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
         states = np.asarray(states, dtype=float)

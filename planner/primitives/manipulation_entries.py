@@ -12,10 +12,12 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
-from planner.planar import wrap_angles
-from planner.primitives.arc import arc_chords, arc_points, arc_states
-from planner.state import TAU, THETA, XY, V, X, Y, states
+from planner.collision import point_clear, point_in_bounds
+from planner.primitives.arc import arc_chords, arc_states, arc_step
+from planner.primitives.manipulation_trigger import trigger_holds
+from planner.state import TAU, THETA, V, X, Y
 
 if TYPE_CHECKING:
     from planner.primitives.manipulation import Manipulation
@@ -105,32 +107,15 @@ class EntryPlacement:
                    k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`place`'s candidates (N, 5) at speed v from their draws (yaw axis at
         angle a from the object, heading, curvature, u for the radius), and which of
-        them survive the trigger and the free points along their arc."""
+        them survive the trigger and the free points along their arc (`entry_candidates`)."""
         m = self.primitive
         task = m.task
-        mx, my = task.arm.mount_xy
-        theta = wrap_angles(heading)
-        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
-        # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
-        # within reach
+        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
-        r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
-        c, sn = np.cos(theta), np.sin(theta)
-        mid = states(a.size)  # the base where its yaw axis is in the window's middle
-        mid[:, X] = m._obj[0] + r * np.cos(a) - (c * mx - sn * my)
-        mid[:, Y] = m._obj[1] + r * np.sin(a) - (sn * mx + c * my)
-        mid[:, THETA] = theta
-        # back along the arc from the window's middle to the entry
-        z = arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
-        z[:, V] = v
-        z[:, TAU] = 0.0
-        ok = (r_max > r_min) & m.trigger(z) & m.space.world.points_free(z[:, XY])
-        if v > 0.0:
-            along = arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
-            ok &= m.space.world.points_free(along[:, :, :2].reshape(-1, 2)
-                                            ).reshape(a.size, -1).all(axis=1)
-        return z, ok
+        along = v * task.duration * np.linspace(0.0, 1.0, 7) if v > 0.0 else np.zeros(0)
+        bounds, boxes, radius = m.space.world.arrays()
+        return entry_candidates(v, r_min, a, heading, k, u, w, task.lead(v), along,
+                                task.reach, *m.trigger_constants, bounds, boxes, radius)
 
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
@@ -165,3 +150,47 @@ class EntryPlacement:
                                                m.max_sagitta)):
                 return int(index[j])
         return None
+
+
+@njit("Tuple((float64[:, :], boolean[:]))(float64, float64, float64[:], float64[:],"
+      " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
+      " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
+      cache=True)
+def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
+                     k: np.ndarray, u: np.ndarray, w: float, lead: float, along: np.ndarray,
+                     reach: float, obj_x: float, obj_y: float, mount_x: float,
+                     mount_y: float, trigger_reach: float, lead_time: float, fastest: float,
+                     bounds: np.ndarray, boxes: np.ndarray, radius: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """`EntryPlacement.candidates`, each candidate in plain floats (compiled: every entry
+    sample places dozens): w from the engaged window's middle to its ends, lead the
+    entry's lead before the window (`ManipulationTask.lead`), along the distances from
+    the entry at which its arc must be free; the rest of the trigger's constants as
+    `trigger_holds` takes them, the world's as `points_free`."""
+    z = np.empty((a.size, 5))
+    ok = np.empty(a.size, dtype=np.bool_)
+    r2 = radius * radius
+    for i in range(a.size):
+        theta = (heading[i] + np.pi) % (2 * np.pi) - np.pi  # planar.wrap_angles
+        # the yaw axis at the window's ends is about sqrt((r + |k| w^2 / 2)^2 + w^2)
+        # from the object: keep that within reach
+        r_max = math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k[i]) * w * w / 2.0
+        r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
+        c, sn = math.cos(theta), math.sin(theta)
+        # the base where its yaw axis is in the window's middle, then back along the arc
+        mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
+        mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
+        x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
+        th = (th + np.pi) % (2 * np.pi) - np.pi
+        z[i, X], z[i, Y], z[i, THETA], z[i, V], z[i, TAU] = x, y, th, v, 0.0
+        free = (r_max > r_min
+                and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
+                                  trigger_reach, lead_time, fastest)
+                and point_in_bounds(x, y, bounds, 0.0) and point_clear(x, y, boxes, r2))
+        for j in range(along.size):
+            if not free:
+                break
+            px, py, _ = arc_step(x, y, th, k[i], along[j])
+            free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
+        ok[i] = free
+    return z, ok
