@@ -24,6 +24,9 @@ if TYPE_CHECKING:
 
 #: entry sampling checks this many candidates first, the rest only if none of them passes
 ENTRY_PREFIX = 48
+#: shares of a moving candidate's task run at which its arc must be free (a stop: none)
+RUN_SHARES = np.linspace(0.0, 1.0, 7)
+NO_RUN = np.zeros(0)
 
 
 class EntryPlacement:
@@ -112,7 +115,7 @@ class EntryPlacement:
         task = m.task
         # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        along = v * task.duration * np.linspace(0.0, 1.0, 7) if v > 0.0 else np.zeros(0)
+        along = v * task.duration * RUN_SHARES if v > 0.0 else NO_RUN
         bounds, boxes, radius = m.space.world.arrays()
         return entry_candidates(v, r_min, a, heading, k, u, w, task.lead(v), along,
                                 task.reach, *m.trigger_constants, bounds, boxes, radius)

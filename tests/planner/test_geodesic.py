@@ -51,3 +51,24 @@ def test_bounds_are_between_the_straight_line_and_a_free_path():
         assert np.all(lower <= upper + 1e-12)
         assert np.max(upper - lower) < 0.04  # and tight: within 4 cm of a free path
         assert np.mean(lower > straight + 1e-6) > 0.05  # not the straight line everywhere
+
+
+def test_a_query_is_the_shortest_path_via_any_vertex_in_sight():
+    """The compiled query (vertices tried in order of their path) against the plain
+    minimum over every vertex in sight, on points all round the pillars."""
+    from planner.geodesic import _blocked
+
+    rng = np.random.default_rng(1)
+    points = rng.uniform((-0.5, -1.0), (3.5, 1.5), (300, 2))
+    g = GeodesicDistance(world(), (3.0, 0.0))
+    got = g(points)
+    for p, d in zip(points, got, strict=True):
+        direct = np.hypot(*(p - g.source))
+        if not _blocked(p[0], p[1], *g.source, g.normals, g.offsets):
+            want = direct
+        else:
+            via = [np.hypot(*(p - v)) + t for v, t in zip(g.vertices, g.to_vertex, strict=True)
+                   if not _blocked(p[0], p[1], v[0], v[1], g.normals, g.offsets)]
+            want = min(via, default=math.inf)
+            want = want if want < math.inf else direct
+        assert d == want

@@ -221,3 +221,66 @@ def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenari
             assert set(np.unique(drawn[:, 4])) <= {0.0, 1.0}
         else:
             assert np.all((drawn[:, 4] >= 0.0) & (drawn[:, 4] <= 1.0))
+
+
+def _reference_bounds(b: TimeBounds, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The bounds of the module docstring on arrays (the straight line for every path)."""
+    def length(points, to):
+        return np.hypot(points[:, 0] - to[0], points[:, 1] - to[1])
+
+    def run(d, v0, v1):
+        v0, v1 = np.broadcast_to(v0, d.shape), np.broadcast_to(v1, d.shape)
+        known = ~(np.isnan(v0) | np.isnan(v1))
+        out = d / b.top_speed
+        out[known] = min_run_time(d[known], v0[known], v1[known], b.top_speed, b.accel)
+        return out
+
+    def with_task(d, v0, v1, owed):
+        t = run(d, v0, v1)
+        trim = b.task.trim_speed
+        if trim <= 0.0:
+            return t + owed
+        return np.maximum(t, owed + np.maximum(d - trim * owed, 0.0) / b.top_speed)
+
+    xy, v, tau = s[:, :2], s[:, 3], s[:, 4]
+    come = length(xy, b.start[:2])
+    go = np.maximum(length(xy, b.goal_xy) - b.goal_tolerance, 0.0)
+    if b.task is None:
+        return run(come, b.start[3], v), run(go, v, 0.0)
+
+    def disc(points):
+        return np.maximum(length(points, b.task.object_xy) - b.task.radius, 0.0)
+
+    via_come = np.maximum(come, disc(b.start[None, :2]) + disc(xy))
+    via_go = np.maximum(go, disc(xy) + np.maximum(disc(np.array([b.goal_xy]))
+                                                  - b.goal_tolerance, 0.0))
+    come = np.where(tau >= 1.0, via_come, come)
+    go = np.where(tau <= 0.0, via_go, go)
+    owed = np.maximum(b.goal_tau - tau, 0.0) * b.task.duration
+    return (with_task(come, b.start[3], v, tau * b.task.duration),
+            with_task(go, v, 0.0, owed))
+
+
+@pytest.mark.parametrize("trim", [0.0, 0.29, None])
+def test_the_compiled_bounds_are_the_formulas_bit_for_bit(trim):
+    rng = np.random.default_rng(0)
+    b = _bounds(trim or 0.0)
+    if trim is None:  # no manipulation: a plain pose goal
+        b = dataclasses.replace(b, task=None, goal_tau=0.0)
+    s = np.column_stack([rng.uniform(-1, 4, 500), rng.uniform(-2, 2, 500),
+                         rng.uniform(-3, 3, 500), rng.uniform(0, 0.3, 500),
+                         rng.choice([0.0, 0.3, 1.0], 500)])
+    s[::7, 3] = np.nan  # any speed
+    come, go = _reference_bounds(b, s)
+    np.testing.assert_array_equal(b.cost_to_come(s), come)
+    np.testing.assert_array_equal(b.cost_to_go(s), go)
+    np.testing.assert_array_equal(b.through(s), come + go)
+    # a state with tau open is judged on each sheet as if tau were set to it
+    sheets = np.array([0.0, 1.0])
+    open_tau = s.copy()
+    open_tau[::2, 4] = np.nan
+    on_sheets = b.through_sheets(open_tau, sheets)
+    for j, tau in enumerate(sheets):
+        pinned = open_tau.copy()
+        pinned[::2, 4] = tau
+        np.testing.assert_array_equal(on_sheets[:, j], b.through(pinned))

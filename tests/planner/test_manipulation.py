@@ -245,3 +245,79 @@ def test_completion_arc_passes_the_object_mid_window(problems):
                             task.max_turn_rate, 1.0 / task.min_turn_radius)
     assert np.array_equal(still[:, 0], np.zeros(3))
     assert np.array_equal(still[:, 1:3], stopped[:, :2])
+
+
+def _reference_trigger(manip, s):
+    """The trigger on arrays: tau 0, slow enough, the yaw axis within the reach grown by
+    the lead."""
+    task = manip.task
+    (mx, my), c, sn = task.arm.mount_xy, np.cos(s[:, 2]), np.sin(s[:, 2])
+    axis = np.column_stack([s[:, 0] + c * mx - sn * my, s[:, 1] + sn * mx + c * my])
+    reach = task.reach + task.lead(np.maximum(s[:, 3], 0.0))
+    slow = s[:, 3] <= (0.0 if task.sequential else task.max_base_speed) + 1e-12
+    return (s[:, 4] == 0.0) & slow & (np.hypot(*(task.object_position[:2] - axis).T) <= reach)
+
+
+def _reference_arc(s, k, length):
+    """States `length` (M,) metres along arcs of curvature k (N,) from s (N, 5)."""
+    out = np.repeat(s[:, None, :], length.size, axis=1)
+    th, kk = s[:, 2, None], k[:, None]
+    bend = np.where(np.abs(kk) < 1e-12, 1.0, kk)
+    th1 = th + kk * length
+    straight = np.abs(kk) < 1e-12
+    out[:, :, 0] = np.where(straight, s[:, 0, None] + length * np.cos(th),
+                            s[:, 0, None] + (np.sin(th1) - np.sin(th)) / bend)
+    out[:, :, 1] = np.where(straight, s[:, 1, None] + length * np.sin(th),
+                            s[:, 1, None] - (np.cos(th1) - np.cos(th)) / bend)
+    out[:, :, 2] = (np.where(straight, th, th1) + np.pi) % (2 * np.pi) - np.pi
+    return out
+
+
+def _reference_candidates(manip, v, r_min, a, heading, k, u):
+    """`EntryPlacement.candidates` on arrays, as the module docstring describes them."""
+    task = manip.task
+    mx, my = task.arm.mount_xy
+    ox, oy, _ = task.object_position
+    theta = (heading + np.pi) % (2 * np.pi) - np.pi
+    w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+    r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
+    r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
+    c, sn = np.cos(theta), np.sin(theta)
+    mid = np.zeros((a.size, 5))
+    mid[:, 0] = ox + r * np.cos(a) - (c * mx - sn * my)
+    mid[:, 1] = oy + r * np.sin(a) - (sn * mx + c * my)
+    mid[:, 2], mid[:, 3] = theta, v
+    z = _reference_arc(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
+    world = manip.space.world
+    ok = (r_max > r_min) & _reference_trigger(manip, z) & world.points_free(z[:, :2])
+    if v > 0.0:
+        along = _reference_arc(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
+        ok &= world.points_free(along[:, :, :2].reshape(-1, 2)).reshape(a.size, -1).all(1)
+    return z, ok
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_the_compiled_trigger_and_entry_candidates_are_the_formulas(problems, mode):
+    manip = problems[mode].primitives[1]
+    rng = np.random.default_rng(0)
+    ox, oy, _ = manip.task.object_position
+    s = np.column_stack([ox + rng.uniform(-0.8, 0.8, 2000), oy + rng.uniform(-0.8, 0.8, 2000),
+                         rng.uniform(-4, 4, 2000), rng.uniform(-0.05, 0.2, 2000),
+                         rng.choice([0.0, 0.5], 2000)])
+    np.testing.assert_array_equal(manip.trigger(s), _reference_trigger(manip, s))
+    assert [manip.trigger(z)[0] for z in s[:200]] == list(_reference_trigger(manip, s[:200]))
+    n = 400
+    a, heading = rng.uniform(-np.pi, np.pi, n), rng.uniform(-7, 7, n)
+    k = np.where(rng.random(n) < 1 / 3, 0.0, rng.uniform(-2.0, 2.0, n))
+    u = rng.random(n)
+    speeds = (0.0,) if mode == "sequential" else (0.0, 0.04, manip.task.max_base_speed)
+    passing = 0
+    for v in speeds:
+        r_min = manip.task.reach * np.sqrt(0.3)
+        z, ok = manip.entries.candidates(v, r_min, a, heading, k if v else 0 * k, u)
+        want_z, want_ok = _reference_candidates(manip, v, r_min, a, heading, k if v else 0 * k,
+                                                u)
+        np.testing.assert_array_equal(z, want_z)
+        np.testing.assert_array_equal(ok, want_ok)
+        passing += np.count_nonzero(ok)
+    assert 0 < passing < n * len(speeds)  # both kinds were judged
