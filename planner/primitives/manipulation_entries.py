@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from planner.collision import point_clear, point_in_bounds
-from planner.primitives.arc import arc_chords, arc_states, arc_step
+from planner.primitives.arc import arc_chords, arc_step, wrap_heading
 from planner.primitives.manipulation_trigger import trigger_holds
 from planner.state import TAU, THETA, V, X, Y
 
@@ -135,17 +135,7 @@ class EntryPlacement:
             return None
         index = np.array([i for i, _ in found])
         v, k, duration, rate = np.array([arc for _, arc in found]).T
-        # the checks' sample times of each edge, end to end: linspace(0, duration, n) (a
-        # stopped base holds one pose: its start and end decide as all samples would)
-        n = np.where(v == 0.0, 2, np.maximum(2, np.ceil(duration / m.check_step
-                                                        ).astype(int) + 1))
-        edge = np.repeat(np.arange(index.size), n)
-        first = np.cumsum(n) - n
-        step = np.arange(edge.size) - first[edge]
-        t = step * (duration / (n - 1))[edge]
-        t[first + n - 1] = duration
-        samples = arc_states(entries[index][edge], v[edge], k[edge], rate[edge],
-                             np.clip(t, 0.0, duration[edge]))
+        samples, edge = completion_samples(entries[index], v, k, duration, rate, m.check_step)
         reaches = m._arm_reaches_each(samples, edge, index.size)
         world = m.space.world
         for j in np.flatnonzero(reaches):
@@ -174,7 +164,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     ok = np.empty(a.size, dtype=np.bool_)
     r2 = radius * radius
     for i in range(a.size):
-        theta = (heading[i] + np.pi) % (2 * np.pi) - np.pi  # planar.wrap_angles
+        theta = wrap_heading(heading[i])
         # the yaw axis at the window's ends is about sqrt((r + |k| w^2 / 2)^2 + w^2)
         # from the object: keep that within reach
         r_max = math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k[i]) * w * w / 2.0
@@ -184,7 +174,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
         mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
         mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
         x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
-        th = (th + np.pi) % (2 * np.pi) - np.pi
+        th = wrap_heading(th)
         z[i, X], z[i, Y], z[i, THETA], z[i, V], z[i, TAU] = x, y, th, v, 0.0
         free = (r_max > r_min
                 and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
@@ -197,3 +187,31 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
             free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
         ok[i] = free
     return z, ok
+
+
+@njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:], float64[:], float64[:],"
+      " float64[:], float64)", cache=True)
+def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
+                       duration: np.ndarray, rate: np.ndarray, check_step: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The states (`arc_states`) along each entry's (M, 5) completion arc (speed v,
+    curvature k, duration and tau's rate, (M,) each) at the sample times Unfeasible
+    checks an edge at, linspace(0, duration, n), end to end, and the arc each belongs
+    to (a stopped base holds one pose: its start and end decide as all samples would)."""
+    n = np.empty(entries.shape[0], dtype=np.int64)
+    for e in range(entries.shape[0]):
+        n[e] = 2 if v[e] == 0.0 else max(2, int(math.ceil(duration[e] / check_step)) + 1)
+    out = np.empty((n.sum(), 5))
+    edge = np.empty(n.sum(), dtype=np.int64)
+    row = 0
+    for e in range(entries.shape[0]):
+        step = duration[e] / (n[e] - 1)
+        for j in range(n[e]):
+            t = duration[e] if j == n[e] - 1 else min(max(j * step, 0.0), duration[e])
+            x, y, th = arc_step(entries[e, X], entries[e, Y], entries[e, THETA], k[e],
+                                v[e] * t)
+            out[row, X], out[row, Y], out[row, THETA] = x, y, wrap_heading(th)
+            out[row, V], out[row, TAU] = v[e], min(entries[e, TAU] + rate[e] * t, 1.0)
+            edge[row] = e
+            row += 1
+    return out, edge

@@ -321,3 +321,24 @@ def test_the_compiled_trigger_and_entry_candidates_are_the_formulas(problems, mo
         np.testing.assert_array_equal(ok, want_ok)
         passing += np.count_nonzero(ok)
     assert 0 < passing < n * len(speeds)  # both kinds were judged
+
+
+def test_completion_samples_are_the_edges_own_samples(problems):
+    """The compiled completion samples, per arc, are its edge's `sample` at Unfeasible's
+    times, bit for bit."""
+    from planner.primitives.manipulation_entries import completion_samples
+
+    manip = problems["parallel"].primitives[1]
+    rng = np.random.default_rng(3)
+    starts = np.column_stack([rng.uniform(0, 2, 50), rng.uniform(-1, 1, 50),
+                              rng.uniform(-3, 3, 50), np.where(np.arange(50) % 5, 0.05, 0.0),
+                              rng.uniform(0, 0.5, 50)])
+    k = np.where(np.arange(50) % 3, rng.uniform(-2, 2, 50), 0.0)
+    duration, rate = rng.uniform(0.01, 3.0, 50), rng.uniform(0.1, 0.4, 50)
+    samples, edge = completion_samples(starts, starts[:, 3], k, duration, rate,
+                                       manip.check_step)
+    for e in range(50):
+        arc = manip._edge(starts[e], starts[e, 3], k[e], duration[e], rate[e])
+        n = 2 if starts[e, 3] == 0.0 else max(2, int(np.ceil(duration[e] / manip.check_step)) + 1)
+        np.testing.assert_array_equal(samples[edge == e],
+                                      arc.sample(np.linspace(0.0, duration[e], n)))
