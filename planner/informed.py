@@ -305,18 +305,20 @@ class InformedSearch:
         none. Dimensions outside the primitive's image space are left open unless the
         sample is to be reached exactly (a full state)."""
         probes = np.array([z for z, _ in batch])
-        loose = ~np.array([exact for _, exact in batch])
-        probes[np.ix_(loose, self._open[pi])] = np.nan
+        open_dims = self._open[pi]
+        if open_dims.size:
+            for k, (_, exact) in enumerate(batch):
+                if not exact:
+                    probes[k, open_dims] = np.nan
         ok = self.bounds.through_sheets(probes, self._sheets) < best - EPS
-        hits = np.flatnonzero(ok.any(axis=1))
-        if not hits.size:
-            return None
-        z, exact = batch[hits[0]]
-        if ok[hits[0]].all():
-            return z, exact
-        pinned = z.copy()
-        pinned[TAU] = self._sheets[np.argmax(ok[hits[0]])]
-        return pinned, exact
+        for (z, exact), on_sheets in zip(batch, ok.tolist(), strict=True):
+            if all(on_sheets):
+                return z, exact
+            if any(on_sheets):
+                pinned = z.copy()
+                pinned[TAU] = self._sheets[on_sheets.index(True)]
+                return pinned, exact
+        return None
 
     def near_best(self, pi: int, rng: np.random.Generator) -> tuple[np.ndarray, bool] | None:
         """A state of primitive pi near the best plan, and whether to reach it exactly;
