@@ -12,16 +12,21 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 
-from planner.planar import wrap_angles
-from planner.primitives.arc import arc_chords, arc_points, arc_states
-from planner.state import TAU, THETA, XY, V, X, Y, states
+from planner.collision import point_clear, point_in_bounds
+from planner.primitives.arc import arc_chords, arc_step, wrap_heading
+from planner.primitives.manipulation_trigger import trigger_holds
+from planner.state import TAU, THETA, V, X, Y
 
 if TYPE_CHECKING:
     from planner.primitives.manipulation import Manipulation
 
 #: entry sampling checks this many candidates first, the rest only if none of them passes
 ENTRY_PREFIX = 48
+#: shares of a moving candidate's task run at which its arc must be free (a stop: none)
+RUN_SHARES = np.linspace(0.0, 1.0, 7)
+NO_RUN = np.zeros(0)
 
 
 class EntryPlacement:
@@ -105,32 +110,15 @@ class EntryPlacement:
                    k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """`place`'s candidates (N, 5) at speed v from their draws (yaw axis at
         angle a from the object, heading, curvature, u for the radius), and which of
-        them survive the trigger and the free points along their arc."""
+        them survive the trigger and the free points along their arc (`entry_candidates`)."""
         m = self.primitive
         task = m.task
-        mx, my = task.arm.mount_xy
-        theta = wrap_angles(heading)
-        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
-        # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
-        # within reach
+        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends
         w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
-        r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
-        c, sn = np.cos(theta), np.sin(theta)
-        mid = states(a.size)  # the base where its yaw axis is in the window's middle
-        mid[:, X] = m._obj[0] + r * np.cos(a) - (c * mx - sn * my)
-        mid[:, Y] = m._obj[1] + r * np.sin(a) - (sn * mx + c * my)
-        mid[:, THETA] = theta
-        # back along the arc from the window's middle to the entry
-        z = arc_points(mid, k, np.array([-(task.lead(v) + w)]))[:, 0]
-        z[:, V] = v
-        z[:, TAU] = 0.0
-        ok = (r_max > r_min) & m.trigger(z) & m.space.world.points_free(z[:, XY])
-        if v > 0.0:
-            along = arc_points(z, k, v * task.duration * np.linspace(0.0, 1.0, 7))
-            ok &= m.space.world.points_free(along[:, :, :2].reshape(-1, 2)
-                                            ).reshape(a.size, -1).all(axis=1)
-        return z, ok
+        along = v * task.duration * RUN_SHARES if v > 0.0 else NO_RUN
+        bounds, boxes, radius = m.space.world.arrays()
+        return entry_candidates(v, r_min, a, heading, k, u, w, task.lead(v), along,
+                                task.reach, *m.trigger_constants, bounds, boxes, radius)
 
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
@@ -147,17 +135,7 @@ class EntryPlacement:
             return None
         index = np.array([i for i, _ in found])
         v, k, duration, rate = np.array([arc for _, arc in found]).T
-        # the checks' sample times of each edge, end to end: linspace(0, duration, n) (a
-        # stopped base holds one pose: its start and end decide as all samples would)
-        n = np.where(v == 0.0, 2, np.maximum(2, np.ceil(duration / m.check_step
-                                                        ).astype(int) + 1))
-        edge = np.repeat(np.arange(index.size), n)
-        first = np.cumsum(n) - n
-        step = np.arange(edge.size) - first[edge]
-        t = step * (duration / (n - 1))[edge]
-        t[first + n - 1] = duration
-        samples = arc_states(entries[index][edge], v[edge], k[edge], rate[edge],
-                             np.clip(t, 0.0, duration[edge]))
+        samples, edge = completion_samples(entries[index], v, k, duration, rate, m.check_step)
         reaches = m._arm_reaches_each(samples, edge, index.size)
         world = m.space.world
         for j in np.flatnonzero(reaches):
@@ -165,3 +143,75 @@ class EntryPlacement:
                                                m.max_sagitta)):
                 return int(index[j])
         return None
+
+
+@njit("Tuple((float64[:, :], boolean[:]))(float64, float64, float64[:], float64[:],"
+      " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
+      " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
+      cache=True)
+def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
+                     k: np.ndarray, u: np.ndarray, w: float, lead: float, along: np.ndarray,
+                     reach: float, obj_x: float, obj_y: float, mount_x: float,
+                     mount_y: float, trigger_reach: float, lead_time: float, fastest: float,
+                     bounds: np.ndarray, boxes: np.ndarray, radius: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """`EntryPlacement.candidates`, each candidate in plain floats (compiled: every entry
+    sample places dozens): w from the engaged window's middle to its ends, lead the
+    entry's lead before the window (`ManipulationTask.lead`), along the distances from
+    the entry at which its arc must be free; the rest of the trigger's constants as
+    `trigger_holds` takes them, the world's as `points_free`."""
+    z = np.empty((a.size, 5))
+    ok = np.empty(a.size, dtype=np.bool_)
+    r2 = radius * radius
+    for i in range(a.size):
+        theta = wrap_heading(heading[i])
+        # the yaw axis at the window's ends is about sqrt((r + |k| w^2 / 2)^2 + w^2)
+        # from the object: keep that within reach
+        r_max = math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k[i]) * w * w / 2.0
+        r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
+        c, sn = math.cos(theta), math.sin(theta)
+        # the base where its yaw axis is in the window's middle, then back along the arc
+        mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
+        mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
+        x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
+        th = wrap_heading(th)
+        z[i, X], z[i, Y], z[i, THETA], z[i, V], z[i, TAU] = x, y, th, v, 0.0
+        free = (r_max > r_min
+                and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
+                                  trigger_reach, lead_time, fastest)
+                and point_in_bounds(x, y, bounds, 0.0) and point_clear(x, y, boxes, r2))
+        for j in range(along.size):
+            if not free:
+                break
+            px, py, _ = arc_step(x, y, th, k[i], along[j])
+            free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
+        ok[i] = free
+    return z, ok
+
+
+@njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:], float64[:], float64[:],"
+      " float64[:], float64)", cache=True)
+def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
+                       duration: np.ndarray, rate: np.ndarray, check_step: float
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The states (`arc_states`) along each entry's (M, 5) completion arc (speed v,
+    curvature k, duration and tau's rate, (M,) each) at the sample times Unfeasible
+    checks an edge at, linspace(0, duration, n), end to end, and the arc each belongs
+    to (a stopped base holds one pose: its start and end decide as all samples would)."""
+    n = np.empty(entries.shape[0], dtype=np.int64)
+    for e in range(entries.shape[0]):
+        n[e] = 2 if v[e] == 0.0 else max(2, int(math.ceil(duration[e] / check_step)) + 1)
+    out = np.empty((n.sum(), 5))
+    edge = np.empty(n.sum(), dtype=np.int64)
+    row = 0
+    for e in range(entries.shape[0]):
+        step = duration[e] / (n[e] - 1)
+        for j in range(n[e]):
+            t = duration[e] if j == n[e] - 1 else min(max(j * step, 0.0), duration[e])
+            x, y, th = arc_step(entries[e, X], entries[e, Y], entries[e, THETA], k[e],
+                                v[e] * t)
+            out[row, X], out[row, Y], out[row, THETA] = x, y, wrap_heading(th)
+            out[row, V], out[row, TAU] = v[e], min(entries[e, TAU] + rate[e] * t, 1.0)
+            edge[row] = e
+            row += 1
+    return out, edge
