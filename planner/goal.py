@@ -82,8 +82,12 @@ class BallGoal(GoalRegion):
     primitive: int = 0
     max_goal_samples: float = 1
 
+    def __post_init__(self) -> None:
+        self._dim_list = list(self.dims)
+        self._center = np.asarray(self.center, dtype=float)[self._dim_list]
+
     def satisfied(self, states: np.ndarray) -> np.ndarray:
-        d = np.atleast_2d(states)[:, self.dims] - np.asarray(self.center)[list(self.dims)]
+        d = np.atleast_2d(states)[:, self._dim_list] - self._center
         return np.einsum("ij,ij->i", d, d) <= self.radius ** 2
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:

@@ -314,10 +314,11 @@ class PSearch:
         if index is None:
             return None
         admit = self._admit(p.filters_candidates, p.candidate_mask, z)
-        ids, coords = index.nearest(p.space.weighted(z), 1, admit=admit)  # (a few)
+        w = p.space.weighted(z)
+        ids, coords = index.nearest(w, 1, admit=admit)  # (a few)
         if ids.size == 0:
             return None
-        return int(ids[np.argmin(p.space.distance(coords, z))])
+        return int(ids[np.argmin(p.space.weighted_distance(coords, w))])
 
     def _near_set(self, qi: int, z: np.ndarray,
                   mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
@@ -333,7 +334,7 @@ class PSearch:
         w, s = q.space.weighted(z), self.settings
         ids, coords = index.nearest(w, self._k(index.n), s.neighbour_range, admit) \
             if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
-        return self._near(ids, q.space.distance(coords, z), qi)
+        return self._near(ids, q.space.weighted_distance(coords, w), qi)
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
@@ -360,9 +361,12 @@ class PSearch:
         s = self.settings
         if s.neighbours == "k_nearest":
             k = self._k(ids.size)
-            sel = np.arange(ids.size) if k >= ids.size else _k_smallest_in_order(dist, k)
-            if s.neighbour_range < math.inf:
-                sel = sel[dist[sel] <= s.neighbour_range]
+            if k < ids.size:
+                sel = _k_smallest_in_order(dist, k)
+                if s.neighbour_range < math.inf:
+                    sel = sel[dist[sel] <= s.neighbour_range]
+            else:
+                sel = np.flatnonzero(dist <= s.neighbour_range)
         else:
             sel = np.flatnonzero(dist <= self._radius(pi))
             if sel.size > s.max_neighbours:
@@ -379,28 +383,25 @@ class PSearch:
         best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
         if near.size == 0:
             return best_parent, best_edge
-        bound = tree.cost[near] + p.connect_costs(tree.states[near], z_new[None, :],
-                                                  best_cost - tree.cost[near])
+        cost, states = tree.cost[near], tree.states[near]
+        bound = cost + p.connect_costs(states, z_new[None, :], best_cost - cost)
         order = np.flatnonzero(bound < best_cost - EPS)  # (the rest cannot win)
         order = order[np.argsort(bound[order], kind="stable")]
         if edge is not None:
             order = order[near[order] != i_near]
-        while True:
-            order = order[bound[order] < best_cost - EPS]
-            if order.size == 0:
-                break
-            candidates = near[order]
-            found = p.first_valid_connection(tree.states[candidates], z_new,
-                                             best_cost - tree.cost[candidates] - EPS,
-                                             self._names[tree.origin[candidates]])
+        while order.size:
+            found = p.first_valid_connection(states[order], z_new,
+                                             best_cost - cost[order] - EPS,
+                                             self._names[tree.origin[near[order]]])
             if found is None:
                 break
             k, best_edge = found
-            best_parent = int(candidates[k])
-            best_cost = tree.cost[best_parent] + best_edge.cost
+            best_parent = int(near[order[k]])
+            best_cost = cost[order[k]] + best_edge.cost
             if p.exact_cost_bound:
                 break  # candidates are sorted by their exact cost: the first valid one wins
             order = order[k + 1:]
+            order = order[bound[order] < best_cost - EPS]
         return best_parent, best_edge
 
     def _rewire(self, new: int, member: list[bool], pi: int, near_pi: np.ndarray) -> None:
@@ -419,13 +420,13 @@ class PSearch:
             near = near[tree.origin[near] == qi]
             if near.size == 0:
                 continue
-            c_new = tree.cost[new]
-            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near],
-                                            tree.cost[near] - c_new)
-            improving = near[bound < tree.cost[near] - EPS]
+            c_new, cost = tree.cost[new], tree.cost[near]
+            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near], cost - c_new)
+            wins = bound < cost - EPS
+            improving = near[wins]
             if improving.size == 0:
                 continue
-            budgets = tree.cost[improving] - c_new - EPS
+            budgets = cost[wins] - c_new - EPS
             edges = q.valid_connections(z_new, tree.states[improving], budgets, after)
             for j, e, budget in zip(improving.tolist(), edges, budgets.tolist(), strict=True):
                 if ancestors is None:
