@@ -75,7 +75,7 @@ def query_time(search: PSearch, size: int, queries: int = 300, seed: int = 0) ->
     space, s = search.prims[0].space, search.settings
     index = NeighbourIndex(coords.shape[1], space.periods, space.weighted_distance)
     for node, coord in zip(ids[:size], coords[:size], strict=True):
-        index.add(int(node), coord)
+        index.add(int(node), coord, search.tree.states[node])
     rng = np.random.default_rng(seed)
     points = coords[rng.integers(0, size, queries)] + rng.normal(0.0, 0.1, (queries, 4))
     k = min(int(np.ceil(search._k_rrt * np.log(size + 1))), size)

@@ -21,6 +21,8 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
+from planner.state import STATE_SIZE
+
 #: below this many members a brute-force scan is as fast as any query
 MIN_INDEXED = 2048
 #: the unindexed tail may grow to this share of the indexed members before a rebuild
@@ -36,13 +38,16 @@ BALL_SLACK = 1.1
 
 class NeighbourIndex:
     """`periods`: per coordinate, the period of a circular (weighted) coordinate, 0 for
-    a plain one; `distance(coords (N, d), coord (d,))`: the space's metric."""
+    a plain one; `distance(coords (N, d), coord (d,))`: the space's metric. Each member
+    keeps its full state (`state_size` values) beside its coordinates, so that a filter
+    of candidates reads the members' states as they lie, not gathered from the tree."""
 
     def __init__(self, dimension: int, periods: np.ndarray,
                  distance: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                 capacity: int = 1024):
+                 capacity: int = 1024, state_size: int = STATE_SIZE):
         self.ids = np.zeros(capacity, dtype=np.int64)
         self.coords = np.zeros((capacity, dimension))
+        self.states = np.zeros((capacity, state_size))
         self.n = 0
         self._periods = np.asarray(periods, dtype=float)
         self._distance = distance
@@ -51,12 +56,14 @@ class NeighbourIndex:
         self._grid: _Grid | None = None
         self._scratch = (np.zeros(0, dtype=np.int64), np.zeros(0))  # the query's buffers
 
-    def add(self, node: int, coord: np.ndarray) -> None:
+    def add(self, node: int, coord: np.ndarray, state: np.ndarray) -> None:
         if self.n == self.ids.shape[0]:
             self.ids = np.concatenate([self.ids, np.zeros_like(self.ids)])
             self.coords = np.concatenate([self.coords, np.zeros_like(self.coords)])
+            self.states = np.concatenate([self.states, np.zeros_like(self.states)])
         self.ids[self.n] = node
         self.coords[self.n] = coord
+        self.states[self.n] = state
         self.n += 1
 
     def members(self) -> tuple[np.ndarray, np.ndarray]:
@@ -66,8 +73,8 @@ class NeighbourIndex:
                admit: Callable[[np.ndarray], np.ndarray] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and coordinates of every member within `radius` of `coord` (and perhaps a
-        few just beyond it), in insertion order; `admit(ids)` -> bool mask, if given,
-        keeps only the members it admits."""
+        few just beyond it), in insertion order; `admit(states)` -> bool mask of the
+        members' full states, if given, keeps only the members it admits."""
         if self.n < MIN_INDEXED:
             return self._all(admit)
         pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
@@ -78,7 +85,7 @@ class NeighbourIndex:
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Ids and coordinates, in insertion order, of a few members among which lie the
         k nearest to `coord` that are within `radius` (ties at the k-th included), among
-        those `admit(ids)` admits if given."""
+        those `admit(states)` admits if given."""
         limit = radius * (1 + MARGIN) + MARGIN
         if self.n < MIN_INDEXED:
             return self._all(admit)
@@ -107,16 +114,14 @@ class NeighbourIndex:
         ids, coords = self.members()
         if admit is None:
             return ids, coords
-        keep = admit(ids)
+        keep = admit(self.states[: self.n])
         return ids[keep], coords[keep]
 
     def _picked(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
                 ) -> tuple[np.ndarray, np.ndarray]:
-        ids = self.ids[pos]
         if admit is not None:
-            keep = admit(ids)
-            ids, pos = ids[keep], pos[keep]
-        return ids, self.coords[pos]
+            pos = pos[admit(self.states[pos])]
+        return self.ids[pos], self.coords[pos]
 
     def _ball(self, coord: np.ndarray, r: float, k: int) -> tuple[np.ndarray, int, float]:
         """Positions of the members within r of coord (k > 0: only those as near as the

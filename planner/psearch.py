@@ -338,11 +338,11 @@ class PSearch:
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
-        """Which of some member ids `mask` admits as candidates around z (None: all)."""
+        """Which of some members (by their states) `mask` admits as candidates around z
+        (None: all)."""
         if not filters:
             return None
-        states = self.tree.states
-        return lambda ids: mask(states[ids], z)
+        return lambda states: mask(states, z)
 
     def _k(self, n_members: int) -> int:
         """How many nearest members Near takes (k-nearest form), at most n_members."""
@@ -449,7 +449,7 @@ class PSearch:
     def _index_new(self, node: int) -> list[bool]:
         """Register the node in every image space it lies in; returns the membership."""
         tree = self.tree
-        state = tree.states[node][None, :]
+        state = tree.states[node]
         origin = tree.origin[node:node + 1]
         member = [bool(p.members(state, origin)[0]) for p in self.prims]
         for qi, inside in enumerate(member):

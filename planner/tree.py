@@ -62,7 +62,7 @@ class Tree:
             periods = metric.periods if metric is not None else np.zeros(coord.shape[0])
             distance = metric.weighted_distance if metric is not None else _euclidean
             index = self._spaces[space] = NeighbourIndex(coord.shape[0], periods, distance)
-        index.add(node, coord)
+        index.add(node, coord, self.states[node])
 
     def members(self, space: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Node ids and weighted coordinates of the members of image space `space`."""

@@ -20,10 +20,10 @@ def test_within_holds_every_member_in_the_ball_in_insertion_order(angled_space, 
     rng = np.random.default_rng(3)
     index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
     for node in range(3000):
-        z = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, 0.0]
+        z = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, node]
         if node % 7 == 6:  # exact duplicates make ties at the k-th nearest
-            z = np.r_[index.members()[1][node // 2] / angled_space.weights, 0.0, 0.0]
-        index.add(node, angled_space.weighted(z))
+            z = np.r_[index.members()[1][node // 2] / angled_space.weights, 0.0, node]
+        index.add(node, angled_space.weighted(z), z)  # (the state's last entry: its id)
         if node % 250 != 249:
             continue
         ids, coords = index.members()
@@ -41,11 +41,15 @@ def test_within_holds_every_member_in_the_ball_in_insertion_order(angled_space, 
             assert np.all(np.diff(got) > 0)
             order = np.argsort(d, kind="stable")[:k]
             assert set(order[d[order] <= r]) <= set(got)
-            odd = ids % 2 == 1  # a filter: only odd ids may be neighbours
-            got, _ = index.within(w, r, admit=lambda i: i % 2 == 1)
+            odd = ids % 2 == 1  # a filter (of the members' states): only odd ids
+
+            def admit(states: np.ndarray) -> np.ndarray:
+                return states[:, -1] % 2 == 1
+
+            got, _ = index.within(w, r, admit=admit)
             assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
             assert set(ids[odd & (d <= r)]) <= set(got)
-            got, _ = index.nearest(w, k, admit=lambda i: i % 2 == 1)
+            got, _ = index.nearest(w, k, admit=admit)
             assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
             order = np.flatnonzero(odd)[np.argsort(d[odd], kind="stable")[:k]]
             assert set(order) <= set(got)
@@ -58,15 +62,15 @@ def test_far_queries_wrap_around_and_small_sets_are_found_whole(angled_space, mo
     rng = np.random.default_rng(5)
     index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
     for node in range(600):
-        z = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi), 0.0, 0.0]
-        index.add(node, angled_space.weighted(z))
+        z = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi), 0.0, node]
+        index.add(node, angled_space.weighted(z), z)  # (the state's last entry: its id)
     ids, coords = index.members()
     for q in ([5.0, -7.0, 3.1], [0.0, 0.0, -3.14159], [0.3, 0.2, 9.0], [-9.0, 9.0, 0.0]):
         w = angled_space.weighted(np.r_[q, 0.0, 0.0])
         d = angled_space.weighted_distance(coords, w)
         got, _ = index.nearest(w, 1)
         assert ids[np.argmin(d)] in got
-        got, _ = index.nearest(w, 50, admit=lambda i: i < 20)
+        got, _ = index.nearest(w, 50, admit=lambda states: states[:, -1] < 20)
         np.testing.assert_array_equal(got, np.arange(20))
 
 
