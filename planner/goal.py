@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.image_space import dims_index
 from planner.planar import wrap_angles
 from planner.state import TAU, THETA, V, X, Y, state
 
@@ -83,7 +84,7 @@ class BallGoal(GoalRegion):
     max_goal_samples: float = 1
 
     def __post_init__(self) -> None:
-        self._dim_list = list(self.dims)
+        self._dim_list = dims_index(self.dims)
         self._center = np.asarray(self.center, dtype=float)[self._dim_list]
 
     def satisfied(self, states: np.ndarray) -> np.ndarray:

@@ -36,7 +36,7 @@ class ImageSpace:
         object.__setattr__(self, "weights", w)
         if self.circular is None:
             object.__setattr__(self, "circular", tuple(d == THETA for d in self.dims))
-        object.__setattr__(self, "_dim_list", list(self.dims))
+        object.__setattr__(self, "_dim_list", dims_index(self.dims))
         object.__setattr__(self, "_circular_cols",
                            [k for k, wraps in enumerate(self.circular) if wraps])
         object.__setattr__(self, "_low", self.bounds[:, 0].copy())
@@ -81,6 +81,15 @@ class ImageSpace:
             else:
                 m *= (self.bounds[k, 1] - self.bounds[k, 0]) * self.weights[k]
         return float(m)
+
+
+def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
+    """An index that picks `dims` out of a state's last axis: a slice where they run
+    on one by one (a view, cheaper than a gather), else the list of them."""
+    dims = list(dims)
+    if dims and dims == list(range(dims[0], dims[0] + len(dims))):
+        return slice(dims[0], dims[0] + len(dims))
+    return dims
 
 
 @njit("float64[:](float64[:, :], float64[:], float64[:])", cache=True)

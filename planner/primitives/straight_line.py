@@ -9,7 +9,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from planner.image_space import ImageSpace
+from planner.image_space import ImageSpace, dims_index
 from planner.primitive import Edge, Primitive
 from planner.state import states
 
@@ -30,7 +30,7 @@ class StraightLine(Primitive):
         self.name = name
         self.space = space
         self.max_distance = max_distance
-        self._dims = list(space.dims)
+        self._dims = dims_index(space.dims)
         self._pool: list[np.ndarray] = []  # samples drawn in blocks: one RNG call per 256
         self._pool_rng: np.random.Generator | None = None
 
@@ -46,7 +46,7 @@ class StraightLine(Primitive):
         if not self._pool:
             lo, hi = self.space.bounds[:, 0], self.space.bounds[:, 1]
             block = states(256)
-            block[:, self._dims] = rng.uniform(lo, hi, size=(256, len(self._dims)))
+            block[:, self._dims] = rng.uniform(lo, hi, size=(256, len(self.space.dims)))
             self._pool = list(block[::-1])
         return self._pool.pop()
 
@@ -75,7 +75,7 @@ class StraightLine(Primitive):
         world, first = self.space.world, 0
         for size in (4, 32, len(starts)):
             xy = starts[first:first + size, :2]
-            free = np.flatnonzero(world.segments_free(xy, np.broadcast_to(z_to[:2], xy.shape)))
+            free = np.flatnonzero(world.segments_free(xy, _repeated(z_to[:2], len(xy))))
             if free.size:
                 k = first + int(free[0])
                 edge = self.connect(starts[k], z_to)
@@ -89,11 +89,12 @@ class StraightLine(Primitive):
                           after: str | None) -> list[Edge | None]:
         """One vectorised sweep checks every straight segment at once."""
         xy = ends[:, :2]
-        free = self.space.world.segments_free(np.broadcast_to(z_from[:2], xy.shape), xy)
-        out: list[Edge | None] = []
-        for end, ok, budget in zip(ends, free.tolist(), budgets.tolist(), strict=True):
-            edge = self.connect(z_from, end) if ok else None
-            out.append(edge if edge is not None and edge.cost < budget else None)
+        free = self.space.world.segments_free(_repeated(z_from[:2], len(xy)), xy)
+        out: list[Edge | None] = [None] * len(ends)
+        for k in np.flatnonzero(free).tolist():
+            edge = self.connect(z_from, ends[k])
+            if edge.cost < budgets[k]:
+                out[k] = edge
         return out
 
     def same_state(self, a: np.ndarray, b: np.ndarray) -> bool:
@@ -101,3 +102,8 @@ class StraightLine(Primitive):
 
     def _edge(self, a: np.ndarray, b: np.ndarray, length: float) -> Edge:
         return LineEdge(self.name, a, b.copy(), length, length)
+
+
+def _repeated(point: np.ndarray, n: int) -> np.ndarray:
+    """n rows of `point`, as the compiled segment checks take them (writable)."""
+    return np.repeat(point[None, :], n, axis=0)
