@@ -72,56 +72,60 @@ class NeighbourIndex:
     def within(self, coord: np.ndarray, radius: float,
                admit: Callable[[np.ndarray], np.ndarray] | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids and coordinates of every member within `radius` of `coord` (and perhaps a
-        few just beyond it), in insertion order; `admit(states)` -> bool mask of the
-        members' full states, if given, keeps only the members it admits."""
+        """Ids of every member within `radius` of `coord` (and perhaps a few just beyond
+        it), in insertion order, and their distances in the space's metric;
+        `admit(states)` -> bool mask of the members' full states, if given, keeps only
+        the members it admits."""
         if self.n < MIN_INDEXED:
-            return self._all(admit)
+            return self._all(coord, admit)
         pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
-        return self._picked(pos, admit)
+        return self._measured(self._admitted(pos, admit), coord)
 
     def nearest(self, coord: np.ndarray, k: int, radius: float = np.inf,
                 admit: Callable[[np.ndarray], np.ndarray] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids and coordinates, in insertion order, of a few members among which lie the
-        k nearest to `coord` that are within `radius` (ties at the k-th included), among
-        those `admit(states)` admits if given."""
+        """Ids, in insertion order, of a few members among which lie the k nearest to
+        `coord` that are within `radius` (ties at the k-th included), among those
+        `admit(states)` admits if given; and their distances in the space's metric."""
         limit = radius * (1 + MARGIN) + MARGIN
         if self.n < MIN_INDEXED:
-            return self._all(admit)
+            return self._all(coord, admit)
         kind = (k == 1, admit is not None)
         r = min(limit, self._guess[kind] * BALL_SLACK if kind in self._guess
                 else self._grid_width())
         while True:
             pos, n_inside, kth = self._ball(coord, r, 0 if admit is not None else k)
-            ids, coords = self._picked(pos, admit)
-            if ids.size >= k or r >= limit or n_inside == self.n:
+            pos = self._admitted(pos, admit)
+            if pos.size >= k or r >= limit or n_inside == self.n:
                 break
             # wider by what the missing members need if spread evenly (at least WIDEN)
-            grow = (k / ids.size) ** (1 / self.coords.shape[1]) * BALL_SLACK if ids.size \
+            grow = (k / pos.size) ** (1 / self.coords.shape[1]) * BALL_SLACK if pos.size \
                 else WIDEN ** 2
             r = min(limit, r * min(max(grow, WIDEN), WIDEN ** 4))
+        ids, dist = self._measured(pos, coord)
         if admit is not None and ids.size >= k:
-            kth = float(np.partition(self._distance(coords, coord), k - 1)[k - 1])
+            kth = float(np.partition(dist, k - 1)[k - 1])
         if kth >= 0:
             self._guess[kind] = kth
-        return ids, coords
+        return ids, dist
 
-    def _all(self, admit: Callable[[np.ndarray], np.ndarray] | None
+    def _all(self, coord: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
              ) -> tuple[np.ndarray, np.ndarray]:
-        """Every member (that `admit` admits): below MIN_INDEXED the caller's own scan
-        of them is the cheapest query."""
-        ids, coords = self.members()
+        """Every member (that `admit` admits), measured: below MIN_INDEXED a scan of
+        them all is the cheapest query."""
+        ids, dist = self.ids[: self.n], self._distance(self.coords[: self.n], coord)
         if admit is None:
-            return ids, coords
+            return ids, dist
         keep = admit(self.states[: self.n])
-        return ids[keep], coords[keep]
+        return ids[keep], dist[keep]
 
-    def _picked(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
-                ) -> tuple[np.ndarray, np.ndarray]:
-        if admit is not None:
-            pos = pos[admit(self.states[pos])]
-        return self.ids[pos], self.coords[pos]
+    def _admitted(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
+                  ) -> np.ndarray:
+        return pos[admit(self.states[pos])] if admit is not None else pos
+
+    def _measured(self, pos: np.ndarray, coord: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Ids of the members at positions `pos` and their distances to coord."""
+        return self.ids[pos], self._distance(self.coords[pos], coord)
 
     def _ball(self, coord: np.ndarray, r: float, k: int) -> tuple[np.ndarray, int, float]:
         """Positions of the members within r of coord (k > 0: only those as near as the

@@ -314,11 +314,10 @@ class PSearch:
         if index is None:
             return None
         admit = self._admit(p.filters_candidates, p.candidate_mask, z)
-        w = p.space.weighted(z)
-        ids, coords = index.nearest(w, 1, admit=admit)  # (a few)
+        ids, dist = index.nearest(p.space.weighted(z), 1, admit=admit)  # (a few)
         if ids.size == 0:
             return None
-        return int(ids[np.argmin(p.space.weighted_distance(coords, w))])
+        return int(ids[np.argmin(dist)])
 
     def _near_set(self, qi: int, z: np.ndarray,
                   mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
@@ -332,9 +331,9 @@ class PSearch:
             return np.zeros(0, dtype=np.int64)
         admit = self._admit(q.filters_candidates, mask, z)
         w, s = q.space.weighted(z), self.settings
-        ids, coords = index.nearest(w, self._k(index.n), s.neighbour_range, admit) \
+        ids, dist = index.nearest(w, self._k(index.n), s.neighbour_range, admit) \
             if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
-        return self._near(ids, q.space.weighted_distance(coords, w), qi)
+        return self._near(ids, dist, qi)
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
