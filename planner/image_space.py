@@ -54,10 +54,6 @@ class ImageSpace:
         """z's coordinates in this space, scaled by the metric's weights."""
         return z[self._dim_list] * self.weights
 
-    def distance(self, coords: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Distances from weighted coordinates `coords` (N, d) to the full state z (5,)."""
-        return self.weighted_distance(coords, self.weighted(z))
-
     @property
     def periods(self) -> np.ndarray:
         """Per weighted coordinate, its period if it wraps around (an angle), else 0."""

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from planner.collision import DiscWorld
-from planner.image_space import ImageSpace
+from planner.image_space import ImageSpace, dims_index
 
 
 def test_weighted_distance_wraps_angles_the_shorter_way():
@@ -27,5 +27,15 @@ def test_weighted_distance_wraps_angles_the_shorter_way():
     # a full turn apart is no distance at all
     z = np.array([1.0, 2.0, 0.3, 0.5, 0.0])
     w = space.weighted(z)
-    assert space.distance((w + np.array([0.0, 0.0, period, 0.0]))[None], z)[0] < 1e-12
+    assert space.weighted_distance((w + np.array([0.0, 0.0, period, 0.0]))[None], w)[0] < 1e-12
 
+
+
+def test_dims_index_picks_the_same_values_as_the_dims_listed():
+    """A slice where the dimensions run on one by one, the list elsewhere."""
+    z = np.arange(5.0) * 1.5
+    for dims in ((0, 1, 2, 3), (2, 3), (0, 1, 3), (4,), (3, 1)):
+        index = dims_index(dims)
+        runs_on = list(dims) == list(range(dims[0], dims[0] + len(dims)))
+        assert isinstance(index, slice) == runs_on
+        np.testing.assert_array_equal(z[index], z[list(dims)])

@@ -29,16 +29,18 @@ def test_within_holds_every_member_in_the_ball_in_insertion_order(angled_space, 
         ids, coords = index.members()
         for _ in range(5):
             q = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, 0.0]
-            d = angled_space.distance(coords, q)
             w = angled_space.weighted(q)
+            d = angled_space.weighted_distance(coords, w)
             r = rng.uniform(0.05, 1.0)
-            got, _ = index.within(w, r)
+            got, dist = index.within(w, r)
             assert np.all(np.diff(got) > 0)
+            np.testing.assert_array_equal(dist, d[got])  # the space's own metric
             assert set(ids[d <= r]) <= set(got)
             assert np.all(d[got] <= r * (1 + 1e-6) + 1e-6)
             k = int(rng.integers(1, 60))
-            got, _ = index.nearest(w, k, r)
+            got, dist = index.nearest(w, k, r)
             assert np.all(np.diff(got) > 0)
+            np.testing.assert_array_equal(dist, d[got])
             order = np.argsort(d, kind="stable")[:k]
             assert set(order[d[order] <= r]) <= set(got)
             odd = ids % 2 == 1  # a filter (of the members' states): only odd ids
