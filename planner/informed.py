@@ -317,11 +317,14 @@ class InformedSearch:
         r = math.hypot(ox - mx, oy - my)
         a = mid[THETA] + math.atan2(my - oy, mx - ox)  # the yaw axis seen from the object
         n = ENTRY_TRIES
+        curvature = k + rng.normal(0.0, ENTRY_CURVATURE_STEP, n)
+        # the pass as near as the plan's, no farther than each arc keeps the object in reach
+        widest = np.maximum(m.entries.widest_pass(v, curvature)[1], EPS)
+        near = max(r + rng.normal(0.0, ENTRY_STEP), 0.0)
         z, ok = m.entries.candidates(
-            v, max(r + rng.normal(0.0, ENTRY_STEP), 0.0),
-            a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
-            mid[THETA] + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
-            k + rng.normal(0.0, ENTRY_CURVATURE_STEP, n), np.zeros(n))
+            v, 0.0, a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
+            mid[THETA] + rng.normal(0.0, ENTRY_ANGLE_STEP, n), curvature,
+            np.minimum(near / widest, 1.0) ** 2)
         survivors = np.flatnonzero(ok)
         passing = m.entries.first_completing(z[survivors])
         return None if passing is None else z[survivors[passing]]

@@ -110,11 +110,7 @@ class EntryPlacement:
         task = m.task
         mx, my = task.arm.mount_xy
         theta = wrap_angles(heading)
-        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends, where
-        # the yaw axis is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the object: keep that
-        # within reach
-        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
-        r_max = np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
+        w, r_max = self.widest_pass(v, k)
         r = np.sqrt(r_min ** 2 + u * (np.maximum(r_max, r_min) ** 2 - r_min ** 2))
         c, sn = np.cos(theta), np.sin(theta)
         mid = states(a.size)  # the base where its yaw axis is in the window's middle
@@ -131,6 +127,15 @@ class EntryPlacement:
             ok &= m.space.world.points_free(along[:, :, :2].reshape(-1, 2)
                                             ).reshape(a.size, -1).all(axis=1)
         return z, ok
+
+    def widest_pass(self, v: float, k: np.ndarray) -> tuple[float, np.ndarray]:
+        """How far the run at speed v goes from the engaged window's middle to its ends
+        (w), and the farthest the yaw axis may pass the object in the middle on arcs of
+        curvature k: at the ends it is about sqrt((r + |k| w^2 / 2)^2 + w^2) from the
+        object, which must stay within reach."""
+        task = self.primitive.task
+        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+        return w, np.sqrt(max(task.reach ** 2 - w * w, 0.0)) - np.abs(k) * w * w / 2.0
 
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
