@@ -308,11 +308,14 @@ class InformedSearch:
         angle and distance from the object in the window's middle, the heading and the
         curvature there, each moved by a small step. The first of ENTRY_TRIES whose whole
         task completes (free and in reach): the set of entries that complete is thin,
-        and a step from the best entry alone almost always misses it."""
+        and a step from the best entry alone almost always misses it. Where the task
+        is done standing (sequential), a stop nearby."""
         m = self._manipulation
         task, trim = m.task, self.bounds.task.trim_speed
+        if trim <= 0.0:
+            return _stop_nearby(entry, rng)
         mid, k = self._best_pass()
-        v = min(entry[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim) if trim > 0 else 0.0
+        v = min(entry[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim)
         (ox, oy, _), (mx, my) = m.object_in_base(mid[None])[0], task.arm.mount_xy
         r = math.hypot(ox - mx, oy - my)
         a = mid[THETA] + math.atan2(my - oy, mx - ox)  # the yaw axis seen from the object
@@ -412,6 +415,15 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
                                       float(tree.edge_cost[c]))
                 queue.append(c)
     return new, renumber
+
+
+def _stop_nearby(entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A standing entry moved by a small step (ENTRY_STEP) in position and heading."""
+    z = entry.copy()
+    z[V] = 0.0
+    z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
+    z[THETA] = wrap_angle(z[THETA] + rng.normal(0.0, ENTRY_STEP))
+    return z
 
 
 def _path_length(bound: Callable[[np.ndarray], np.ndarray] | None, points: np.ndarray,
