@@ -211,6 +211,16 @@ def polyline_of(x: float, y: float, theta: float, radius: float, word: int,
     return pts, sagitta
 
 
+@njit("void(float64[:], float64)", cache=True)
+def cut_lengths(lengths: np.ndarray, total: float) -> None:
+    """Segment lengths cut in place to the first `total` metres of the path."""
+    left = total
+    for k in range(lengths.size):
+        take = min(lengths[k], max(left, 0.0))
+        left -= take
+        lengths[k] = take
+
+
 NO_WORD = (math.nan, math.nan, math.nan)
 
 

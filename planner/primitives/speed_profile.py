@@ -47,15 +47,9 @@ class SpeedProfile:
         """The same motion, stopped (in distance, not in speed) at arc length s_max."""
         if s_max >= self.length - TOL:
             return self
-        k = int(np.searchsorted(self.s0, s_max, side="right") - 1)
-        ds, v, a = s_max - self.s0[k], self.v0[k], self.acc[k]
-        if abs(a) < 1e-12:
-            tau = ds / v
-        else:
-            tau = (-v + math.sqrt(max(v * v + 2 * a * ds, 0.0))) / a
-        return SpeedProfile(self.s0[: k + 1], self.t0[: k + 1], self.v0[: k + 1],
-                            self.acc[: k + 1], float(s_max), float(self.t0[k] + tau),
-                            float(max(v + a * tau, 0.0)))
+        n, duration, end_speed = truncation(self.s0, self.t0, self.v0, self.acc, float(s_max))
+        return SpeedProfile(self.s0[:n], self.t0[:n], self.v0[:n], self.acc[:n], float(s_max),
+                            duration, end_speed)
 
 
 def time_optimal(lengths: list[float], limits: list[float], v_start: float, v_end: float | None,
@@ -167,6 +161,24 @@ def phases(lengths: np.ndarray, limits: np.ndarray, v_start: float, v_end: float
     out, work = np.empty((4, 3 * n + 1)), np.empty((5, n + 1))
     ok, rows, end_speed = phases_into(lengths, limits, v_start, v_end, accel, out, work)
     return ok, out[0, :rows], out[1, :rows], out[2, :rows], out[3, :rows], end_speed
+
+
+@njit("Tuple((int64, float64, float64))(float64[:], float64[:], float64[:], float64[:],"
+      " float64)", cache=True)
+def truncation(s0: np.ndarray, t0: np.ndarray, v0: np.ndarray, acc: np.ndarray,
+               s_max: float) -> tuple[int, float, float]:
+    """Where the phases (start arc lengths s0 from 0, start times t0, start speeds v0,
+    accelerations acc) reach arc length s_max, short of their end: how many of them have
+    begun, the time and the speed (`SpeedProfile.truncated`)."""
+    k = 0
+    while k + 1 < s0.size and s0[k + 1] <= s_max:
+        k += 1
+    ds, v, a = s_max - s0[k], v0[k], acc[k]
+    if abs(a) < 1e-12:
+        tau = ds / v
+    else:
+        tau = (-v + math.sqrt(max(v * v + 2 * a * ds, 0.0))) / a
+    return k + 1, t0[k] + tau, max(v + a * tau, 0.0)
 
 
 @njit("float64(float64, float64, float64, float64, float64)", cache=True)

@@ -22,17 +22,17 @@ import numpy as np
 from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
-from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
-from planner.primitives.speed_profile import SpeedProfile, least_run_times, time_optimal
+from planner.primitives.dubins import WORDS, DubinsPath
+from planner.primitives.speed_profile import SpeedProfile, least_run_times
+from planner.primitives.unicycle_build import built_connection, built_options
 from planner.primitives.unicycle_options import (
     NONE,
     TURN,
     fastest_words,
     first_valid_start,
-    option_table,
     valid_option_each,
 )
-from planner.primitives.unicycle_timing import WORK_SHAPE, point_turn_plan, turn_drive_turn_time
+from planner.primitives.unicycle_timing import turn_drive_turn_time
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 
@@ -241,20 +241,18 @@ class UnicycleLocomotion(Primitive):
         """The fastest edge first: the shortest word for each radius (and a turn on the
         spot when the robot may and stands still). Only if the caller asks for more (the
         first collided) the other words follow, fastest first, up to `alternatives`.
-        The ranking comes from one compiled call (`option_table`); edges are built only
-        for the options the caller takes, and none whose duration reaches `budget`."""
-        rows, lengths = self._option_table(z_from, z_to, exact)
-        for rank, r, w in rows.tolist():
+        The ranking and every option's numbers come from one compiled call
+        (`built_options`); edges are made only for the options the caller takes, and
+        none whose duration reaches `budget`."""
+        lim = self.limits
+        rows, phases, meta = built_options(z_from, z_to, self._radii, lim.max_speed,
+                                           lim.max_turn_rate, lim.max_accel, exact,
+                                           self.turn_in_place, self.alternatives,
+                                           self.max_length)
+        for k, (rank, r, w) in enumerate(rows.tolist()):
             if rank >= budget:
                 return
-            r, w = int(r), int(w)
-            yield self._build(z_from, z_to, r, w, None if w == TURN else lengths[r, w], exact)
-
-    def _option_table(self, z_from: np.ndarray, z_to: np.ndarray,
-                      exact: bool) -> tuple[np.ndarray, np.ndarray]:
-        lim = self.limits
-        return option_table(z_from, z_to, self._radii, lim.max_speed, lim.max_turn_rate,
-                            lim.max_accel, exact, self.turn_in_place, self.alternatives)
+            yield self._edge(z_from, z_to, int(r), int(w), phases[k], meta[k], exact)
 
     def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
                                budgets: np.ndarray, after: Sequence[str | None]
@@ -284,67 +282,32 @@ class UnicycleLocomotion(Primitive):
 
     def _connection(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int) -> Edge:
         """The exact edge of option (r, w) from z_from onto z_to."""
-        segments = None if w == TURN else word_lengths(
-            z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y], z_to[THETA],
-            self._radii[r])[w]
-        return self._build(z_from, z_to, r, w, segments, True)
+        lim = self.limits
+        phases, meta = built_connection(z_from, z_to, self._radii, r, w, lim.max_speed,
+                                        lim.max_turn_rate, lim.max_accel)
+        return self._edge(z_from, z_to, r, w, phases, meta, True)
 
-    def _build(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
-               segments: np.ndarray | None, exact: bool) -> Edge:
-        """The edge of option (r, w); `segments`: the word's lengths (None for a turn).
-        An exact edge ends in z_to itself, which its motion reaches up to round-off."""
+    def _edge(self, z_from: np.ndarray, z_to: np.ndarray, r: int, w: int,
+              phases: np.ndarray, meta: np.ndarray, exact: bool) -> Edge:
+        """The edge of option (r, w) from `build_into`'s numbers. An exact edge ends in
+        z_to itself, which its motion reaches up to round-off; one toward a sample ends
+        where its motion does."""
+        n, length, duration, end_speed, *rest = meta.tolist()
+        n = int(n)
+        profile = SpeedProfile(phases[0, :n], phases[1, :n], phases[2, :n], phases[3, :n],
+                               length, duration, end_speed)
         end = z_to.copy() if exact else None
         if w == TURN:
-            return self._point_turn(z_from, z_to, exact, end)
-        radius = float(self._radii[r])
+            bearing, turn1, turn2 = rest[:3]
+            return PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
+                                       self.limits.max_turn_rate, end)
+        l0, l1, l2, x, y, theta = rest
         path = DubinsPath((float(z_from[X]), float(z_from[Y]), float(z_from[THETA])),
-                          radius, WORDS[w], tuple(float(v) for v in segments))
-        profile = self._profile(path, z_from, z_to, exact)
-        if not exact and profile.length > self.max_length:
-            profile = profile.truncated(self.max_length)
-        return self._edge(z_from, path, profile, end)
-
-    def _point_turn(self, z_from: np.ndarray, z_to: np.ndarray, exact: bool,
-                    end: np.ndarray | None) -> Edge:
-        """Turn on the spot toward the target, drive straight, turn on the spot to its
-        heading: how a walker (or a differential drive) turns around in a corridor.
-        Only for an option `option_table` offered (so it exists)."""
-        lim = self.limits
-        _, d, bearing, turn1, turn2, v_end, _, _ = point_turn_plan(
-            z_from, z_to, lim.max_speed, lim.max_turn_rate, lim.max_accel, exact,
-            np.empty(WORK_SHAPE))
-        profile = time_optimal([d], [lim.max_speed], 0.0, None if math.isnan(v_end) else v_end,
-                               lim.max_accel)
-        if not exact and d > self.max_length:
-            profile, turn2 = profile.truncated(self.max_length), 0.0
-        return PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
-                                   lim.max_turn_rate, end)
-
-    def _profile(self, path: DubinsPath, z_from: np.ndarray, z_to: np.ndarray,
-                 exact: bool) -> SpeedProfile | None:
-        lim = self.limits
-        arc_speed = min(lim.max_speed, lim.max_turn_rate * path.radius)
-        limits = [arc_speed if c != "S" else lim.max_speed for c in path.word]
-        v_end = float(z_to[V]) if exact else min(float(z_to[V]), lim.max_speed)
-        profile = time_optimal(list(path.lengths), limits, float(z_from[V]), v_end,
-                               lim.max_accel)
-        if profile is None and not exact:
-            profile = time_optimal(list(path.lengths), limits, float(z_from[V]), None,
-                                   lim.max_accel)
-        return profile
-
-    def _edge(self, z_from: np.ndarray, path: DubinsPath, profile: SpeedProfile,
-              end: np.ndarray | None) -> Edge:
-        """The edge along `path` at `profile`, the path cut where the profile ends;
-        `end`: the state it reaches if known exactly, else the path's end."""
-        if profile.length < path.length:
-            path = DubinsPath(path.start, path.radius, path.word,
-                              _cut(path.lengths, profile.length))
+                          float(self._radii[r]), WORDS[w], (l0, l1, l2))
         if end is None:
-            x, y, theta = path.end()
-            end = state(x, y, wrap_angle(theta), profile.end_speed, z_from[TAU])
-        return UnicycleEdge(self.name, z_from.copy(), end, profile.duration, profile.duration,
-                            path, profile, self.max_sagitta)
+            end = state(x, y, theta, end_speed, z_from[TAU])
+        return UnicycleEdge(self.name, z_from.copy(), end, duration, duration, path, profile,
+                            self.max_sagitta)
 
 
 def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
@@ -360,12 +323,3 @@ def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
         return least_run_times(length.ravel(), v0.ravel(), v1.ravel(), float(top),
                                float(accel)).reshape(shape)
     return least_run_times(length, v0, v1, float(top), float(accel))
-
-
-def _cut(lengths: tuple[float, float, float], total: float) -> tuple[float, float, float]:
-    out, left = [], total
-    for seg in lengths:
-        take = min(seg, max(left, 0.0))
-        out.append(take)
-        left -= take
-    return tuple(out)

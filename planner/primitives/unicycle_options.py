@@ -21,6 +21,7 @@ from numba import njit
 
 from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
 from planner.primitives.dubins import (
+    cut_lengths,
     polyline_frames,
     vertex_at,
     word_lands,
@@ -176,11 +177,7 @@ def _option_free(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int, metres: n
     seg[0], seg[1], seg[2] = metres[r, w, 0], metres[r, w, 1], metres[r, w, 2]
     length = timing[r, w, 1]
     if length < seg[0] + seg[1] + seg[2]:  # the profile ends a hair short: so does the path
-        left = length
-        for k in range(3):
-            take = min(seg[k], max(left, 0.0))
-            left -= take
-            seg[k] = take
+        cut_lengths(seg, length)
     return 2 if _word_free(z_from, radii[r], w, seg, max_sagitta, bounds, boxes, radius, vertices,
                            marks, frames) else 1
 

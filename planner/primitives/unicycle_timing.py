@@ -34,22 +34,37 @@ compiled_turn_drive_turn_time = njit(cache=True)(turn_drive_turn_time)  # the on
 _wrap = wrap_compiled
 
 
+@njit("Tuple((boolean, int64, float64))(float64[:], int64, float64, float64, float64, float64,"
+      " float64, boolean, float64[:, :])", cache=True)
+def word_profile(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
+                 v_start: float, v_end: float, accel: float, free_end: bool,
+                 work: np.ndarray) -> tuple[bool, int, float]:
+    """The time-optimal profile along one word: arcs at most at arc_speed, the straight
+    middle of LSL RSR LSR RSL at max_speed; onto v_end, or where that cannot be met and
+    `free_end`, as fast as possible at the end. Returns (feasible, rows, end speed) of
+    `phases_into`, whose rows it leaves in work[:4]. `work` (WORK_SHAPE) is scratch,
+    reused for every word a kernel times."""
+    limits = work[9, :3]
+    limits[:] = arc_speed
+    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
+        limits[1] = max_speed
+    ok, rows, end_speed = phases_into(lengths, limits, v_start, v_end, accel, work[:4],
+                                      work[4:9])
+    if not ok and free_end:
+        ok, rows, end_speed = phases_into(lengths, limits, v_start, math.nan, accel, work[:4],
+                                          work[4:9])
+    return ok, rows, end_speed
+
+
 @njit("UniTuple(float64, 2)(float64[:], int64, float64, float64, float64, float64, float64,"
       " boolean, float64[:, :])", cache=True)
 def word_timing(lengths: np.ndarray, word: int, arc_speed: float, max_speed: float,
                 v_start: float, v_end: float, accel: float, free_end: bool,
                 work: np.ndarray) -> tuple[float, float]:
-    """Time-optimal (duration, length) along one word (duration inf: no profile); the
-    length is the profile's, which may differ from the word's by round-off. `work`
-    (WORK_SHAPE) is scratch, reused for every word a kernel times."""
-    limits = work[9, :3]
-    limits[:] = arc_speed
-    if word < 4:  # LSL RSR LSR RSL: the middle segment is straight
-        limits[1] = max_speed
-    ok, rows, _ = phases_into(lengths, limits, v_start, v_end, accel, work[:4], work[4:9])
-    if not ok and free_end:
-        ok, rows, _ = phases_into(lengths, limits, v_start, math.nan, accel, work[:4],
-                                  work[4:9])
+    """(duration, length) of `word_profile` (duration inf: no profile); the length is
+    the profile's, which may differ from the word's by round-off."""
+    ok, rows, _ = word_profile(lengths, word, arc_speed, max_speed, v_start, v_end, accel,
+                               free_end, work)
     if not ok:
         return math.inf, 0.0
     return (work[1, rows - 1], work[0, rows - 1]) if rows else (0.0, 0.0)

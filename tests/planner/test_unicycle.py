@@ -195,3 +195,83 @@ def test_compiled_connection_choice_matches_trying_every_built_edge(limits, turn
         taken = [walker.first_valid_connection(starts[k:k + 1], end, budgets[k:k + 1], after)
                  for k in range(len(starts))]
         assert any(isinstance(t[1], PointTurnEdge) for t in taken if t is not None)
+
+
+def _readable_edge(walker, z_from, z_to, r, w, exact):
+    """The edge of option (r, w) built step by step with the readable functions (the
+    reference for the compiled `build_into`)."""
+    from planner.planar import wrap_angle
+    from planner.primitives.dubins import WORDS, DubinsPath, word_lengths
+    from planner.primitives.speed_profile import time_optimal
+    from planner.primitives.unicycle_options import TURN
+    from planner.primitives.unicycle_timing import WORK_SHAPE, point_turn_plan
+
+    lim = walker.limits
+    if w == TURN:
+        _, d, bearing, turn1, turn2, v_end, _, _ = point_turn_plan(
+            z_from, z_to, lim.max_speed, lim.max_turn_rate, lim.max_accel, exact,
+            np.empty(WORK_SHAPE))
+        profile = time_optimal([d], [lim.max_speed], 0.0, None if np.isnan(v_end) else v_end,
+                               lim.max_accel)
+        if not exact and d > walker.max_length:
+            profile, turn2 = profile.truncated(walker.max_length), 0.0
+        return profile, (bearing, turn1, turn2)
+    radius = walker._radii[r]
+    segments = [float(x) for x in word_lengths(*z_from[:3], *z_to[:3], radius)[w]]
+    arc_speed = min(lim.max_speed, lim.max_turn_rate * radius)
+    limits = [lim.max_speed if c == "S" else arc_speed for c in WORDS[w]]
+    v_end = z_to[3] if exact else min(z_to[3], lim.max_speed)
+    profile = time_optimal(segments, limits, z_from[3], v_end, lim.max_accel)
+    if profile is None and not exact:
+        profile = time_optimal(segments, limits, z_from[3], None, lim.max_accel)
+    if not exact and profile.length > walker.max_length:
+        profile = profile.truncated(walker.max_length)
+    left, cut = profile.length, []
+    for seg in segments:
+        cut.append(min(seg, max(left, 0.0)) if profile.length < sum(segments) else seg)
+        left -= cut[-1]
+    x, y, theta = DubinsPath(tuple(z_from[:3]), radius, WORDS[w], tuple(cut)).end()
+    return profile, (*cut, x, y, wrap_angle(theta))
+
+
+@pytest.mark.parametrize("turn_in_place", [False, True])
+def test_compiled_edge_numbers_match_the_readable_build(open_world, limits, turn_in_place):
+    """Every option's profile, cut segments and end from the one compiled call are, bit
+    for bit, those of building it with time_optimal, truncated and the Dubins path."""
+    from tests_support import locomotion_space
+
+    from planner.primitives.unicycle import UnicycleLocomotion
+    from planner.primitives.unicycle_build import built_connection, built_options
+
+    walker = UnicycleLocomotion(locomotion_space(open_world), limits,
+                                turn_in_place=turn_in_place)
+    lim = limits
+    rng = np.random.default_rng(13)
+    checked = 0
+    for _ in range(150):
+        a, b = (np.r_[rng.uniform(-reach, reach, 2), rng.uniform(-3, 3),
+                      rng.uniform(0, top) * (rng.random() < 0.6), 0]
+                for reach, top in ((1.0, 0.3), (1.5, 0.4)))  # b may be above the top speed
+        for exact in (False, True):
+            rows, phases, meta = built_options(a, b, walker._radii, lim.max_speed,
+                                               lim.max_turn_rate, lim.max_accel, exact,
+                                               turn_in_place, walker.alternatives,
+                                               walker.max_length)
+            for k, (_, r, w) in enumerate(rows.tolist()):
+                numbers = [(phases[k], meta[k])]
+                if exact:
+                    numbers.append(built_connection(a, b, walker._radii, int(r), int(w),
+                                                    lim.max_speed, lim.max_turn_rate,
+                                                    lim.max_accel))
+                profile, rest = _readable_edge(walker, a, b, int(r), int(w), exact)
+                for ph, me in numbers:
+                    n = int(me[0])
+                    assert n == profile.s0.size
+                    for row, want in zip(ph[:, :n], (profile.s0, profile.t0, profile.v0,
+                                                     profile.acc), strict=True):
+                        np.testing.assert_array_equal(row, want)
+                    assert me[1:4].tolist() == [profile.length, profile.duration,
+                                                profile.end_speed]
+                    assert me[4:4 + len(rest)].tolist() == list(rest)
+                    checked += 1
+    assert checked > 300
