@@ -32,7 +32,7 @@ from planner.primitives.unicycle_options import (
     first_valid_start,
     valid_option_each,
 )
-from planner.primitives.unicycle_timing import turn_drive_turn_time
+from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 
@@ -186,14 +186,12 @@ class UnicycleLocomotion(Primitive):
         return z
 
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Lower bound on time: the larger of the turn at the top turn rate and the
-        fastest run along a straight line from the start speed to the end speed (any
-        path is at least that long, and at least as long as the speed change needs)."""
+        """`time_lower_bound` of each pair: the turn, and the straight run at the
+        speed change's pace."""
         lim = self.limits
-        d = np.hypot(ends[:, X] - starts[:, X], ends[:, Y] - starts[:, Y])
-        turn = np.abs(wrap_angles(ends[:, THETA] - starts[:, THETA]))
-        run = min_run_time(d, starts[:, V], ends[:, V], lim.max_speed, lim.max_accel)
-        return np.maximum(run, turn / lim.max_turn_rate)
+        return time_lower_bounds(np.ascontiguousarray(starts, dtype=float),
+                                 np.ascontiguousarray(ends, dtype=float), lim.max_speed,
+                                 lim.max_turn_rate, lim.max_accel)
 
     def connect_costs(self, starts: np.ndarray, ends: np.ndarray,
                       budgets: np.ndarray | None = None) -> np.ndarray:
@@ -212,14 +210,8 @@ class UnicycleLocomotion(Primitive):
         elif not (type(budgets) is np.ndarray and budgets.shape == (n,)
                   and budgets.dtype == np.float64 and budgets.flags.c_contiguous):
             budgets = np.array(np.broadcast_to(budgets, (n,)), dtype=float)
-        costs = fastest_words(starts, ends, self._radii, lim.max_speed, lim.max_turn_rate,
-                              lim.max_accel, budgets)
-        if self.turn_in_place:
-            starts, ends = np.broadcast_arrays(starts, ends)
-            standing = starts[:, V] <= 1e-12
-            costs[standing] = np.minimum(costs[standing],
-                                         self.cost_many(starts[standing], ends[standing]))
-        return costs
+        return fastest_words(starts, ends, self._radii, lim.max_speed, lim.max_turn_rate,
+                             lim.max_accel, budgets, self.turn_in_place)
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         return next(self.steer_options(z_from, z_to), None)

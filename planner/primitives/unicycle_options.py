@@ -33,6 +33,7 @@ from planner.primitives.unicycle_timing import (
     compiled_turn_drive_turn_time,
     point_turn_plan,
     radius_time_bound,
+    time_lower_bound,
     word_table,
     word_time_bound,
     word_timing,
@@ -358,12 +359,14 @@ def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
 
 
 @njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64,"
-      " float64[:])", cache=True)
+      " float64[:], boolean)", cache=True)
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
-                  max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
+                  max_turn_rate: float, accel: float, budgets: np.ndarray,
+                  turn_in_place: bool) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
     exactly onto ends[i] (inf where none lands with a feasible profile); either array
-    may be one row, for every pair (and budgets (N,)). Where that
+    may be one row, for every pair (and budgets (N,)). `turn_in_place`: from a
+    standstill a turn on the spot competes, by its `time_lower_bound`. Where that
     least duration is at least budgets[i], the pair may stop early with inf: the radii
     go in the order of their `radius_time_bound`, each radius's words in the order of
     their `word_time_bound`, and none is solved or timed whose bound reaches the budget
@@ -378,6 +381,8 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(n):
         a, b = starts[i if starts.shape[0] > 1 else 0], ends[i if ends.shape[0] > 1 else 0]
+        if turn_in_place and a[V] <= 1e-12:
+            out[i] = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
         for r in range(n_r):  # the radii, least bound first
             radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
             k = r
@@ -390,17 +395,17 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
             if not radius_bound[r] < min(out[i], budgets[i]):
                 break
             _solve_radius(a, b, radii, r, max_speed, max_turn_rate, accel, unit, metres, bound)
-            n = 0
+            n_words = 0
             for w in range(N_WORDS):  # the words with a solution, least bound first
                 if not math.isfinite(bound[r, w]):
                     continue
-                k = n
+                k = n_words
                 while k > 0 and bound[r, order[k - 1]] > bound[r, w]:
                     order[k] = order[k - 1]
                     k -= 1
                 order[k] = w
-                n += 1
-            for k in range(n):
+                n_words += 1
+            for k in range(n_words):
                 w = order[k]
                 if not bound[r, w] < min(out[i], budgets[i]):
                     break  # no later word can be faster

@@ -170,3 +170,28 @@ def radius_time_bound(z_from: np.ndarray, z_to: np.ndarray, radius: float, max_s
     at_limits = arcs / arc_speed + max(d - arcs, 0.0) / max_speed
     return _shaved(max(at_limits, least_run_time(max(d, arcs), z_from[V], z_to[V], max_speed,
                                                  accel)))
+
+
+@njit("float64(float64[:], float64[:], float64, float64, float64)", cache=True)
+def time_lower_bound(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn_rate: float,
+                     accel: float) -> float:
+    """A lower bound on the time of any motion from z_from to z_to: the larger of the
+    turn at the top turn rate and the fastest run along the straight line from the start
+    speed to the end speed (any path is at least that long, and at least as long as the
+    speed change needs)."""
+    d = math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y])
+    turn = abs(_wrap(z_to[THETA] - z_from[THETA]))
+    return max(least_run_time(d, z_from[V], z_to[V], max_speed, accel), turn / turn_rate)
+
+
+@njit("float64[:](float64[:, :], float64[:, :], float64, float64, float64)", cache=True)
+def time_lower_bounds(starts: np.ndarray, ends: np.ndarray, max_speed: float,
+                      turn_rate: float, accel: float) -> np.ndarray:
+    """`time_lower_bound` of each pair (starts[i], ends[i]); either may be one row."""
+    n = max(starts.shape[0], ends.shape[0])
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = time_lower_bound(starts[i if starts.shape[0] > 1 else 0],
+                                  ends[i if ends.shape[0] > 1 else 0], max_speed, turn_rate,
+                                  accel)
+    return out

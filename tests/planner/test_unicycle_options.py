@@ -14,6 +14,7 @@ from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
     radius_time_bound,
+    time_lower_bounds,
     word_table,
     word_time_bound,
     word_timing,
@@ -61,18 +62,29 @@ def test_pruned_least_duration_is_the_minimum_over_every_word():
     close[:, 3] = 0.35  # above every arc's speed limit: no word has a profile
     starts = np.r_[random_states(rng, 400), close]
     fast = fastest_words(starts, end[None, :], RADII, LIMITS["max_speed"], LIMITS["turn_rate"],
-                         LIMITS["accel"], np.full(len(starts), np.inf))
+                         LIMITS["accel"], np.full(len(starts), np.inf), False)
     slow = np.array([word_table(a, end, RADII, LIMITS["max_speed"], LIMITS["turn_rate"],
                                 LIMITS["accel"], end[3], False)[1].min() for a in starts])
     np.testing.assert_array_equal(fast, slow)
     assert np.isfinite(fast).sum() > 100 and np.isinf(fast).sum() > 10
     budgets = rng.uniform(0.0, 12.0, len(starts))
     cut = fastest_words(starts, end[None, :], RADII, LIMITS["max_speed"], LIMITS["turn_rate"],
-                        LIMITS["accel"], budgets)
+                        LIMITS["accel"], budgets, False)
     wins = slow < budgets
     assert wins.any() and (~wins).any()
     np.testing.assert_array_equal(cut[wins], slow[wins])
     assert np.all(cut[~wins] >= budgets[~wins])
+    # a turn on the spot competes from a standstill, by its lower bound
+    standing = starts[:, 3] <= 1e-12
+    turn = time_lower_bounds(starts, end[None, :], LIMITS["max_speed"], LIMITS["turn_rate"],
+                             LIMITS["accel"])
+    with_turn = fastest_words(starts, end[None, :], RADII, LIMITS["max_speed"],
+                              LIMITS["turn_rate"], LIMITS["accel"], budgets, True)
+    want = np.where(standing, np.minimum(slow, turn), slow)
+    wins = want < budgets
+    assert standing.sum() > 20 and (wins & standing).any()
+    np.testing.assert_array_equal(with_turn[wins], want[wins])
+    assert np.all(with_turn[~wins] >= budgets[~wins])
 
 
 @njit
