@@ -31,6 +31,7 @@ from planner.primitives.unicycle_options import (
     fastest_words,
     first_valid_start,
     valid_option_each,
+    word_free,
 )
 from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
@@ -245,6 +246,16 @@ class UnicycleLocomotion(Primitive):
             if rank >= budget:
                 return
             yield self._edge(z_from, z_to, int(r), int(w), phases[k], meta[k], exact)
+
+    def valid(self, edge: Edge, parent_primitive: str | None) -> bool:
+        """The swept disc (locomotion has no dynamic check beyond its limits); along a
+        Dubins edge in one compiled call that stops at the first vertex in collision
+        (`word_free`: the verdict of the edge's polyline)."""
+        if not isinstance(edge, UnicycleEdge):
+            return super().valid(edge, parent_primitive)
+        path = edge.path
+        return word_free(np.array(path.start), path.radius, WORDS.index(path.word),
+                         np.array(path.lengths), edge.max_sagitta, *self.space.world.arrays())
 
     def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
                                budgets: np.ndarray, after: Sequence[str | None]

@@ -214,6 +214,16 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
     return m == 1 or segments_clear(pts[:m], boxes, r)
 
 
+@njit("boolean(float64[:], float64, int64, float64[:], float64, float64[:], float64[:, :],"
+      " float64)", cache=True)
+def word_free(pose: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
+              max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float) -> bool:
+    """`_word_free` of the path of word w with segments seg from pose (x, y, theta), with
+    its own scratch: the swept-disc verdict of a Dubins edge on its own."""
+    return _word_free(pose, turn_radius, w, seg, max_sagitta, bounds, boxes, radius,
+                      np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
+
+
 @njit("int64(float64[:, :], int64, float64, int64, int64, int64)", cache=True)
 def _insert_option(rows: np.ndarray, n: int, rank: float, key: int, r: int, w: int) -> int:
     """Insert (rank, key, r, w) into rows[:n], sorted by rank, then by key."""

@@ -275,3 +275,26 @@ def test_compiled_edge_numbers_match_the_readable_build(open_world, limits, turn
                     assert me[4:4 + len(rest)].tolist() == list(rest)
                     checked += 1
     assert checked > 300
+
+
+def test_compiled_edge_check_agrees_with_the_swept_polyline(limits):
+    """Locomotion's own validity (the early-exit sweep) against the generic check of
+    the edge's polyline, among obstacles."""
+    from tests_support import locomotion_space
+
+    from planner.collision import DiscWorld
+    from planner.primitive import Primitive
+    from planner.primitives.unicycle import UnicycleLocomotion
+
+    world = DiscWorld((-1.5, 1.5, -1.5, 1.5), np.array([[-0.2, -0.6, 0.1, 0.4],
+                                                        [0.5, 0.2, 0.8, 0.5]]), 0.15)
+    walker = UnicycleLocomotion(locomotion_space(world), limits, turn_in_place=True)
+    rng = np.random.default_rng(17)
+    verdicts = []
+    for _ in range(300):
+        a, b = (np.r_[rng.uniform(-1.4, 1.4, 2), rng.uniform(-3, 3),
+                      rng.uniform(0, 0.3) * (rng.random() < 0.5), 0] for _ in range(2))
+        for edge in [*walker.steer_options(a, b), *walker.connect_options(a, b)]:
+            verdicts.append(walker.valid(edge, None))
+            assert verdicts[-1] == Primitive.valid(walker, edge, None)
+    assert 50 < sum(verdicts) < len(verdicts) - 50
