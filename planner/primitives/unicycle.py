@@ -172,7 +172,7 @@ class UnicycleLocomotion(Primitive):
 
     def candidate_mask(self, states: np.ndarray, z: np.ndarray) -> np.ndarray:
         """Same tau as z; a sample with tau = NaN lets every sheet compete for it."""
-        if np.isnan(z[TAU]):
+        if math.isnan(z[TAU]):
             return np.ones(len(states), dtype=bool)
         return states[:, TAU] == z[TAU]
 
