@@ -106,9 +106,9 @@ def built_options(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_s
     phases, meta = np.empty((k, PHASES_SHAPE[0], PHASES_SHAPE[1])), np.empty((k, META))
     work = np.empty(WORK_SHAPE)
     for i in range(k):
-        r, w = int(rows[i, 1]), int(rows[i, 2])
-        build_into(z_from, z_to, radii, max(r, 0), w, lengths[max(r, 0), w if w >= 0 else 0],
-                   max_speed, turn_rate, accel, exact, max_length, phases[i], meta[i], work)
+        r, w = max(int(rows[i, 1]), 0), int(rows[i, 2])  # a turn's row has no radius, no word
+        build_into(z_from, z_to, radii, r, w, lengths[r, max(w, 0)], max_speed, turn_rate,
+                   accel, exact, max_length, phases[i], meta[i], work)
     return rows, phases, meta
 
 
