@@ -21,6 +21,7 @@ from numba import njit
 
 from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
 from planner.primitives.dubins import (
+    cut_lengths,
     polyline_frames,
     vertex_at,
     word_lands,
@@ -32,6 +33,7 @@ from planner.primitives.unicycle_timing import (
     compiled_turn_drive_turn_time,
     point_turn_plan,
     radius_time_bound,
+    time_lower_bound,
     word_table,
     word_time_bound,
     word_timing,
@@ -176,11 +178,7 @@ def _option_free(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int, metres: n
     seg[0], seg[1], seg[2] = metres[r, w, 0], metres[r, w, 1], metres[r, w, 2]
     length = timing[r, w, 1]
     if length < seg[0] + seg[1] + seg[2]:  # the profile ends a hair short: so does the path
-        left = length
-        for k in range(3):
-            take = min(seg[k], max(left, 0.0))
-            left -= take
-            seg[k] = take
+        cut_lengths(seg, length)
     return 2 if _word_free(z_from, radii[r], w, seg, max_sagitta, bounds, boxes, radius, vertices,
                            marks, frames) else 1
 
@@ -214,6 +212,16 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
         if gap == 0:
             break
     return m == 1 or segments_clear(pts[:m], boxes, r)
+
+
+@njit("boolean(float64[:], float64, int64, float64[:], float64, float64[:], float64[:, :],"
+      " float64)", cache=True)
+def word_free(pose: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
+              max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float) -> bool:
+    """`_word_free` of the path of word w with segments seg from pose (x, y, theta), with
+    its own scratch: the swept-disc verdict of a Dubins edge on its own."""
+    return _word_free(pose, turn_radius, w, seg, max_sagitta, bounds, boxes, radius,
+                      np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
 
 
 @njit("int64(float64[:, :], int64, float64, int64, int64, int64)", cache=True)
@@ -361,12 +369,14 @@ def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
 
 
 @njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64,"
-      " float64[:])", cache=True)
+      " float64[:], boolean)", cache=True)
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
-                  max_turn_rate: float, accel: float, budgets: np.ndarray) -> np.ndarray:
+                  max_turn_rate: float, accel: float, budgets: np.ndarray,
+                  turn_in_place: bool) -> np.ndarray:
     """(N,) least duration over every word and radius of `word_table` from starts[i]
     exactly onto ends[i] (inf where none lands with a feasible profile); either array
-    may be one row, for every pair (and budgets (N,)). Where that
+    may be one row, for every pair (and budgets (N,)). `turn_in_place`: from a
+    standstill a turn on the spot competes, by its `time_lower_bound`. Where that
     least duration is at least budgets[i], the pair may stop early with inf: the radii
     go in the order of their `radius_time_bound`, each radius's words in the order of
     their `word_time_bound`, and none is solved or timed whose bound reaches the budget
@@ -381,6 +391,8 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(n):
         a, b = starts[i if starts.shape[0] > 1 else 0], ends[i if ends.shape[0] > 1 else 0]
+        if turn_in_place and a[V] <= 1e-12:
+            out[i] = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
         for r in range(n_r):  # the radii, least bound first
             radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
             k = r
@@ -393,17 +405,17 @@ def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_s
             if not radius_bound[r] < min(out[i], budgets[i]):
                 break
             _solve_radius(a, b, radii, r, max_speed, max_turn_rate, accel, unit, metres, bound)
-            n = 0
+            n_words = 0
             for w in range(N_WORDS):  # the words with a solution, least bound first
                 if not math.isfinite(bound[r, w]):
                     continue
-                k = n
+                k = n_words
                 while k > 0 and bound[r, order[k - 1]] > bound[r, w]:
                     order[k] = order[k - 1]
                     k -= 1
                 order[k] = w
-                n += 1
-            for k in range(n):
+                n_words += 1
+            for k in range(n_words):
                 w = order[k]
                 if not bound[r, w] < min(out[i], budgets[i]):
                     break  # no later word can be faster
