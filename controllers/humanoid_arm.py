@@ -34,9 +34,12 @@ object_dropped).
 The side is chosen like the planner's arm model: the object's y in the pelvis frame of
 the plan's pose where tau first reaches engage_tau; >= 0 is the left arm.
 
-placo's kinematic model and the simulated robot differ by a few centimetres at the hand
-(arm servos sag, the pelvis sways); the target sent to placo is corrected by the low-pass
-filtered difference between placo's hand and the measured one.
+placo's kinematic model and the simulated robot differ at the hand: the measured pelvis
+sways, and a lateral push tips the whole robot over its stance foot (0.15 rad of roll
+within 0.2 s, which drops a hand stretched 0.5 m out by 7 cm); the arm servos sag. The
+target sent to placo is moved by the measured pelvis pose against placo's at once
+(`_base_error`), and by the low-pass filtered difference between placo's hand, so placed,
+and the measured one (the servos' sag).
 """
 
 from __future__ import annotations
@@ -141,14 +144,16 @@ class HumanoidArm:
         else:
             target = self._clip(target)
             self._last_target = target.copy()
-            placo_hand = np.linalg.inv(walker.D) @ np.append(
-                walker.robot.get_T_world_frame(f"{self.side}_hand")[:3, 3], 1.0)
+            base = self._base_error(walker)
+            placo_hand = np.linalg.solve(base, np.linalg.inv(walker.D) @ np.append(
+                walker.robot.get_T_world_frame(f"{self.side}_hand")[:3, 3], 1.0))
             self._offset += self.s.offset_gain * (placo_hand[:3] - hand - self._offset)
             n = float(np.linalg.norm(self._offset))
             if n > self.s.max_offset:
                 self._offset *= self.s.max_offset / n
             weight = self._weight(t)
-            walker.set_hand_target(self.side, target + self._offset, weight)
+            walker.set_hand_target(self.side, (base @ np.append(target + self._offset, 1.0))[:3],
+                                   weight)
             err = float(np.linalg.norm(hand - target))
         self.telemetry = ArmTelemetry(
             tau_planned=float(ref.tau), tau=self.tau, phase=self.phase, side=self.side,
@@ -327,6 +332,18 @@ class HumanoidArm:
         return target if n <= self.s.reach else shoulder + d * (self.s.reach / n)
 
     # ------------------------------------------------------------------ frames
+    def _base_error(self, walker: ZmpWalker) -> np.ndarray:
+        """The world transform (4 x 4) taking the measured pelvis onto the one placo
+        solves for: placo places the hand off its own upright pelvis, so a target sent
+        through it lands on the measured, tipped body where it is meant to. Left to the
+        offset filter (0.1 s), a push's roll dropped the stretched hand onto the object's
+        edge, which tipped the box over out of reach (issue 14, push seeds 0 and 2)."""
+        believed = np.linalg.inv(walker.D) @ walker.robot.get_T_world_frame("trunk")
+        measured = np.eye(4)
+        measured[:3, :3] = self.data.xmat[self._pelvis].reshape(3, 3)
+        measured[:3, 3] = self.data.xpos[self._pelvis]
+        return believed @ np.linalg.inv(measured)
+
     def _pelvis_frame(self) -> tuple[np.ndarray, np.ndarray]:
         yaw = yaw_of_matrix(self.data.xmat[self._pelvis])
         c, s = math.cos(yaw), math.sin(yaw)
