@@ -121,3 +121,23 @@ def test_walker_posture_is_the_one_defined_for_the_planner(world):
     held = {**targets["left"], **targets["right"]}
     for name, q in ARM_POSTURE.items():
         assert held[name] == pytest.approx(q)
+
+
+def test_hand_targets_follow_the_measured_pelvis_roll(world):
+    """A push that rolls the robot over its stance foot (placo's pelvis stays upright)
+    drops a hand 0.5 m out to the side by 0.5 sin(roll): the target sent to placo rises by
+    as much, so the hand stays where the arm means it to be."""
+    scenario, model = world
+    data, walker = _standing(model)
+    _object_qpos(model, data, (1.7, 0.46, 0.74))
+    plan = manipulation_walk_plan(3.4, 1.45, 0.15, 0.08, 0.3, 4.0)
+    arm = HumanoidArm(model, data, plan, WeldGrasp(model))
+    pelvis = data.xpos[model.body("pelvis").id].copy()
+    target = np.append(pelvis + [0.0, 0.5, 0.0], 1.0)
+    upright = arm._base_error(walker) @ target
+    roll = 0.15
+    data.qpos[3:7] = [np.cos(-roll / 2), np.sin(-roll / 2), 0.0, 0.0]   # left side down
+    mujoco.mj_forward(model, data)
+    rolled = arm._base_error(walker) @ target
+    assert rolled[2] - upright[2] == pytest.approx(0.5 * np.sin(roll), abs=1e-6)
+    assert rolled[1] - upright[1] == pytest.approx(0.5 * (np.cos(roll) - 1.0), abs=1e-6)
