@@ -144,6 +144,8 @@ class HumanoidArm:
         else:
             target = self._clip(target)
             self._last_target = target.copy()
+            # placo's hand carried onto the measured pelvis: what is left of its
+            # difference to the measured hand is the servos' sag, which the offset learns
             base = self._base_error(walker)
             placo_hand = np.linalg.solve(base, np.linalg.inv(walker.D) @ np.append(
                 walker.robot.get_T_world_frame(f"{self.side}_hand")[:3, 3], 1.0))
