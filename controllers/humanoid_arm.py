@@ -36,10 +36,10 @@ the plan's pose where tau first reaches engage_tau; >= 0 is the left arm.
 
 placo's kinematic model and the simulated robot differ at the hand: the measured pelvis
 sways, and a lateral push tips the whole robot over its stance foot (0.15 rad of roll
-within 0.2 s, which drops a hand stretched 0.5 m out by 7 cm); the arm servos sag. The
-target sent to placo is moved by the measured pelvis pose against placo's at once
-(`_base_error`), and by the low-pass filtered difference between placo's hand, so placed,
-and the measured one (the servos' sag).
+within 0.2 s, which drops a hand stretched 0.5 m out by 7 cm); the arm servos sag. While
+the hand reaches, the target sent to placo is moved by the measured pelvis pose against
+placo's at once (`_base_error`); always, by the low-pass filtered difference between
+placo's hand, so placed, and the measured one (the servos' sag).
 """
 
 from __future__ import annotations
@@ -145,8 +145,11 @@ class HumanoidArm:
             target = self._clip(target)
             self._last_target = target.copy()
             # placo's hand carried onto the measured pelvis: what is left of its
-            # difference to the measured hand is the servos' sag, which the offset learns
-            base = self._base_error(walker)
+            # difference to the measured hand is the servos' sag, which the offset learns.
+            # Only while the hand reaches over the table: a carried load at the carry's
+            # low weight is left to the offset alone, as the walk comes first
+            reaching = self.phase in ("approach", "descend", "grasp")
+            base = self._base_error(walker) if reaching else np.eye(4)
             placo_hand = np.linalg.solve(base, np.linalg.inv(walker.D) @ np.append(
                 walker.robot.get_T_world_frame(f"{self.side}_hand")[:3, 3], 1.0))
             self._offset += self.s.offset_gain * (placo_hand[:3] - hand - self._offset)
