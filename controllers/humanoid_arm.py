@@ -342,7 +342,7 @@ class HumanoidArm:
         solves for: placo places the hand off its own upright pelvis, so a target sent
         through it lands on the measured, tipped body where it is meant to. Left to the
         offset filter (0.1 s), a push's roll dropped the stretched hand onto the object's
-        edge, which tipped the box over out of reach (issue 14, push seeds 0 and 2)."""
+        edge, which tipped the box over out of reach (a 10 N s push during the grasp)."""
         believed = np.linalg.inv(walker.D) @ walker.robot.get_T_world_frame("trunk")
         measured = np.eye(4)
         measured[:3, :3] = self.data.xmat[self._pelvis].reshape(3, 3)
