@@ -24,8 +24,8 @@ from planner.state import STATE_SIZE, TAU, THETA
 
 #: how closely a rewiring edge must reproduce a node's state: 1e-6 in the base's
 #: dimensions, 1e-9 in tau (whose thresholds, like engage_tau, are exact)
-_SAME_STATE_TOLERANCE = np.full(STATE_SIZE, 1e-6)
-_SAME_STATE_TOLERANCE[TAU] = 1e-9
+SAME_STATE_TOLERANCE = np.full(STATE_SIZE, 1e-6)
+SAME_STATE_TOLERANCE[TAU] = 1e-9
 
 
 @dataclass
@@ -195,5 +195,5 @@ class Primitive(ABC):
         without invalidating b's children (every dimension, not only the image space)."""
         d = np.abs(a - b)
         d[THETA] = abs(wrap_angle(a[THETA] - b[THETA]))
-        return bool(np.all(d <= _SAME_STATE_TOLERANCE))
+        return bool(np.all(d <= SAME_STATE_TOLERANCE))
 

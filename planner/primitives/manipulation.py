@@ -22,7 +22,7 @@ from numba import njit
 from planner.collision import DiscWorld, points_free
 from planner.image_space import ImageSpace
 from planner.planar import to_local, to_world, wrap_angle
-from planner.primitive import Edge, Primitive
+from planner.primitive import SAME_STATE_TOLERANCE, Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end, arc_step
 from planner.primitives.arm_kinematics import ArmModel
 from planner.primitives.manipulation_entries import EntryPlacement
@@ -188,6 +188,14 @@ class Manipulation(Primitive):
         arc = self._connection(z_from, z_to)
         if arc is not None and arc[2] < budget:
             yield self._connection_edge(z_from, z_to, *arc)
+
+    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                          after: str | None) -> list[Edge | None]:
+        """`Primitive.valid_connections`, with no edge built onto an end at another speed:
+        the arc keeps z_from's, so no such edge reproduces the end (`same_state`)."""
+        other_speed = np.abs(ends[:, V] - z_from[V]) > SAME_STATE_TOLERANCE[V]
+        return super().valid_connections(z_from, ends, np.where(other_speed, -np.inf, budgets),
+                                         after)
 
     def connection_options_each(self, starts: np.ndarray, ends: np.ndarray,
                                 budgets: np.ndarray) -> Iterator[tuple[int, Iterator[Edge]]]:
