@@ -29,8 +29,7 @@ from planner.primitives.unicycle_options import (
     NONE,
     TURN,
     fastest_words,
-    first_valid_start,
-    valid_option_each,
+    valid_options,
     word_free,
 )
 from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
@@ -262,18 +261,20 @@ class UnicycleLocomotion(Primitive):
                                ) -> tuple[int, Edge] | None:
         """Locomotion's only check is the swept disc: the options of every start are
         ranked, timed and swept in one compiled call, and one edge is built."""
-        k, r, w = first_valid_start(np.ascontiguousarray(starts), z_to,
-                                    np.ascontiguousarray(budgets, dtype=float),
-                                    *self._kernel_args())
-        if w == NONE:
+        rs, ws = valid_options(np.ascontiguousarray(starts), z_to[None],
+                               np.ascontiguousarray(budgets, dtype=float), *self._kernel_args(),
+                               True)
+        found = np.flatnonzero(ws != NONE)
+        if found.size == 0:
             return None
-        return k, self._connection(starts[k], z_to, r, w)
+        k = int(found[0])
+        return k, self._connection(starts[k], z_to, int(rs[k]), int(ws[k]))
 
     def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
                           after: str | None) -> list[Edge | None]:
-        rs, ws = valid_option_each(z_from, np.ascontiguousarray(ends),
-                                   np.ascontiguousarray(budgets, dtype=float),
-                                   *self._kernel_args())
+        rs, ws = valid_options(z_from[None], np.ascontiguousarray(ends),
+                               np.ascontiguousarray(budgets, dtype=float), *self._kernel_args(),
+                               False)
         return [None if w == NONE else self._connection(z_from, end, r, w)
                 for end, r, w in zip(ends, rs.tolist(), ws.tolist(), strict=True)]
 

@@ -243,8 +243,9 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
                         bounds: np.ndarray, boxes: np.ndarray, radius: float,
                         unit: np.ndarray, metres: np.ndarray, bound: np.ndarray,
                         landing: np.ndarray, timing: np.ndarray, shortest: np.ndarray,
-                        rows: np.ndarray, work: np.ndarray, vertices: np.ndarray,
-                        marks: np.ndarray, frames: np.ndarray) -> tuple[int, int]:
+                        rows: np.ndarray, pending: np.ndarray, work: np.ndarray,
+                        vertices: np.ndarray, marks: np.ndarray, frames: np.ndarray
+                        ) -> tuple[int, int]:
     """(radius index, word index) of the first exact option, in `option_table`'s order,
     that is cheaper than `budget` and collision-free; word NONE when the options run out
     or one that is not cheaper comes first. No word is solved, timed or checked for
@@ -291,22 +292,33 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
                            vertices, marks, frames)
     if verdict != 1:
         return (best_r, best_w) if verdict == 2 else (-1, NONE)
-    # the alternatives that beat the budget, in `option_table`'s order: the other first
-    # options (key: their place in it), then every other word (key: after them)
-    n = 0
+    # the alternatives that beat the budget, in `option_table`'s order (rank, then key:
+    # the other first options by their place in it, then every other word after them).
+    # The words go in the order of their bounds (`pending`), and one is timed only
+    # while the next option known could still be preceded by it: its duration is at
+    # least its bound, so the options tried are those timing every word would give.
+    n_pending = 0
     for r in range(n_r):
         for w in range(N_WORDS):
-            if (r == best_r and w == best_w) or not bound[r, w] < budget \
-                    or not _lands(z_from, z_to, radii, r, w, unit, landing):
+            if not (r == best_r and w == best_w) and bound[r, w] < budget:
+                n_pending = _insert_option(pending, n_pending, bound[r, w], 0, r, w)
+    n = 0
+    if best_w != TURN and turn_rank < budget:
+        n = _insert_option(rows, n, turn_rank, n_r, -1, TURN)
+    p = 0
+    for k in range(alternatives):
+        while p < n_pending and (k == n or not rows[k, 0] < pending[p, 0]):
+            r, w = int(pending[p, 2]), int(pending[p, 3])
+            p += 1
+            if not _lands(z_from, z_to, radii, r, w, unit, landing):
                 continue
             duration = _timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, metres,
                               timing, work)
-            if duration < budget:
+            if duration < budget:  # at least rows[k]'s rank: it goes after rows[:k]
                 key = r if w == shortest[r] else n_r + 1 + r * N_WORDS + w
                 n = _insert_option(rows, n, duration, key, r, w)
-    if best_w != TURN and turn_rank < budget:
-        n = _insert_option(rows, n, turn_rank, n_r, -1, TURN)
-    for k in range(min(alternatives, n)):
+        if k == n:
+            break
         r, w = int(rows[k, 2]), int(rows[k, 3])
         verdict = _option_free(z_from, z_to, r, w, metres, timing, radii, max_speed, turn_rate,
                                accel, budget, max_sagitta, bounds, boxes, radius, work,
@@ -320,51 +332,40 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
 
 @njit(cache=True)
 def option_scratch(n_r: int) -> tuple:
-    """unit, metres, bound, landing, timing, shortest, rows, work, vertices, marks,
-    frames: the scratch of `first_valid_option`, for a kernel to reuse across calls."""
+    """unit, metres, bound, landing, timing, shortest, rows, pending, work, vertices,
+    marks, frames: the scratch of `first_valid_option`, for a kernel to reuse across
+    calls."""
     return (np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS)),
             np.empty((n_r, N_WORDS), dtype=np.int64), np.empty((n_r, N_WORDS, 2)),
             np.empty(n_r, dtype=np.int64), np.empty((n_r * N_WORDS + 1, 4)),
-            np.empty(WORK_SHAPE), np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
+            np.empty((n_r * N_WORDS, 4)), np.empty(WORK_SHAPE), np.empty((256, 2)),
+            np.empty(256), np.empty((4, 5)))
 
 
-@njit("Tuple((int64, int64, int64))(float64[:, :], float64[:], float64[:], float64[:],"
+@njit("Tuple((int64[:], int64[:]))(float64[:, :], float64[:, :], float64[:], float64[:],"
       " float64, float64, float64, boolean, int64, float64, float64[:], float64[:, :],"
-      " float64)", cache=True)
-def first_valid_start(starts: np.ndarray, z_to: np.ndarray, budgets: np.ndarray,
-                      radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
-                      turn_in_place: bool, alternatives: int, max_sagitta: float,
-                      bounds: np.ndarray, boxes: np.ndarray, radius: float
-                      ) -> tuple[int, int, int]:
-    """The first start (index, radius index, word index) with a `first_valid_option`
-    onto z_to under its budget; index -1 if none."""
+      " float64, boolean)", cache=True)
+def valid_options(starts: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
+                  radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
+                  turn_in_place: bool, alternatives: int, max_sagitta: float,
+                  bounds: np.ndarray, boxes: np.ndarray, radius: float, first_only: bool
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """`first_valid_option` from starts[i] onto ends[i] under budgets[i] (either array
+    may be one row, for every pair): (N,) radius indices and (N,) word indices (NONE
+    where there is none). `first_only` (ChooseParent): stop at the first pair that has
+    one, the rest left NONE."""
+    n = max(starts.shape[0], ends.shape[0])
+    rs = np.full(n, -1, dtype=np.int64)
+    ws = np.full(n, NONE, dtype=np.int64)
     scratch = option_scratch(radii.size)
-    for i in range(starts.shape[0]):
-        r, w = first_valid_option(starts[i], z_to, budgets[i], radii, max_speed, turn_rate,
-                                   accel, turn_in_place, alternatives, max_sagitta, bounds,
-                                   boxes, radius, *scratch)
-        if w != NONE:
-            return i, r, w
-    return -1, -1, NONE
-
-
-@njit("Tuple((int64[:], int64[:]))(float64[:], float64[:, :], float64[:], float64[:],"
-      " float64, float64, float64, boolean, int64, float64, float64[:], float64[:, :],"
-      " float64)", cache=True)
-def valid_option_each(z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
-                      radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
-                      turn_in_place: bool, alternatives: int, max_sagitta: float,
-                      bounds: np.ndarray, boxes: np.ndarray, radius: float
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """`first_valid_option` from z_from onto each end under its budget: (M,) radius
-    indices and (M,) word indices (NONE where there is none)."""
-    rs = np.full(ends.shape[0], -1, dtype=np.int64)
-    ws = np.full(ends.shape[0], NONE, dtype=np.int64)
-    scratch = option_scratch(radii.size)
-    for i in range(ends.shape[0]):
-        rs[i], ws[i] = first_valid_option(z_from, ends[i], budgets[i], radii, max_speed,
-                                           turn_rate, accel, turn_in_place, alternatives,
-                                           max_sagitta, bounds, boxes, radius, *scratch)
+    for i in range(n):
+        rs[i], ws[i] = first_valid_option(starts[min(i, starts.shape[0] - 1)],
+                                           ends[min(i, ends.shape[0] - 1)], budgets[i], radii,
+                                           max_speed, turn_rate, accel, turn_in_place,
+                                           alternatives, max_sagitta, bounds, boxes, radius,
+                                           *scratch)
+        if first_only and ws[i] != NONE:
+            break
     return rs, ws
 
 
