@@ -271,8 +271,8 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
             if total < short and _lands(z_from, z_to, radii, r, w, unit, landing):
                 w_short, short = w, total
         shortest[r] = w_short
-        if w_short < 0 or not bound[r, w_short] < budget:
-            continue  # it cannot beat the budget: first or not, it ends the search
+        if w_short < 0 or not bound[r, w_short] < min(budget, best):
+            continue  # it cannot beat the budget (first or not, it ends the search) or best
         duration = _timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, metres,
                           timing, work)
         if math.isfinite(duration) and duration < best:
