@@ -166,3 +166,25 @@ def test_compiled_reach_check_matches_checking_each_state(manip):
     np.testing.assert_array_equal(ok, reference_arm_reaches_each(manip, states, group, n_edges))
     assert 10 <= ok.sum() <= n_edges - 10, ok.sum()
     assert manip._arm_reaches_each(states[:0], group[:0], 4).all()
+
+
+def test_rewire_builds_no_edge_onto_another_speed_and_keeps_the_rest(manip):
+    """Rewire leaves out the ends at another speed than z_from's (the arc keeps it):
+    the same edges as judging every built edge by `same_state`."""
+    rng = np.random.default_rng(5)
+    starts, ends = random_pairs(manip, rng, 200)
+    kept = 0
+    for k in range(len(starts)):
+        near = np.repeat(ends[k:k + 1], 3, axis=0)
+        near[1, V] += 5e-7  # within same_state's tolerance
+        near[2, V] += 1e-3
+        budgets = np.full(3, 2.0 * manip.task.duration)
+        fast = manip.valid_connections(starts[k], near, budgets, "locomotion")
+        slow = Primitive.valid_connections(manip, starts[k], near, budgets, "locomotion")
+        assert fast[2] is None
+        for a, b in zip(fast, slow, strict=True):
+            assert (a is None) == (b is None)
+            if a is not None:
+                same_edges(a, b)
+                kept += 1
+    assert kept >= 20
