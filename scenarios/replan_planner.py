@@ -76,7 +76,9 @@ def replan_function(seed: int, iterations: int = REPLAN_ITERATIONS,
                     mode=mode, time_limit=left,
                     max_iterations=max(1, round(share * iterations)) + (after_solution or 0),
                     iterations_after_solution=after_solution)
-            except (ScenarioError, PlanningError, DisconnectedPrimitiveGraph):
+            except (ScenarioError, PlanningError, DisconnectedPrimitiveGraph) as error:
+                found = Replanned(Plan.not_found(), found.tree_states, found.tree_parents,
+                                  refused=str(error))
                 break
             n = len(search.tree)
             found = Replanned(plan, search.tree.states[:n].copy(),

@@ -59,6 +59,9 @@ class Replanned(NamedTuple):
     plan: Plan
     tree_states: np.ndarray
     tree_parents: np.ndarray
+    #: why there is no plan when the problem was refused before any search (the
+    #: planner's or the walker's message); None when a search ran
+    refused: str | None = None
 
 
 #: (scenario to plan, replan index) -> Replanned; the index varies the planner's seed
@@ -251,7 +254,7 @@ class Replanner:
                   "found": plan.found, "cost": plan.cost if plan.found else None,
                   "old_plan_left_s": left,  # what the replaced plan had left to run
                   "start": [x, y, theta, v, tau], "resume_time": t + latency,
-                  "iterations": plan.iterations,
+                  "iterations": plan.iterations, "refused": replanned.refused,
                   "first_solution_time_s": (plan.first_solution_time_s if plan.found
                                             and math.isfinite(plan.first_solution_time_s)
                                             else None)}

@@ -177,9 +177,9 @@ def walkable(plan_function: PlanFunction) -> PlanFunction:
         if replanned.plan.found:
             try:
                 check_walkable(replanned.plan, G1_WALK)
-            except PlanNotWalkable:
+            except PlanNotWalkable as error:
                 return Replanned(Plan.not_found(), replanned.tree_states,
-                                 replanned.tree_parents)
+                                 replanned.tree_parents, refused=f"not walkable: {error}")
         return replanned
 
     return replan

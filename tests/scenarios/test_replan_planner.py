@@ -93,4 +93,6 @@ def test_a_refused_scenario_finds_nothing_and_warms_nothing(monkeypatch) -> None
         raise ScenarioError("s.toml", "start", "inside an obstacle")
 
     monkeypatch.setattr(rp, "plan_scenario", refuse)
-    assert not rp.replan_function(0, warm_for=SCENE)(SCENE, 0).plan.found
+    replanned = rp.replan_function(0, warm_for=SCENE)(SCENE, 0)
+    assert not replanned.plan.found
+    assert "inside an obstacle" in replanned.refused  # the replan record says why

@@ -43,7 +43,8 @@ def test_a_box_on_the_remaining_path_is_driven_round_after_a_replan() -> None:
 
 
 def not_found(scenario, index):
-    return Replanned(Plan.not_found(), np.zeros((0, 5)), np.zeros(0, dtype=int))
+    return Replanned(Plan.not_found(), np.zeros((0, 5)), np.zeros(0, dtype=int),
+                     refused="the start lies inside an (inflated) obstacle")
 
 
 def test_a_failed_replan_stops_the_robot_and_fails_the_run() -> None:
@@ -52,6 +53,7 @@ def test_a_failed_replan_stops_the_robot_and_fails_the_run() -> None:
     assert sim.result.collisions == 0  # it stood before the box instead of driving into it
     (replan,) = sim.result.replans
     assert not replan["found"] and replan["cost"] is None
+    assert replan["refused"] == "the start lies inside an (inflated) obstacle"
     vx, vy, _ = sim.controller.base.twist(sim.data)
     assert np.hypot(vx, vy) < 0.03
 
