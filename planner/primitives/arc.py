@@ -112,7 +112,3 @@ def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, 
     return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
 
 
-@njit("float64(float64)", cache=True)
-def wrap_heading(th: float) -> float:
-    """`planar.wrap_angle` in a compiled kernel (the same formula)."""
-    return (th + np.pi) % (2 * np.pi) - np.pi

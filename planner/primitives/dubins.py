@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from planner.planar import wrap_angle
+from planner.compiled_planar import compiled_wrap_angle
 
 TWO_PI = 2.0 * np.pi
 WORDS = ("LSL", "RSR", "LSR", "RSL", "RLR", "LRL")
@@ -65,9 +65,6 @@ def mod2pi(a: float) -> float:
     if -TWO_PI < a < 0.0:
         return a + TWO_PI
     return a % TWO_PI
-
-
-wrap_compiled = njit(cache=True)(wrap_angle)  # the one definition, compiled for the kernels
 
 
 @njit(cache=True)
@@ -327,7 +324,7 @@ def word_lands(x0: float, y0: float, th0: float, x1: float, y1: float, th1: floa
     x, y, th = x0, y0, th0
     for k in range(3):
         x, y, th = _step(x, y, th, _SIGNS[word, k] / radius, radius * lengths[k])
-    err = math.hypot(x - x1, y - y1) + abs(wrap_compiled(th - th1)) * radius
+    err = math.hypot(x - x1, y - y1) + abs(compiled_wrap_angle(th - th1)) * radius
     return err < 1e-6 * max(1.0, radius)
 
 

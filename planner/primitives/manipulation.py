@@ -20,8 +20,9 @@ import numpy as np
 from numba import njit
 
 from planner.collision import DiscWorld, points_free
+from planner.compiled_planar import compiled_to_local, compiled_to_world, compiled_wrap_angle
 from planner.image_space import ImageSpace
-from planner.planar import to_local, to_world, wrap_angle
+from planner.planar import wrap_angle
 from planner.primitive import SAME_STATE_TOLERANCE, Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end, arc_step
 from planner.primitives.arm_kinematics import ArmModel
@@ -329,15 +330,6 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
-
-
-compiled_wrap_angle = njit("float64(float64)", cache=True)(wrap_angle)  # the one definition
-
-
-compiled_to_local = njit("UniTuple(float64, 2)(UniTuple(float64, 3), float64, float64)",
-                         cache=True)(to_local)  # the one definition
-compiled_to_world = njit("UniTuple(float64, 2)(UniTuple(float64, 3), float64, float64)",
-                         cache=True)(to_world)  # the one definition
 
 
 @njit("Tuple((boolean[::1], int64[::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1],"

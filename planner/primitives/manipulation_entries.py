@@ -15,7 +15,8 @@ import numpy as np
 from numba import njit
 
 from planner.collision import point_clear, point_in_bounds
-from planner.primitives.arc import arc_chords, arc_step, wrap_heading
+from planner.compiled_planar import compiled_wrap_angle
+from planner.primitives.arc import arc_chords, arc_step
 from planner.primitives.manipulation_trigger import trigger_holds
 from planner.state import TAU, THETA, V, X, Y
 
@@ -164,7 +165,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     ok = np.empty(a.size, dtype=np.bool_)
     r2 = radius * radius
     for i in range(a.size):
-        theta = wrap_heading(heading[i])
+        theta = compiled_wrap_angle(heading[i])
         # the yaw axis at the window's ends is about sqrt((r + |k| w^2 / 2)^2 + w^2)
         # from the object: keep that within reach
         r_max = math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k[i]) * w * w / 2.0
@@ -174,7 +175,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
         mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
         mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
         x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
-        th = wrap_heading(th)
+        th = compiled_wrap_angle(th)
         z[i, X], z[i, Y], z[i, THETA], z[i, V], z[i, TAU] = x, y, th, v, 0.0
         free = (r_max > r_min
                 and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
@@ -210,7 +211,7 @@ def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
             t = duration[e] if j == n[e] - 1 else min(max(j * step, 0.0), duration[e])
             x, y, th = arc_step(entries[e, X], entries[e, Y], entries[e, THETA], k[e],
                                 v[e] * t)
-            out[row, X], out[row, Y], out[row, THETA] = x, y, wrap_heading(th)
+            out[row, X], out[row, Y], out[row, THETA] = x, y, compiled_wrap_angle(th)
             out[row, V], out[row, TAU] = v[e], min(entries[e, TAU] + rate[e] * t, 1.0)
             edge[row] = e
             row += 1

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.compiled_planar import compiled_to_world
 from planner.state import TAU, THETA, V, X, Y
 
 
@@ -26,8 +27,7 @@ def trigger_holds(x: float, y: float, theta: float, v: float, tau: float, obj_x:
     object than reach + max(v, 0) lead_time (`ManipulationTask.lead`)."""
     if tau != 0.0 or v > fastest:
         return False
-    c, sn = math.cos(theta), math.sin(theta)
-    axis_x, axis_y = x + c * mount_x - sn * mount_y, y + sn * mount_x + c * mount_y
+    axis_x, axis_y = compiled_to_world((x, y, theta), mount_x, mount_y)
     return math.hypot(obj_x - axis_x, obj_y - axis_y) <= reach + max(v, 0.0) * lead_time
 
 

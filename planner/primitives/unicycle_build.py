@@ -14,7 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.primitives.dubins import cut_lengths, path_end, word_lengths_into, wrap_compiled
+from planner.compiled_planar import compiled_wrap_angle
+from planner.primitives.dubins import cut_lengths, path_end, word_lengths_into
 from planner.primitives.speed_profile import TOL, phases_into, truncation
 from planner.primitives.unicycle_options import TURN, option_table
 from planner.primitives.unicycle_timing import WORK_SHAPE, point_turn_plan, word_profile
@@ -89,7 +90,7 @@ def build_into(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, 
         cut_lengths(seg, meta[1])
     x, y, theta = path_end(z_from[X], z_from[Y], z_from[THETA], radius, w, seg[0], seg[1],
                            seg[2])
-    meta[7], meta[8], meta[9] = x, y, wrap_compiled(theta)
+    meta[7], meta[8], meta[9] = x, y, compiled_wrap_angle(theta)
 
 
 @njit("Tuple((float64[:, :], float64[:, :, :], float64[:, :]))(float64[:], float64[:],"

@@ -14,7 +14,8 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.primitives.dubins import word_lengths_into, wrap_compiled
+from planner.compiled_planar import compiled_wrap_angle
+from planner.primitives.dubins import word_lengths_into
 from planner.primitives.speed_profile import TOL, least_run_time, phases_into
 from planner.state import THETA, V, X, Y
 
@@ -31,7 +32,6 @@ def turn_drive_turn_time(turn1: float, turn2: float, drive_time: float,
 
 
 compiled_turn_drive_turn_time = njit(cache=True)(turn_drive_turn_time)  # the one definition
-_wrap = wrap_compiled
 
 
 @njit("Tuple((boolean, int64, float64))(float64[:], int64, float64, float64, float64, float64,"
@@ -85,11 +85,11 @@ def point_turn_plan(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, turn
     dx, dy = z_to[X] - z_from[X], z_to[Y] - z_from[Y]
     d = math.hypot(dx, dy)
     bearing = math.atan2(dy, dx) if d > 1e-9 else z_from[THETA]
-    turn1 = _wrap(bearing - z_from[THETA])
+    turn1 = compiled_wrap_angle(bearing - z_from[THETA])
     v_end = z_to[V] if exact else min(z_to[V], max_speed)
-    if exact and v_end > 0 and abs(_wrap(z_to[THETA] - bearing)) > 1e-6:
+    if exact and v_end > 0 and abs(compiled_wrap_angle(z_to[THETA] - bearing)) > 1e-6:
         return False, 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, math.inf
-    turn2 = _wrap(z_to[THETA] - bearing) if v_end == 0 else 0.0
+    turn2 = compiled_wrap_angle(z_to[THETA] - bearing) if v_end == 0 else 0.0
     lengths, limits = work[9, 0:1], work[9, 1:2]
     lengths[0], limits[0] = d, max_speed
     ok, rows, _ = phases_into(lengths, limits, 0.0, v_end, accel, work[:4], work[4:9])
@@ -166,7 +166,7 @@ def radius_time_bound(z_from: np.ndarray, z_to: np.ndarray, radius: float, max_s
     if z_from[V] > arc_speed + TOL:
         return math.inf
     d = math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y])
-    arcs = radius * abs(_wrap(z_to[THETA] - z_from[THETA]))
+    arcs = radius * abs(compiled_wrap_angle(z_to[THETA] - z_from[THETA]))
     at_limits = arcs / arc_speed + max(d - arcs, 0.0) / max_speed
     return _shaved(max(at_limits, least_run_time(max(d, arcs), z_from[V], z_to[V], max_speed,
                                                  accel)))
@@ -180,7 +180,7 @@ def time_lower_bound(z_from: np.ndarray, z_to: np.ndarray, max_speed: float, tur
     speed to the end speed (any path is at least that long, and at least as long as the
     speed change needs)."""
     d = math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y])
-    turn = abs(_wrap(z_to[THETA] - z_from[THETA]))
+    turn = abs(compiled_wrap_angle(z_to[THETA] - z_from[THETA]))
     return max(least_run_time(d, z_from[V], z_to[V], max_speed, accel), turn / turn_rate)
 
 
