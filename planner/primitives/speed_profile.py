@@ -192,13 +192,3 @@ def least_run_time(length: float, v0: float, v1: float, top: float, accel: float
     if peak <= top:
         return (2 * peak - v0 - v1) / accel
     return length / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top)
-
-
-@njit("float64[:](float64[:], float64[:], float64[:], float64, float64)", cache=True)
-def least_run_times(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
-                    accel: float) -> np.ndarray:
-    """`least_run_time` of each (length, v0, v1)."""
-    out = np.empty(length.size)
-    for i in range(length.size):
-        out[i] = least_run_time(length[i], v0[i], v1[i], top, accel)
-    return out

@@ -23,7 +23,7 @@ from planner.image_space import ImageSpace
 from planner.planar import wrap_angle, wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath
-from planner.primitives.speed_profile import SpeedProfile, least_run_times
+from planner.primitives.speed_profile import SpeedProfile
 from planner.primitives.unicycle_build import built_connection, built_options
 from planner.primitives.unicycle_options import (
     NONE,
@@ -313,17 +313,3 @@ class UnicycleLocomotion(Primitive):
         return UnicycleEdge(self.name, z_from.copy(), end, duration, duration, path, profile,
                             self.max_sagitta)
 
-
-def min_run_time(length: np.ndarray, v0: np.ndarray, v1: np.ndarray, top: float,
-                 accel: float) -> np.ndarray:
-    """`speed_profile.least_run_time` of each (length, v0, v1), broadcast together."""
-    if not (type(length) is type(v0) is type(v1) is np.ndarray and length.ndim == 1
-            and length.shape == v0.shape == v1.shape
-            and length.dtype == v0.dtype == v1.dtype == np.float64):
-        length, v0, v1 = np.broadcast_arrays(np.asarray(length, dtype=float),
-                                             np.asarray(v0, dtype=float),
-                                             np.asarray(v1, dtype=float))
-        shape = length.shape
-        return least_run_times(length.ravel(), v0.ravel(), v1.ravel(), float(top),
-                               float(accel)).reshape(shape)
-    return least_run_times(length, v0, v1, float(top), float(accel))

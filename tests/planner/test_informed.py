@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner.informed import InformedSearch, TaskBounds, TimeBounds, time_bounds
-from planner.primitives.unicycle import min_run_time
+from planner.primitives.speed_profile import least_run_time
 from planner.psearch import PSearch
 from planner.tree import Tree
 from scenarios.problem import build_problem
@@ -83,7 +83,7 @@ def test_owed_manipulation_adds_when_sequential_and_overlaps_when_parallel():
     # 1 m to go with 1.5 s of task owed: standing still adds it, a trim speed near the
     # top speed hides most of it behind the driving
     away = np.array([[2.0, 0.0, 0.0, 0.3, 0.5]])
-    drive = min_run_time(np.array([0.95]), 0.3, 0.0, 0.3, 0.4)[0]
+    drive = least_run_time(0.95, 0.3, 0.0, 0.3, 0.4)
     assert _bounds(0.0).cost_to_go(away)[0] == pytest.approx(drive + 1.5)
     parallel = _bounds(0.29).cost_to_go(away)[0]
     assert drive <= parallel < drive + 0.1
@@ -232,7 +232,8 @@ def _reference_bounds(b: TimeBounds, s: np.ndarray) -> tuple[np.ndarray, np.ndar
         v0, v1 = np.broadcast_to(v0, d.shape), np.broadcast_to(v1, d.shape)
         known = ~(np.isnan(v0) | np.isnan(v1))
         out = d / b.top_speed
-        out[known] = min_run_time(d[known], v0[known], v1[known], b.top_speed, b.accel)
+        out[known] = [least_run_time(*row, b.top_speed, b.accel)
+                      for row in zip(d[known], v0[known], v1[known], strict=True)]
         return out
 
     def with_task(d, v0, v1, owed):

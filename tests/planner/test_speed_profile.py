@@ -63,7 +63,7 @@ def test_least_run_time_is_the_closed_form_bit_for_bit():
     """The compiled bound (informed search's and the locomotion choice's) against the
     closed form in numpy: accelerate, cruise, brake, over no less than the speed change
     needs."""
-    from planner.primitives.unicycle import min_run_time
+    from planner.primitives.speed_profile import least_run_time
 
     rng = np.random.default_rng(0)
     length = np.r_[rng.uniform(0, 3, 5000), np.zeros(50)]
@@ -74,6 +74,6 @@ def test_least_run_time_is_the_closed_form_bit_for_bit():
         peak = np.sqrt((v0 * v0 + v1 * v1) / 2 + accel * floor)
         want = np.where(peak <= top, (2 * peak - v0 - v1) / accel,
                         floor / top + ((top - v0) ** 2 + (top - v1) ** 2) / (2 * accel * top))
-        np.testing.assert_array_equal(min_run_time(length, v0, v1, top, accel), want)
+        got = [least_run_time(*row, top, accel) for row in zip(length, v0, v1, strict=True)]
+        np.testing.assert_array_equal(got, want)
         assert np.any(peak <= top) and np.any(peak > top)
-    assert min_run_time(np.array([0.95]), 0.3, 0.0, 0.3, 0.4).shape == (1,)
