@@ -22,6 +22,9 @@ from planner.image_space import ImageSpace
 from planner.planar import wrap_angle
 from planner.state import STATE_SIZE, TAU, THETA
 
+#: how much cheaper a new route must be to replace the one a node has (ChooseParent,
+#: Rewire): ties and round-off never move a node
+EPS = 1e-9
 #: how closely a rewiring edge must reproduce a node's state: 1e-6 in the base's
 #: dimensions, 1e-9 in tau (whose thresholds, like engage_tau, are exact)
 SAME_STATE_TOLERANCE = np.full(STATE_SIZE, 1e-6)
@@ -136,6 +139,44 @@ class Primitive(ABC):
         if self.unfeasible(edge, parent_primitive):
             return False
         return self.space.world.polyline_free(*edge.geometry())
+
+    def choose_parent(self, z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray,
+                      after: np.ndarray, bar: float) -> tuple[int, Edge] | None:
+        """ChooseParent over a whole Near set: the candidate k whose valid exact
+        connection onto z_to gives the least cost-to-come, costs[k] + its cost, below
+        `bar` by EPS, and that edge; None if no candidate beats the bar (`after[k]`: the
+        primitive that made starts[k]). Candidates go in the order of their cost
+        bounds; each one found valid raises the bar for the rest. A primitive that can
+        judge the whole set at once (compiled) overrides this."""
+        bound = costs + self.connect_costs(starts, z_to[None, :], bar - costs)
+        order = np.flatnonzero(bound < bar - EPS)  # (the rest cannot win)
+        order = order[np.argsort(bound[order], kind="stable")]
+        best = None
+        while order.size:
+            found = self.first_valid_connection(starts[order], z_to, bar - costs[order] - EPS,
+                                                after[order])
+            if found is None:
+                break
+            k, edge = found
+            best, bar = (int(order[k]), edge), costs[order[k]] + edge.cost
+            if self.exact_cost_bound:
+                break  # candidates are sorted by their exact cost: the first valid one wins
+            order = order[k + 1:]
+            order = order[bound[order] < bar - EPS]
+        return best
+
+    def rewiring(self, z_from: np.ndarray, cost_from: float, ends: np.ndarray,
+                 costs: np.ndarray, after: str | None) -> tuple[np.ndarray, list[Edge | None]]:
+        """Rewire over a whole Near set: the positions of the ends (cost-to-come
+        `costs`) whose cost bound through z_from (cost-to-come `cost_from`) wins by EPS,
+        and per such end the first valid exact connection that does (`valid_connections`),
+        or None. A primitive that can judge the whole set at once overrides this."""
+        bound = cost_from + self.connect_costs(z_from[None, :], ends, costs - cost_from)
+        improving = np.flatnonzero(bound < costs - EPS)
+        if improving.size == 0:
+            return improving, []
+        return improving, self.valid_connections(z_from, ends[improving],
+                                                 costs[improving] - cost_from - EPS, after)
 
     def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
                                budgets: np.ndarray, after: Sequence[str | None]

@@ -31,11 +31,9 @@ from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
 from planner.informed import InformedSearch, time_bounds
 from planner.plan import Plan
-from planner.primitive import Edge, Primitive
+from planner.primitive import EPS, Edge, Primitive
 from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
-
-EPS = 1e-9
 
 
 class PlanningError(ValueError):
@@ -375,40 +373,26 @@ class PSearch:
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
                        z_new: np.ndarray) -> tuple[int, Edge | None]:
         """The cheapest valid way into z_new: from i_near by `edge`, or from a Near node
-        (with no `edge`, i_near too is only a candidate). Candidates go in the order of
-        their cost bounds; each one found valid raises the bar for the rest."""
+        (with no `edge`, i_near too is only a candidate)."""
         tree = self.tree
-        best_parent, best_edge = i_near, edge
-        best_cost = tree.cost[i_near] + edge.cost if edge is not None else math.inf
-        if near.size == 0:
-            return best_parent, best_edge
-        cost, states = tree.cost[near], tree.states[near]
-        bound = cost + p.connect_costs(states, z_new[None, :], best_cost - cost)
-        order = np.flatnonzero(bound < best_cost - EPS)  # (the rest cannot win)
-        order = order[np.argsort(bound[order], kind="stable")]
         if edge is not None:
-            order = order[near[order] != i_near]
-        while order.size:
-            found = p.first_valid_connection(states[order], z_new,
-                                             best_cost - cost[order] - EPS,
-                                             self._names[tree.origin[near[order]]])
-            if found is None:
-                break
-            k, best_edge = found
-            best_parent = int(near[order[k]])
-            best_cost = cost[order[k]] + best_edge.cost
-            if p.exact_cost_bound:
-                break  # candidates are sorted by their exact cost: the first valid one wins
-            order = order[k + 1:]
-            order = order[bound[order] < best_cost - EPS]
-        return best_parent, best_edge
+            near = near[near != i_near]
+        if near.size == 0:
+            return i_near, edge
+        bar = tree.cost[i_near] + edge.cost if edge is not None else math.inf
+        found = p.choose_parent(z_new, tree.states[near], tree.cost[near],
+                                self._names[tree.origin[near]], bar)
+        if found is None:
+            return i_near, edge
+        k, best_edge = found
+        return int(near[k]), best_edge
 
     def _rewire(self, new: int, member: list[bool], pi: int, near_pi: np.ndarray) -> None:
         """Re-route nodes made by a primitive q through `new`, for every q that may start
         at `new` (so rewiring crosses primitives), keeping each node's full state.
         `near_pi` is the Near set already found in the new node's own image space."""
         tree = self.tree
-        z_new = tree.states[new]
+        z_new, c_new = tree.states[new], tree.cost[new]
         after = self._origin_name(new)
         ancestors: set[int] | None = None  # of new, itself included: rewiring them loops
         for qi, q in enumerate(self.prims):
@@ -419,20 +403,15 @@ class PSearch:
             near = near[tree.origin[near] == qi]
             if near.size == 0:
                 continue
-            c_new, cost = tree.cost[new], tree.cost[near]
-            bound = c_new + q.connect_costs(z_new[None, :], tree.states[near], cost - c_new)
-            wins = bound < cost - EPS
-            improving = near[wins]
-            if improving.size == 0:
-                continue
-            budgets = cost[wins] - c_new - EPS
-            edges = q.valid_connections(z_new, tree.states[improving], budgets, after)
-            for j, e, budget in zip(improving.tolist(), edges, budgets.tolist(), strict=True):
+            cost = tree.cost[near]
+            improving, edges = q.rewiring(z_new, c_new, tree.states[near], cost, after)
+            for k, e in zip(improving.tolist(), edges, strict=True):
+                j = int(near[k])
                 if ancestors is None:
                     ancestors = set(tree.path_to(new))
                 if j in ancestors:
                     continue
-                if tree.cost[j] - c_new - EPS != budget:  # an earlier rewire made j cheaper
+                if tree.cost[j] != cost[k]:  # an earlier rewire made j cheaper
                     e = q.valid_connections(z_new, tree.states[j:j + 1],
                                             np.array([tree.cost[j] - c_new - EPS]), after)[0]
                 if e is not None:
