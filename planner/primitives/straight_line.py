@@ -1,22 +1,28 @@
 """A straight line in [x y theta v] with path-length cost: exactly what OMPL's RRTstar
 sees on a RealVectorStateSpace(4), so the two planners can be compared like for like.
 It ignores the robot's dynamics and exists for benchmarking only.
+
+ChooseParent and Rewire judge a whole Near set in one compiled call each: the lines'
+lengths, the order of the costs through them and the swept-disc checks, so that the
+search's time per iteration is not made of numpy calls on a few hundred candidates.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
 
 import numpy as np
+from numba import njit
 
+from planner.collision import polyline_free
 from planner.image_space import ImageSpace, dims_index
-from planner.primitive import Edge, Primitive
-from planner.state import states
+from planner.primitive import EPS, Edge, Primitive
+from planner.state import XY, X, Y, states
 
 
 class LineEdge(Edge):
     def geometry(self) -> tuple[np.ndarray, float]:
-        return np.array([[self.start[0], self.start[1]], [self.end[0], self.end[1]]]), 0.0
+        return np.array([self.start[XY], self.end[XY]]), 0.0
 
     def sample(self, times: np.ndarray) -> np.ndarray:
         s = np.clip(np.asarray(times, dtype=float) / max(self.duration, 1e-12), 0.0, 1.0)
@@ -31,6 +37,7 @@ class StraightLine(Primitive):
         self.space = space
         self.max_distance = max_distance
         self._dims = dims_index(space.dims)
+        self._dim_ids = np.asarray(space.dims, dtype=np.int64)  # as the kernels take them
         self._pool: list[np.ndarray] = []  # samples drawn in blocks: one RNG call per 256
         self._pool_rng: np.random.Generator | None = None
 
@@ -51,51 +58,31 @@ class StraightLine(Primitive):
         return self._pool.pop()
 
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        diff = ends[:, self._dims] - starts[:, self._dims]
-        return np.sqrt(np.einsum("ij,ij->i", diff, diff))
+        return segment_lengths(_rows(starts), _rows(ends), self._dim_ids)
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
-        diff = z_to - z_from
-        length = float(np.sqrt(diff[self._dims] @ diff[self._dims]))
+        length = segment_length(z_from, z_to, self._dim_ids)
         if length > self.max_distance:
-            z_to = z_from + diff * (self.max_distance / length)
+            z_to = z_from + (z_to - z_from) * (self.max_distance / length)
             length = self.max_distance
         return self._edge(z_from, z_to, length)
 
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
-        diff = z_to[self._dims] - z_from[self._dims]
-        return self._edge(z_from, z_to, float(np.sqrt(diff @ diff)))
+        return self._edge(z_from, z_to, segment_length(z_from, z_to, self._dim_ids))
 
-    def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
-                               budgets: np.ndarray, after: Sequence[str | None]
-                               ) -> tuple[int, Edge] | None:
-        """Exact costs, straight segments: the candidates (sorted by cost) are swept in
-        growing batches, the first few being usually free, and the first free one wins
-        if it beats its budget."""
-        world, first = self.space.world, 0
-        for size in (4, 32, len(starts)):
-            xy = starts[first:first + size, :2]
-            free = np.flatnonzero(world.segments_free(xy, _repeated(z_to[:2], len(xy))))
-            if free.size:
-                k = first + int(free[0])
-                edge = self.connect(starts[k], z_to)
-                return (k, edge) if edge.cost < budgets[k] else None
-            first += size
-            if first >= len(starts):
-                break
-        return None
+    def choose_parent(self, z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray,
+                      after: np.ndarray, bar: float) -> tuple[int, Edge] | None:
+        """Exact costs, straight segments: the first free line in the order of the
+        costs through them wins (one compiled call)."""
+        k = cheapest_free_line(z_to, starts, costs, bar, self._dim_ids, *self.space.world.arrays())
+        return (k, self.connect(starts[k], z_to)) if k >= 0 else None
 
-    def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
-                          after: str | None) -> list[Edge | None]:
-        """One vectorised sweep checks every straight segment at once."""
-        xy = ends[:, :2]
-        free = self.space.world.segments_free(_repeated(z_from[:2], len(xy)), xy)
-        out: list[Edge | None] = [None] * len(ends)
-        for k in np.flatnonzero(free).tolist():
-            edge = self.connect(z_from, ends[k])
-            if edge.cost < budgets[k]:
-                out[k] = edge
-        return out
+    def rewiring(self, z_from: np.ndarray, cost_from: float, ends: np.ndarray,
+                 costs: np.ndarray, after: str | None) -> tuple[np.ndarray, list[Edge | None]]:
+        """Every end that a free line from z_from makes cheaper (one compiled call)."""
+        improving = improving_free_lines(z_from, cost_from, ends, costs, self._dim_ids,
+                                         *self.space.world.arrays())
+        return improving, [self.connect(z_from, ends[k]) for k in improving.tolist()]
 
     def same_state(self, a: np.ndarray, b: np.ndarray) -> bool:
         return True  # connect ends exactly on the target by construction
@@ -104,6 +91,72 @@ class StraightLine(Primitive):
         return LineEdge(self.name, a, b.copy(), length, length)
 
 
-def _repeated(point: np.ndarray, n: int) -> np.ndarray:
-    """n rows of `point`, as the compiled segment checks take them (writable)."""
-    return np.repeat(point[None, :], n, axis=0)
+def _rows(z: np.ndarray) -> np.ndarray:
+    """(N, STATE_SIZE) float64 rows as the kernels take them."""
+    return np.asarray(np.atleast_2d(z), dtype=float)
+
+
+@njit("float64(float64[:], float64[:], int64[:])", cache=True)
+def segment_length(a: np.ndarray, b: np.ndarray, dims: np.ndarray) -> float:
+    """The cost of the line from a to b: its Euclidean length over the image space's
+    dimensions `dims`."""
+    total = 0.0
+    for d in dims:
+        total += (b[d] - a[d]) * (b[d] - a[d])
+    return math.sqrt(total)
+
+
+@njit("float64[:](float64[:, :], float64[:, :], int64[:])", cache=True)
+def segment_lengths(starts: np.ndarray, ends: np.ndarray, dims: np.ndarray) -> np.ndarray:
+    """`segment_length` per pair of starts and ends (N or 1 rows each, broadcast)."""
+    n = max(starts.shape[0], ends.shape[0])
+    last_start, last_end = starts.shape[0] - 1, ends.shape[0] - 1
+    out = np.empty(n)
+    for k in range(n):
+        out[k] = segment_length(starts[min(k, last_start)], ends[min(k, last_end)], dims)
+    return out
+
+
+@njit("int64(float64[:], float64[:, :], float64[:], float64, int64[:], float64[:], "
+      "float64[:, :], float64)", cache=True)
+def cheapest_free_line(z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray, bar: float,
+                       dims: np.ndarray, bounds: np.ndarray, boxes: np.ndarray,
+                       radius: float) -> int:
+    """`Primitive.choose_parent` for straight lines: of the candidates whose cost
+    through them, costs[k] + the line's length, is below `bar` by EPS, in the order of
+    that cost (ties in position order), the first whose swept disc is free, if its
+    line is also cheaper than bar - costs[k] by EPS; -1 for none."""
+    total = np.empty(starts.shape[0])
+    for k in range(starts.shape[0]):
+        total[k] = costs[k] + segment_length(starts[k], z_to, dims)
+    below = np.flatnonzero(total < bar - EPS)
+    pair = np.empty((2, 2))
+    pair[1, 0], pair[1, 1] = z_to[X], z_to[Y]
+    for k in below[np.argsort(total[below], kind="mergesort")]:
+        pair[0, 0], pair[0, 1] = starts[k, X], starts[k, Y]
+        if polyline_free(pair, bounds, boxes, radius, 0.0):
+            return k if segment_length(starts[k], z_to, dims) < bar - costs[k] - EPS else -1
+    return -1
+
+
+@njit("int64[:](float64[:], float64, float64[:, :], float64[:], int64[:], float64[:], "
+      "float64[:, :], float64)", cache=True)
+def improving_free_lines(z_from: np.ndarray, cost_from: float, ends: np.ndarray,
+                         costs: np.ndarray, dims: np.ndarray, bounds: np.ndarray,
+                         boxes: np.ndarray, radius: float) -> np.ndarray:
+    """`Primitive.rewiring` for straight lines: the positions of the ends (cost-to-come
+    `costs`) that a line from z_from (cost-to-come `cost_from`) makes cheaper by EPS
+    and whose swept disc is free."""
+    out = np.empty(ends.shape[0], dtype=np.int64)
+    found = 0
+    pair = np.empty((2, 2))
+    pair[0, 0], pair[0, 1] = z_from[X], z_from[Y]
+    for k in range(ends.shape[0]):
+        length = segment_length(z_from, ends[k], dims)
+        if not (cost_from + length < costs[k] - EPS and length < costs[k] - cost_from - EPS):
+            continue
+        pair[1, 0], pair[1, 1] = ends[k, X], ends[k, Y]
+        if polyline_free(pair, bounds, boxes, radius, 0.0):
+            out[found] = k
+            found += 1
+    return out[:found]
