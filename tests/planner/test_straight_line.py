@@ -1,0 +1,113 @@
+"""The straight-line primitive's compiled ChooseParent and Rewire against the readable
+defaults of planner/primitive.py (built on one connection per candidate) and against a
+brute-force scan: the same parent, the same rewired set, the same edges."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from planner.primitive import EPS, Primitive
+from planner.primitives.straight_line import segment_lengths
+from planner.psearch import PSearch, SearchSettings
+from planner.state import XY
+from tests.planner.test_benchmark_problem import load_benchmark
+
+
+@pytest.fixture(scope="module")
+def bench():
+    return load_benchmark()
+
+
+@pytest.fixture(scope="module")
+def line(bench):
+    return bench.reference_problem().primitives[0]
+
+
+def near_set(line, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """n states around the room (some inside boxes' inflations) and their costs-to-come,
+    a few of them equal (ties)."""
+    starts = np.array([line.sample(rng) for _ in range(n)])
+    costs = rng.uniform(0.0, 6.0, n)
+    if n > 3:
+        costs[rng.integers(0, n, 2)] = costs[0]
+    return starts, costs
+
+
+def free(line, a: np.ndarray, b: np.ndarray) -> bool:
+    return bool(line.space.world.segments_free(a[None, XY], b[None, XY])[0])
+
+
+def test_segment_lengths_are_the_4d_euclidean_length(line):
+    rng = np.random.default_rng(0)
+    a, b = near_set(line, rng, 50)[0], near_set(line, rng, 50)[0]
+    reference = np.linalg.norm(b[:, :4] - a[:, :4], axis=1)
+    np.testing.assert_allclose(line.cost_many(a, b), reference, rtol=1e-15)
+    np.testing.assert_allclose(line.cost_many(a[:1], b),  # one start against many ends
+                               np.linalg.norm(b[:, :4] - a[0, :4], axis=1), rtol=1e-15)
+    np.testing.assert_array_equal(segment_lengths(a, b, line._dim_ids),
+                                  [line.connect(p, q).cost for p, q in zip(a, b, strict=True)])
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_choose_parent_matches_the_default_and_a_brute_force_scan(line, seed):
+    rng = np.random.default_rng(seed)
+    starts, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    z_to = line.sample(rng)
+    after = np.full(len(starts), "line", dtype=object)
+    for bar in (math.inf, float(rng.uniform(2.0, 10.0))):
+        fast = line.choose_parent(z_to, starts, costs, after, bar)
+        slow = Primitive.choose_parent(line, z_to, starts, costs, after, bar)
+        total = [c + line.connect(s, z_to).cost if free(line, s, z_to) else math.inf
+                 for s, c in zip(starts, costs, strict=True)]
+        best = int(np.argmin(total))  # (argmin: ties in position order, as the sort)
+        if total[best] < bar - EPS:
+            assert fast is not None and fast[0] == best
+        else:
+            assert fast is None
+        assert (fast is None) == (slow is None)
+        if fast is not None:
+            assert fast[0] == slow[0] and fast[1].cost == slow[1].cost
+            np.testing.assert_array_equal(fast[1].end, z_to)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_rewiring_matches_the_default_and_a_brute_force_scan(line, seed):
+    rng = np.random.default_rng(seed)
+    ends, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    z_from, cost_from = line.sample(rng), float(rng.uniform(0.0, 3.0))
+    fast, fast_edges = line.rewiring(z_from, cost_from, ends, costs, "line")
+    slow, slow_edges = Primitive.rewiring(line, z_from, cost_from, ends, costs, "line")
+    kept = [int(k) for k, e in zip(slow, slow_edges, strict=True) if e is not None]
+    assert fast.tolist() == kept
+    assert [e.cost for e in fast_edges] == [e.cost for e in slow_edges if e is not None]
+    scan = [k for k in range(len(ends))
+            if cost_from + line.connect(z_from, ends[k]).cost < costs[k] - EPS
+            and free(line, z_from, ends[k])]
+    assert fast.tolist() == scan
+
+
+def test_search_grows_the_same_tree_as_with_the_default_choose_parent_and_rewire(
+        bench, monkeypatch):
+    """The whole search on the reference problem, once with the compiled Near-set
+    judgements and once with the per-candidate defaults: the same tree, node by node,
+    and every tree invariant holds after its rewiring."""
+    def grow():
+        settings = SearchSettings(seed=4, time_limit=1e9, max_iterations=700,
+                                  neighbours="k_nearest", goal_bias=bench.GOAL_BIAS,
+                                  rewire_factor=bench.REWIRE_FACTOR, max_neighbours=10**9,
+                                  neighbour_range=bench.RANGE_SHARE * bench.max_extent())
+        return PSearch(bench.reference_problem(), settings).solve()
+
+    fast = grow()
+    line_class = type(bench.reference_problem().primitives[0])
+    monkeypatch.setattr(line_class, "choose_parent", Primitive.choose_parent)
+    monkeypatch.setattr(line_class, "rewiring", Primitive.rewiring)
+    slow = grow()
+    n = len(fast.tree)
+    assert fast.found and n == len(slow.tree)
+    np.testing.assert_array_equal(fast.tree.parent[:n], slow.tree.parent[:n])
+    np.testing.assert_array_equal(fast.tree.cost[:n], slow.tree.cost[:n])
+    fast.tree.check_invariants()
