@@ -9,15 +9,23 @@ from __future__ import annotations
 
 import bisect
 import json
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from planner.planar import wrap_angle
+from planner.state import TAU, THETA, V, X, Y
+
+if TYPE_CHECKING:
+    from planner.primitive import Edge
 
 WAYPOINT_FIELDS = ("t", "x", "y", "theta", "v", "tau")
+#: an edge that lasts no longer than this (seconds) adds no waypoint
+MIN_DURATION = 1e-9
 
 
 class Reference(NamedTuple):
@@ -65,6 +73,26 @@ class Plan:
     def not_found(cls, **stats: object) -> Plan:
         empty = np.zeros(0)
         return cls(empty, empty, empty, empty, empty, empty, [], found=False, **stats)
+
+    @classmethod
+    def from_edges(cls, start: np.ndarray, edges: Sequence[Edge], dt: float, cost: float,
+                   **stats: object) -> Plan:
+        """The plan that runs `edges` one after the other from the full state `start`,
+        each sampled from its own steering every `dt` seconds or less (at least once,
+        at its end); edges of no duration add nothing."""
+        rows, times, prims, t0 = [start[None, :]], [np.zeros(1)], ["start"], 0.0
+        for edge in edges:
+            if edge.duration <= MIN_DURATION:
+                continue
+            n = max(1, int(math.ceil(edge.duration / dt - 1e-9)))
+            local = np.linspace(0.0, edge.duration, n + 1)[1:]
+            rows.append(edge.sample(local))
+            times.append(t0 + local)
+            prims.extend([edge.primitive] * n)
+            t0 += edge.duration
+        z = np.concatenate(rows)
+        return cls(t=np.concatenate(times), x=z[:, X], y=z[:, Y], theta=z[:, THETA], v=z[:, V],
+                   tau=z[:, TAU], primitive=prims, found=True, cost=cost, **stats)
 
     def __len__(self) -> int:
         return int(self.t.size)

@@ -30,10 +30,10 @@ import numpy as np
 from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
 from planner.informed import InformedSearch, time_bounds
-from planner.plan import Plan
 from planner.primitive import EPS, Edge, Primitive
-from planner.state import TAU, THETA, XY, V, X, Y
-from planner.tree import ROOT, Tree
+from planner.search_result import SearchResult
+from planner.state import XY
+from planner.tree import Tree
 
 
 class PlanningError(ValueError):
@@ -81,55 +81,6 @@ class Problem:
     primitives: list[Primitive]
     goal: GoalRegion
     bias: list[BiasSampler] = field(default_factory=list)
-
-
-@dataclass
-class SearchResult:
-    tree: Tree
-    primitives: list[Primitive]
-    best_node: int | None
-    iterations: int
-    planning_time_s: float
-    first_solution_time_s: float
-    cost_history: list[tuple[float, int, float]] = field(default_factory=list)
-    stopped_by: str = "iterations"
-
-    @property
-    def found(self) -> bool:
-        return self.best_node is not None
-
-    @property
-    def cost(self) -> float:
-        return float(self.tree.cost[self.best_node]) if self.found else math.inf
-
-    def path_nodes(self) -> list[int]:
-        return self.tree.path_to(self.best_node) if self.found else []
-
-    def to_plan(self, dt: float = 0.05, mode: str = "parallel") -> Plan:
-        stats = dict(iterations=self.iterations, nodes=len(self.tree),
-                     planning_time_s=self.planning_time_s,
-                     first_solution_time_s=self.first_solution_time_s, mode=mode,
-                     cost_history=list(self.cost_history), stopped_by=self.stopped_by)
-        if not self.found:
-            return Plan.not_found(**stats)
-        nodes = self.path_nodes()
-        rows = [self.tree.states[0][None, :]]
-        times = [np.zeros(1)]
-        prims = ["start"]
-        t0 = 0.0
-        for k in nodes[1:]:
-            edge = self.tree.edges[k]
-            if edge.duration <= EPS:
-                continue
-            n = max(1, int(math.ceil(edge.duration / dt - 1e-9)))
-            local = np.linspace(0.0, edge.duration, n + 1)[1:]
-            rows.append(edge.sample(local))
-            times.append(t0 + local)
-            prims.extend([edge.primitive] * n)
-            t0 += edge.duration
-        z = np.concatenate(rows)
-        return Plan(t=np.concatenate(times), x=z[:, X], y=z[:, Y], theta=z[:, THETA], v=z[:, V],
-                    tau=z[:, TAU], primitive=prims, found=True, cost=self.cost, **stats)
 
 
 class PSearch:
@@ -200,10 +151,8 @@ class PSearch:
                     history.append((elapsed, it, c))
                     tree = self._prune()
         elapsed = time.perf_counter() - t0
-        best_node = None
-        if self.goal_nodes:
-            ids = np.asarray(self.goal_nodes)
-            best_node = int(ids[np.argmin(tree.cost[ids])])
+        best_node = self._best_goal_node() if self.goal_nodes else None
+        if best_node is not None:
             history.append((elapsed, it, float(tree.cost[best_node])))
         return SearchResult(tree, self.prims, best_node, it, elapsed, first_time, history,
                             stopped_by)
@@ -234,14 +183,16 @@ class PSearch:
         (informed search only) and register the rest anew; returns the tree."""
         if self.informed is None:
             return self.tree
-        ids = np.asarray(self.goal_nodes)
-        best_node = int(ids[np.argmin(self.tree.cost[ids])])
-        pruned = self.informed.prune(self.tree, self.goal_nodes, best_node)
+        pruned = self.informed.prune(self.tree, self.goal_nodes, self._best_goal_node())
         if pruned is not None:
             self.tree, self.goal_nodes = pruned
             for node in range(len(self.tree)):
                 self._index_new(node)
         return self.tree
+
+    def _best_goal_node(self) -> int:
+        ids = np.asarray(self.goal_nodes)
+        return int(ids[np.argmin(self.tree.cost[ids])])
 
     # -- LocalRRT* ----------------------------------------------------------------------
     def _local_rrt_star(self, pi: int, z_rand: np.ndarray, exact: bool = False) -> None:
@@ -322,53 +273,43 @@ class PSearch:
         """Near in image space qi around z, among the members `mask` admits (if the
         primitive filters its candidates). The neighbour index hands over the few
         members that can be in the Near set, with the same result as a scan of them
-        all."""
+        all: the k nearest are taken in the candidates' order, ties broken by it, so
+        that any candidate subset holding them gives the same set in the same order."""
         tree, q = self.tree, self.prims[qi]
         index = tree.neighbour_index(qi)
         if index is None:
             return np.zeros(0, dtype=np.int64)
         admit = self._admit(q.filters_candidates, mask, z)
         w, s = q.space.weighted(z), self.settings
-        ids, dist = index.nearest(w, self._k(index.n), s.neighbour_range, admit) \
-            if s.neighbours == "k_nearest" else index.within(w, self._radius(qi), admit)
-        return self._near(ids, dist, qi)
+        if s.neighbours == "k_nearest":
+            k = self._k()
+            ids, dist = index.nearest(w, min(k, index.n), s.neighbour_range, admit)
+            if k < ids.size:
+                keep = _k_smallest_in_order(dist, k)
+                ids, dist = ids[keep], dist[keep]
+            return ids[dist <= s.neighbour_range]
+        radius = self._radius(qi)
+        ids, dist = index.within(w, radius, admit)
+        sel = np.flatnonzero(dist <= radius)
+        if sel.size > s.max_neighbours:
+            sel = sel[_k_smallest_in_order(dist[sel], s.max_neighbours)]
+        return ids[sel]
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
         """Which of some members (by their states) `mask` admits as candidates around z
         (None: all)."""
-        if not filters:
-            return None
-        return lambda states: mask(states, z)
+        return (lambda states: mask(states, z)) if filters else None
 
-    def _k(self, n_members: int) -> int:
-        """How many nearest members Near takes (k-nearest form), at most n_members."""
+    def _k(self) -> int:
+        """How many nearest members Near takes (k-nearest form)."""
         k = int(math.ceil(self._k_rrt * math.log(len(self.tree) + 1)))
-        return min(k, self.settings.max_neighbours, n_members)
+        return min(k, self.settings.max_neighbours)
 
     def _radius(self, pi: int) -> float:
         """The Karaman-Frazzoli radius of Near in image space pi."""
         n = len(self.tree)
         return self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
-
-    def _near(self, ids: np.ndarray, dist: np.ndarray, pi: int) -> np.ndarray:
-        """The Near set among candidates `ids` at distances `dist`. The k nearest come
-        in the candidates' order, ties broken by it, so that any candidate subset
-        holding them gives the same set in the same order."""
-        s = self.settings
-        if s.neighbours == "k_nearest":
-            k = self._k(ids.size)
-            if k < ids.size:
-                sel = _k_smallest_in_order(dist, k)
-                if s.neighbour_range < math.inf:
-                    sel = sel[dist[sel] <= s.neighbour_range]
-            else:
-                sel = np.flatnonzero(dist <= s.neighbour_range)
-        else:
-            sel = np.flatnonzero(dist <= self._radius(pi))
-            if sel.size > s.max_neighbours:
-                sel = sel[_k_smallest_in_order(dist[sel], s.max_neighbours)]
-        return ids[sel]
 
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
                        z_new: np.ndarray) -> tuple[int, Edge | None]:
@@ -393,7 +334,7 @@ class PSearch:
         `near_pi` is the Near set already found in the new node's own image space."""
         tree = self.tree
         z_new, c_new = tree.states[new], tree.cost[new]
-        after = self._origin_name(new)
+        after = self._names[tree.origin[new]]
         ancestors: set[int] | None = None  # of new, itself included: rewiring them loops
         for qi, q in enumerate(self.prims):
             if not member[qi]:
@@ -417,12 +358,8 @@ class PSearch:
                 if e is not None:
                     tree.rewire(j, new, e, e.cost)
 
-    def _origin_name(self, node: int) -> str | None:
-        origin = int(self.tree.origin[node])
-        return self.prims[origin].name if origin != ROOT else None
-
     def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
-        return p.valid(edge, self._origin_name(parent))
+        return p.valid(edge, self._names[self.tree.origin[parent]])
 
     def _index_new(self, node: int) -> list[bool]:
         """Register the node in every image space it lies in; returns the membership."""
