@@ -42,10 +42,10 @@ class StraightLine(Primitive):
         self._pool_rng: np.random.Generator | None = None
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
-        return np.ones(len(np.atleast_2d(states)), dtype=bool)
+        return self.trigger(states)
 
     def trigger(self, states: np.ndarray) -> np.ndarray:
-        return np.ones(len(np.atleast_2d(states)), dtype=bool)
+        return np.ones(1 if states.ndim == 1 else len(states), dtype=bool)
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         if rng is not self._pool_rng:
