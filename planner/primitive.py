@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,21 +140,24 @@ class Primitive(ABC):
             return False
         return self.space.world.polyline_free(*edge.geometry())
 
-    def choose_parent(self, z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray,
-                      after: np.ndarray, bar: float) -> tuple[int, Edge] | None:
-        """ChooseParent over a whole Near set: the candidate k whose valid exact
-        connection onto z_to gives the least cost-to-come, costs[k] + its cost, below
-        `bar` by EPS, and that edge; None if no candidate beats the bar (`after[k]`: the
-        primitive that made starts[k]). Candidates go in the order of their cost
-        bounds; each one found valid raises the bar for the rest. A primitive that can
-        judge the whole set at once (compiled) overrides this."""
+    def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                      candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
+                      bar: float) -> tuple[int, Edge] | None:
+        """ChooseParent over a whole Near set: of the `candidates` (node ids: rows of
+        the tree's `states` and costs-to-come `costs`), the position k of the one whose
+        valid exact connection onto z_to gives the least cost-to-come below `bar` by
+        EPS, and that edge; None if none beats the bar (`after(ids)`: the primitives
+        that made those nodes). Candidates go in the order of their cost bounds; each
+        one found valid raises the bar for the rest. A primitive that can judge the
+        whole set at once (compiled) overrides this."""
+        starts, costs = states.take(candidates, axis=0), costs[candidates]
         bound = costs + self.connect_costs(starts, z_to[None, :], bar - costs)
         order = np.flatnonzero(bound < bar - EPS)  # (the rest cannot win)
         order = order[np.argsort(bound[order], kind="stable")]
         best = None
         while order.size:
             found = self.first_valid_connection(starts[order], z_to, bar - costs[order] - EPS,
-                                                after[order])
+                                                after(candidates[order]))
             if found is None:
                 break
             k, edge = found
@@ -165,12 +168,15 @@ class Primitive(ABC):
             order = order[bound[order] < bar - EPS]
         return best
 
-    def rewiring(self, z_from: np.ndarray, cost_from: float, ends: np.ndarray,
-                 costs: np.ndarray, after: str | None) -> tuple[np.ndarray, list[Edge | None]]:
-        """Rewire over a whole Near set: the positions of the ends (cost-to-come
-        `costs`) whose cost bound through z_from (cost-to-come `cost_from`) wins by EPS,
-        and per such end the first valid exact connection that does (`valid_connections`),
-        or None. A primitive that can judge the whole set at once overrides this."""
+    def rewiring(self, z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                 costs: np.ndarray, candidates: np.ndarray, after: str | None
+                 ) -> tuple[np.ndarray, list[Edge | None]]:
+        """Rewire over a whole Near set: the positions of the `candidates` (node ids:
+        rows of `states` and `costs`) whose cost bound through z_from (cost-to-come
+        `cost_from`) wins by EPS, and per such node the first valid exact connection
+        that does (`valid_connections`), or None. A primitive that can judge the whole
+        set at once (compiled) overrides this."""
+        ends, costs = states.take(candidates, axis=0), costs[candidates]
         bound = cost_from + self.connect_costs(z_from[None, :], ends, costs - cost_from)
         improving = np.flatnonzero(bound < costs - EPS)
         if improving.size == 0:

@@ -321,8 +321,7 @@ class PSearch:
         if near.size == 0:
             return i_near, edge
         bar = tree.cost[i_near] + edge.cost if edge is not None else math.inf
-        found = p.choose_parent(z_new, tree.states[near], tree.cost[near],
-                                self._names[tree.origin[near]], bar)
+        found = p.choose_parent(z_new, tree.states, tree.cost, near, self._origin_names, bar)
         if found is None:
             return i_near, edge
         k, best_edge = found
@@ -345,7 +344,7 @@ class PSearch:
             if near.size == 0:
                 continue
             cost = tree.cost[near]
-            improving, edges = q.rewiring(z_new, c_new, tree.states[near], cost, after)
+            improving, edges = q.rewiring(z_new, c_new, tree.states, tree.cost, near, after)
             for k, e in zip(improving.tolist(), edges, strict=True):
                 j = int(near[k])
                 if ancestors is None:
@@ -357,6 +356,10 @@ class PSearch:
                                             np.array([tree.cost[j] - c_new - EPS]), after)[0]
                 if e is not None:
                     tree.rewire(j, new, e, e.cost)
+
+    def _origin_names(self, nodes: np.ndarray) -> np.ndarray:
+        """The names of the primitives that made `nodes` (None for the start)."""
+        return self._names[self.tree.origin[nodes]]
 
     def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
         return p.valid(edge, self._names[self.tree.origin[parent]])

@@ -10,6 +10,7 @@ search's time per iteration is not made of numpy calls on a few hundred candidat
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
@@ -70,19 +71,23 @@ class StraightLine(Primitive):
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         return self._edge(z_from, z_to, segment_length(z_from, z_to, self._dim_ids))
 
-    def choose_parent(self, z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray,
-                      after: np.ndarray, bar: float) -> tuple[int, Edge] | None:
+    def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                      candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
+                      bar: float) -> tuple[int, Edge] | None:
         """Exact costs, straight segments: the first free line in the order of the
         costs through them wins (one compiled call)."""
-        k = cheapest_free_line(z_to, starts, costs, bar, self._dim_ids, *self.space.world.arrays())
-        return (k, self.connect(starts[k], z_to)) if k >= 0 else None
+        k = cheapest_free_line(z_to, states, costs, candidates, bar, self._dim_ids,
+                               *self.space.world.arrays())
+        return (k, self.connect(states[candidates[k]], z_to)) if k >= 0 else None
 
-    def rewiring(self, z_from: np.ndarray, cost_from: float, ends: np.ndarray,
-                 costs: np.ndarray, after: str | None) -> tuple[np.ndarray, list[Edge | None]]:
-        """Every end that a free line from z_from makes cheaper (one compiled call)."""
-        improving = improving_free_lines(z_from, cost_from, ends, costs, self._dim_ids,
-                                         *self.space.world.arrays())
-        return improving, [self.connect(z_from, ends[k]) for k in improving.tolist()]
+    def rewiring(self, z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                 costs: np.ndarray, candidates: np.ndarray, after: str | None
+                 ) -> tuple[np.ndarray, list[Edge | None]]:
+        """Every candidate that a free line from z_from makes cheaper (one compiled call)."""
+        improving = improving_free_lines(z_from, cost_from, states, costs, candidates,
+                                         self._dim_ids, *self.space.world.arrays())
+        return improving, [self.connect(z_from, states[candidates[k]])
+                           for k in improving.tolist()]
 
     def same_state(self, a: np.ndarray, b: np.ndarray) -> bool:
         return True  # connect ends exactly on the target by construction
@@ -117,45 +122,49 @@ def segment_lengths(starts: np.ndarray, ends: np.ndarray, dims: np.ndarray) -> n
     return out
 
 
-@njit("int64(float64[:], float64[:, :], float64[:], float64, int64[:], float64[:], "
+@njit("int64(float64[:], float64[:, :], float64[:], int64[:], float64, int64[:], float64[:], "
       "float64[:, :], float64)", cache=True)
-def cheapest_free_line(z_to: np.ndarray, starts: np.ndarray, costs: np.ndarray, bar: float,
-                       dims: np.ndarray, bounds: np.ndarray, boxes: np.ndarray,
-                       radius: float) -> int:
-    """`Primitive.choose_parent` for straight lines: of the candidates whose cost
-    through them, costs[k] + the line's length, is below `bar` by EPS, in the order of
-    that cost (ties in position order), the first whose swept disc is free, if its
-    line is also cheaper than bar - costs[k] by EPS; -1 for none."""
-    total = np.empty(starts.shape[0])
-    for k in range(starts.shape[0]):
-        total[k] = costs[k] + segment_length(starts[k], z_to, dims)
+def cheapest_free_line(z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                       candidates: np.ndarray, bar: float, dims: np.ndarray, bounds: np.ndarray,
+                       boxes: np.ndarray, radius: float) -> int:
+    """`Primitive.choose_parent` for straight lines: of the candidates (rows of states
+    and costs) whose cost through them, the cost-to-come + the line's length, is below
+    `bar` by EPS, in the order of that cost (ties in position order), the position of
+    the first whose swept disc is free, if its line is also cheaper than bar - its
+    cost-to-come by EPS; -1 for none."""
+    total = np.empty(candidates.shape[0])
+    for k in range(candidates.shape[0]):
+        total[k] = costs[candidates[k]] + segment_length(states[candidates[k]], z_to, dims)
     below = np.flatnonzero(total < bar - EPS)
     pair = np.empty((2, 2))
     pair[1, 0], pair[1, 1] = z_to[X], z_to[Y]
     for k in below[np.argsort(total[below], kind="mergesort")]:
-        pair[0, 0], pair[0, 1] = starts[k, X], starts[k, Y]
+        start = states[candidates[k]]
+        pair[0, 0], pair[0, 1] = start[X], start[Y]
         if polyline_free(pair, bounds, boxes, radius, 0.0):
-            return k if segment_length(starts[k], z_to, dims) < bar - costs[k] - EPS else -1
+            length = segment_length(start, z_to, dims)
+            return k if length < bar - costs[candidates[k]] - EPS else -1
     return -1
 
 
-@njit("int64[:](float64[:], float64, float64[:, :], float64[:], int64[:], float64[:], "
+@njit("int64[:](float64[:], float64, float64[:, :], float64[:], int64[:], int64[:], float64[:], "
       "float64[:, :], float64)", cache=True)
-def improving_free_lines(z_from: np.ndarray, cost_from: float, ends: np.ndarray,
-                         costs: np.ndarray, dims: np.ndarray, bounds: np.ndarray,
-                         boxes: np.ndarray, radius: float) -> np.ndarray:
-    """`Primitive.rewiring` for straight lines: the positions of the ends (cost-to-come
-    `costs`) that a line from z_from (cost-to-come `cost_from`) makes cheaper by EPS
-    and whose swept disc is free."""
-    out = np.empty(ends.shape[0], dtype=np.int64)
+def improving_free_lines(z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                         costs: np.ndarray, candidates: np.ndarray, dims: np.ndarray,
+                         bounds: np.ndarray, boxes: np.ndarray, radius: float) -> np.ndarray:
+    """`Primitive.rewiring` for straight lines: the positions of the candidates (rows
+    of states and costs-to-come) that a line from z_from (cost-to-come `cost_from`)
+    makes cheaper by EPS and whose swept disc is free."""
+    out = np.empty(candidates.shape[0], dtype=np.int64)
     found = 0
     pair = np.empty((2, 2))
     pair[0, 0], pair[0, 1] = z_from[X], z_from[Y]
-    for k in range(ends.shape[0]):
-        length = segment_length(z_from, ends[k], dims)
-        if not (cost_from + length < costs[k] - EPS and length < costs[k] - cost_from - EPS):
+    for k in range(candidates.shape[0]):
+        end, cost = states[candidates[k]], costs[candidates[k]]
+        length = segment_length(z_from, end, dims)
+        if not (cost_from + length < cost - EPS and length < cost - cost_from - EPS):
             continue
-        pair[1, 0], pair[1, 1] = ends[k, X], ends[k, Y]
+        pair[1, 0], pair[1, 1] = end[X], end[Y]
         if polyline_free(pair, bounds, boxes, radius, 0.0):
             out[found] = k
             found += 1

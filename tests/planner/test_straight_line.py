@@ -51,17 +51,26 @@ def test_segment_lengths_are_the_4d_euclidean_length(line):
                                   [line.connect(p, q).cost for p, q in zip(a, b, strict=True)])
 
 
+def some_of(rng: np.random.Generator, n: int) -> np.ndarray:
+    """A Near set's node ids among n nodes: some of them, in no particular order."""
+    return rng.permutation(n)[: int(rng.integers(1, n + 1))]
+
+
 @pytest.mark.parametrize("seed", range(40))
 def test_choose_parent_matches_the_default_and_a_brute_force_scan(line, seed):
     rng = np.random.default_rng(seed)
-    starts, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    states, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    candidates = some_of(rng, len(states))
     z_to = line.sample(rng)
-    after = np.full(len(starts), "line", dtype=object)
+
+    def after(ids):
+        return np.full(len(ids), "line", dtype=object)
+
     for bar in (math.inf, float(rng.uniform(2.0, 10.0))):
-        fast = line.choose_parent(z_to, starts, costs, after, bar)
-        slow = Primitive.choose_parent(line, z_to, starts, costs, after, bar)
-        total = [c + line.connect(s, z_to).cost if free(line, s, z_to) else math.inf
-                 for s, c in zip(starts, costs, strict=True)]
+        fast = line.choose_parent(z_to, states, costs, candidates, after, bar)
+        slow = Primitive.choose_parent(line, z_to, states, costs, candidates, after, bar)
+        total = [costs[i] + line.connect(states[i], z_to).cost
+                 if free(line, states[i], z_to) else math.inf for i in candidates]
         best = int(np.argmin(total))  # (argmin: ties in position order, as the sort)
         if total[best] < bar - EPS:
             assert fast is not None and fast[0] == best
@@ -70,22 +79,27 @@ def test_choose_parent_matches_the_default_and_a_brute_force_scan(line, seed):
         assert (fast is None) == (slow is None)
         if fast is not None:
             assert fast[0] == slow[0] and fast[1].cost == slow[1].cost
+            np.testing.assert_array_equal(fast[1].start, states[candidates[best]])
             np.testing.assert_array_equal(fast[1].end, z_to)
 
 
 @pytest.mark.parametrize("seed", range(40))
 def test_rewiring_matches_the_default_and_a_brute_force_scan(line, seed):
     rng = np.random.default_rng(seed)
-    ends, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    states, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    candidates = some_of(rng, len(states))
     z_from, cost_from = line.sample(rng), float(rng.uniform(0.0, 3.0))
-    fast, fast_edges = line.rewiring(z_from, cost_from, ends, costs, "line")
-    slow, slow_edges = Primitive.rewiring(line, z_from, cost_from, ends, costs, "line")
+    fast, fast_edges = line.rewiring(z_from, cost_from, states, costs, candidates, "line")
+    slow, slow_edges = Primitive.rewiring(line, z_from, cost_from, states, costs, candidates,
+                                          "line")
     kept = [int(k) for k, e in zip(slow, slow_edges, strict=True) if e is not None]
     assert fast.tolist() == kept
     assert [e.cost for e in fast_edges] == [e.cost for e in slow_edges if e is not None]
-    scan = [k for k in range(len(ends))
-            if cost_from + line.connect(z_from, ends[k]).cost < costs[k] - EPS
-            and free(line, z_from, ends[k])]
+    for k, edge in zip(fast.tolist(), fast_edges, strict=True):
+        np.testing.assert_array_equal(edge.end, states[candidates[k]])
+    scan = [k for k, i in enumerate(candidates)
+            if cost_from + line.connect(z_from, states[i]).cost < costs[i] - EPS
+            and free(line, z_from, states[i])]
     assert fast.tolist() == scan
 
 
