@@ -24,17 +24,19 @@ to solve():
 
 Both use OMPL's k-nearest rule, k = ceil(1.1 * 2^(d+1) e (1 + 1/d) ln(n+1)) (about 1,000
 neighbours here), drop neighbours beyond the range, and stop goal biasing once a goal
-vertex exists. What remains different is the work per iteration: at small trees
-P-Search*'s loop is a few dozen numpy calls per iteration, each on the whole Near set
-(k exceeds the tree until ~600 nodes, so Near is every node within range), which is
-what its time to the first solution is made of (no set-up or compilation: the first
-search in a fresh process costs what the third does). The number of iterations to the
-first solution is the same on both sides: the same goal bias, drawn only while no goal
-vertex exists, the same steering range and no direct goal connection (a BallGoal
-offers none). Over seeds 1-30 the first solution came at iteration 412 (median; mean
-422) for P-Search* and 390 (mean 408) for OMPL, each spread from ~100-200 to ~800-900;
-the default five seeds happen to need 530 and 390, so the pooled first-solution ratio
-at five seeds carries that luck of the draw on top of the time per iteration.
+vertex exists. What remains different is the work per iteration: P-Search*'s
+ChooseParent and Rewire each judge the whole Near set (k exceeds the tree until ~600
+nodes, so Near is every node within range) in one compiled call (StraightLine's
+`choose_parent` and `rewiring`), and around them its loop makes a few dozen
+Python-level calls per iteration, which is what its time to the first solution is
+made of (no set-up or compilation: the first search in a fresh process costs what the
+third does). The number of iterations to the first solution is the same on both
+sides: the same goal bias, drawn only while no goal vertex exists, the same steering
+range and no direct goal connection (a BallGoal offers none). Over seeds 1-30 the
+first solution came at iteration 412 (median; mean 422) for P-Search* and 390 (mean
+408) for OMPL, each spread from ~100-200 to ~800-900; the default five seeds happen to
+need 530 and 390, so the pooled first-solution ratio at five seeds carries that luck of
+the draw (x1.36) on top of the time per iteration.
 
 Vertices are OMPL's PlannerData vertex count and len(tree) for P-Search*; vertices/s is
 vertices over the budget. The last line is machine-readable; `vertices_per_s_ratio` uses
