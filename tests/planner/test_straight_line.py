@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from planner.primitive import EPS, Primitive
-from planner.primitives.straight_line import segment_lengths
+from planner.primitives.straight_line import StraightLine, segment_lengths
 from planner.psearch import PSearch, SearchSettings
 from planner.state import XY
 from tests.planner.test_benchmark_problem import load_benchmark
@@ -81,6 +81,31 @@ def test_choose_parent_matches_the_default_and_a_brute_force_scan(line, seed):
             assert fast[0] == slow[0] and fast[1].cost == slow[1].cost
             np.testing.assert_array_equal(fast[1].start, states[candidates[best]])
             np.testing.assert_array_equal(fast[1].end, z_to)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_default_choose_parent_finds_the_cheapest_under_loose_cost_bounds(line, seed):
+    """With bounds below the exact costs, the default goes round after round (each
+    valid candidate raising the bar) and still ends at the cheapest valid one."""
+    class LooseLine(StraightLine):
+        exact_cost_bound = False
+
+        def connect_costs(self, starts, ends, budgets=None):
+            return 0.5 * self.cost_many(starts, ends)
+
+    loose = LooseLine(line.space, line.max_distance)
+    rng = np.random.default_rng(seed)
+    states, costs = near_set(line, rng, int(rng.integers(1, 300)))
+    candidates = some_of(rng, len(states))
+    z_to = line.sample(rng)
+    found = Primitive.choose_parent(loose, z_to, states, costs, candidates,
+                                    lambda ids: np.full(len(ids), "line", dtype=object), math.inf)
+    total = [costs[i] + line.connect(states[i], z_to).cost
+             if free(line, states[i], z_to) else math.inf for i in candidates]
+    if math.isfinite(min(total)):
+        assert found is not None and total[found[0]] == min(total)
+    else:
+        assert found is None
 
 
 @pytest.mark.parametrize("seed", range(40))
