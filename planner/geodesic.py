@@ -28,6 +28,10 @@ from planner.collision import DiscWorld
 CORNER_CHORDS = 3
 #: a segment must go this far inside a polygon to be blocked (touching is not)
 INSIDE = 1e-9
+#: the numba type of `PathLengths.bank`: sources (K, 2), polygon_start (K + 1,),
+#: vertices (V, 2), to_vertex (V,), normals (P, M, 2), offsets (P, M)
+BANK = ("Tuple((float64[:, :], int64[:], float64[:, :], float64[:], float64[:, :, :],"
+        " float64[:, :]))")
 
 
 def inscribed_polygons(world: DiscWorld, chords: int = CORNER_CHORDS) -> np.ndarray:
@@ -55,14 +59,13 @@ class GeodesicDistance:
         self.vertices = np.ascontiguousarray(self.polygons.reshape(-1, 2))
         self.source = np.array(source, dtype=float)
         self.to_vertex = self._dijkstra()
+        self._one = PathLengths([(self.source, self)])
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """(N, 2) points -> (N,) lower bounds on the free path length to the source
         (the straight-line distance for a point inside a polygon, where no free path
         starts)."""
-        p = np.atleast_2d(np.asarray(points, dtype=float))[:, :2]
-        return _distances(p, self.source, self.vertices, self.to_vertex, self.normals,
-                          self.offsets)
+        return self._one(points)[0]
 
     def _dijkstra(self) -> np.ndarray:
         """Shortest visibility-graph distance from the source to every vertex."""
@@ -84,6 +87,35 @@ class GeodesicDistance:
                 seen[j] = step[j]
                 heapq.heappush(heap, (float(step[j]), j))
         return seen[:n].copy()
+
+
+class PathLengths:
+    """Lower bounds on the free path lengths from points to several sources at once, in
+    one compiled call: each source with its `GeodesicDistance` (from it) or None (the
+    straight line). Their polygons stand one after another in `bank`, which kernels that judge
+    a point by its path lengths pass on to `source_length`."""
+
+    def __init__(self, sources: list[tuple[np.ndarray, GeodesicDistance | None]]):
+        geodesics = [g for _, g in sources if g is not None]
+        counts = [0 if g is None else len(g.polygons) for _, g in sources]
+        corners = 4 * (CORNER_CHORDS + 1)
+
+        def stacked(parts: list[np.ndarray], empty: tuple[int, ...]) -> np.ndarray:
+            return np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(empty))
+
+        self.bank = (
+            np.array([s if g is None else g.source for s, g in sources],
+                     dtype=float).reshape(len(sources), 2),
+            np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+            stacked([g.vertices for g in geodesics], (0, 2)),
+            stacked([g.to_vertex for g in geodesics], (0,)),
+            stacked([g.normals for g in geodesics], (0, corners, 2)),
+            stacked([g.offsets for g in geodesics], (0, corners)))
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """(N, 2) points -> (K, N) lower bounds on the free path length to each source."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))[:, :2]
+        return path_lengths(p, self.bank)
 
 
 def _half_planes(polygons: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -134,29 +166,46 @@ def _segments_clear(a: np.ndarray, b: np.ndarray, normals: np.ndarray,
     return out
 
 
-@njit("float64[:](float64[:, :], float64[:], float64[:, :], float64[:], float64[:, :, :],"
-      " float64[:, :])", cache=True)
-def _distances(points: np.ndarray, source: np.ndarray, vertices: np.ndarray,
-               to_vertex: np.ndarray, normals: np.ndarray,
-               offsets: np.ndarray) -> np.ndarray:
-    out = np.empty(points.shape[0])
-    sx, sy = source[0], source[1]
-    for i in range(points.shape[0]):
-        px, py = points[i, 0], points[i, 1]
-        direct = math.hypot(px - sx, py - sy)
-        if not _blocked(px, py, sx, sy, normals, offsets):
-            out[i] = direct
-            continue
-        # via the vertex that makes the shortest path among those in sight: judged in
-        # order of the path's length, the first in sight is it
-        via = np.empty(vertices.shape[0])
-        for j in range(vertices.shape[0]):
-            via[j] = math.hypot(px - vertices[j, 0], py - vertices[j, 1]) + to_vertex[j]
-        out[i] = direct
-        for j in np.argsort(via):
-            if via[j] == math.inf:
-                break
-            if not _blocked(px, py, vertices[j, 0], vertices[j, 1], normals, offsets):
-                out[i] = via[j]
-                break
+@njit("float64(float64, float64, float64, float64, float64[:, :], float64[:],"
+      " float64[:, :, :], float64[:, :])", cache=True)
+def path_length(px: float, py: float, sx: float, sy: float, vertices: np.ndarray,
+                to_vertex: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> float:
+    """`GeodesicDistance` from (px, py) to its source (sx, sy): straight where the source
+    is in sight, else via the vertex (`to_vertex` from the source) that makes the
+    shortest path among those in sight; straight too where no vertex is."""
+    direct = math.hypot(px - sx, py - sy)
+    if not _blocked(px, py, sx, sy, normals, offsets):
+        return direct
+    # judged in order of the path's length, the first vertex in sight is it
+    via = np.empty(vertices.shape[0])
+    for j in range(vertices.shape[0]):
+        via[j] = math.hypot(px - vertices[j, 0], py - vertices[j, 1]) + to_vertex[j]
+    for j in np.argsort(via):
+        if via[j] == math.inf:
+            break
+        if not _blocked(px, py, vertices[j, 0], vertices[j, 1], normals, offsets):
+            return via[j]
+    return direct
+
+
+@njit(f"float64(int64, float64, float64, {BANK})", cache=True)
+def source_length(k: int, px: float, py: float, bank: tuple) -> float:
+    """`path_length` from (px, py) to source k of a `PathLengths.bank`: around its
+    polygons polygon_start[k] up to polygon_start[k + 1], whose vertices follow on."""
+    sources, polygon_start, vertices, to_vertex, normals, offsets = bank
+    first, last = polygon_start[k], polygon_start[k + 1]
+    corners = normals.shape[1]
+    return path_length(px, py, sources[k, 0], sources[k, 1],
+                       vertices[first * corners:last * corners],
+                       to_vertex[first * corners:last * corners],
+                       normals[first:last], offsets[first:last])
+
+
+@njit(f"float64[:, :](float64[:, :], {BANK})", cache=True)
+def path_lengths(points: np.ndarray, bank: tuple) -> np.ndarray:
+    """(K, N) `source_length` of each point to each source of `bank`."""
+    out = np.empty((bank[0].shape[0], points.shape[0]))
+    for k in range(out.shape[0]):
+        for i in range(points.shape[0]):
+            out[k, i] = source_length(k, points[i, 0], points[i, 1], bank)
     return out

@@ -4,17 +4,8 @@ time-cost plans over the locomotion and manipulation image spaces.
 Once a plan of cost c_best exists, only states through which a cheaper plan could pass
 are worth sampling or keeping: those with g_lb(z) + h_lb(z) < c_best, where g_lb bounds
 the time from the start to z and h_lb the time from z to the goal from below. Both are
-admissible (never above the true time) and built from what every plan must do:
-
-- drive at least the straight-line distance, no faster than the top speed, with the
-  speed changes the acceleration limit allows (`speed_profile.least_run_time`);
-- pass within reach of the object before tau can rise (the manipulation's trigger
-  holds only there), so a state before the task must still detour by the object and a
-  state after it has detoured already;
-- spend the manipulation time still owed by tau, (1 - tau) times the task's duration:
-  in sequential mode standing still, so it adds to the driving time; in parallel mode
-  at most at the trim speed, so it overlaps the driving but every second of it covers
-  at most trim-speed metres: time >= owed + (distance - trim * owed) / top speed.
+admissible (never above the true time): planner/informed_bounds.py builds them from
+what every plan must do.
 
 The informed sampler draws the primitive's ordinary samples (bias samples included)
 and keeps the first that lies in the informed set, a bounded number of tries, from the
@@ -28,28 +19,23 @@ lists, image-space indices) holds anew.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from planner.collision import DiscWorld
 from planner.geodesic import GeodesicDistance
 from planner.goal import GoalRegion, PoseGoal
+from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
 from planner.primitive import Primitive
 from planner.primitives.manipulation import Manipulation
-from planner.primitives.speed_profile import least_run_time
 from planner.primitives.unicycle import UnicycleLocomotion
 from planner.state import TAU, THETA, XY, V, X, Y
 from planner.tree import ROOT, Tree
 
 EPS = 1e-9
-#: the one "sheet" of bounds on states whose tau is given: NaN, where it is open
-NO_SHEETS = np.full(1, np.nan)
 #: draws per informed sample before the round gives up (the set may be tiny), and
 #: how many are judged at once: one, then batches
 SAMPLE_TRIES = 16
@@ -67,152 +53,6 @@ PATH_DT = 0.1
 ENTRY_SHARE = 0.2
 ENTRY_SPEED_STEP = 0.05
 ENTRY_STEP = 0.02
-
-
-@dataclass(frozen=True)
-class TaskBounds:
-    """What the bounds need from the manipulation: where the base must pass (a disc
-    around the object) and how long the task takes, at what base speed."""
-
-    object_xy: tuple[float, float]
-    radius: float        # the base's centre is this near the object when tau rises
-    duration: float      # s for tau 0 -> 1 at the full rate
-    trim_speed: float    # the base's top speed while manipulating (0: sequential)
-
-    @classmethod
-    def of(cls, manipulation: Manipulation) -> TaskBounds:
-        task = manipulation.task
-        mount = math.hypot(*task.arm.mount_xy)
-        trim = 0.0 if task.sequential else task.max_base_speed
-        return cls((task.object_position[0], task.object_position[1]), task.reach + mount,
-                   task.duration, trim)
-
-
-@dataclass(frozen=True)
-class TimeBounds:
-    """Admissible bounds on the time from the start to a state and from a state to the
-    goal. States are (N, 5); a NaN speed means "any speed" (a sample whose image space
-    leaves the speed open), bounded by distance over top speed alone."""
-
-    start: np.ndarray
-    goal_xy: tuple[float, float]
-    goal_tolerance: float
-    goal_tau: float
-    top_speed: float
-    accel: float
-    task: TaskBounds | None
-    #: lower bounds on the free path length from points (N, 2) to the start, to the
-    #: goal and to the object (planner/geodesic.py); None: the straight line
-    from_start: Callable[[np.ndarray], np.ndarray] | None = None
-    to_goal: Callable[[np.ndarray], np.ndarray] | None = None
-    to_object: Callable[[np.ndarray], np.ndarray] | None = None
-
-    def cost_to_come(self, states: np.ndarray) -> np.ndarray:
-        """Lower bound on the time from the start to each state."""
-        return self._bounds(states, NO_SHEETS)[:, 0, 0]
-
-    def cost_to_go(self, states: np.ndarray) -> np.ndarray:
-        """Lower bound on the time from each state to the goal."""
-        return self._bounds(states, NO_SHEETS)[:, 0, 1]
-
-    def through(self, states: np.ndarray) -> np.ndarray:
-        """Lower bound on the cost of any plan through each state."""
-        return self.through_sheets(states, NO_SHEETS)[:, 0]
-
-    def through_sheets(self, states: np.ndarray, sheets: np.ndarray) -> np.ndarray:
-        """(N, S) `through` of each state (N, 5), where its tau is open (NaN) with tau
-        set to each of `sheets` (S,) in turn (the same S bounds where it is not)."""
-        b = self._bounds(states, sheets)
-        return b[:, :, 0] + b[:, :, 1]
-
-    def _bounds(self, states: np.ndarray, sheets: np.ndarray) -> np.ndarray:
-        """(N, S, 2) the bounds from the start to each state and from it to the goal on
-        each sheet (`time_bounds_kernel`), from the states' path lengths to the start,
-        the goal and the object."""
-        s = np.atleast_2d(np.asarray(states, dtype=float))
-        xy = s[:, XY]
-        from_start = _path_length(self.from_start, xy, self.start[XY])
-        to_goal = _path_length(self.to_goal, xy, self._goal)
-        task = self.task
-        if task is None:
-            return time_bounds_kernel(s, sheets, from_start, to_goal, to_goal, self.start[V],
-                                      self.goal_tolerance, self.goal_tau, self.top_speed,
-                                      self.accel, False, 0.0, 0.0, 0.0, 0.0, 0.0)
-        to_object = _path_length(self.to_object, xy, self._object)
-        start_disc, goal_disc = self._task_discs
-        return time_bounds_kernel(s, sheets, from_start, to_goal, to_object, self.start[V],
-                                  self.goal_tolerance, self.goal_tau, self.top_speed,
-                                  self.accel, True, task.radius, task.duration,
-                                  task.trim_speed, start_disc, goal_disc)
-
-    @functools.cached_property
-    def _goal(self) -> np.ndarray:
-        return np.asarray(self.goal_xy, dtype=float)
-
-    @functools.cached_property
-    def _object(self) -> np.ndarray:
-        return np.asarray(self.task.object_xy, dtype=float)
-
-    @functools.cached_property
-    def _task_discs(self) -> tuple[float, float]:
-        """Least path lengths from the start and from the goal into the object's disc."""
-        ends = np.array([self.start[XY], self.goal_xy], dtype=float)
-        far = _path_length(self.to_object, ends, self._object)
-        near = np.maximum(far - self.task.radius, 0.0)
-        return float(near[0]), float(near[1])
-
-
-@njit("float64(float64, float64, float64, float64, float64)", cache=True)
-def _run(length: float, v0: float, v1: float, top: float, accel: float) -> float:
-    """Least driving time over `length` from speed v0 to v1 (NaN: any speed)."""
-    if math.isnan(v0) or math.isnan(v1):
-        return length / top
-    return least_run_time(length, v0, v1, top, accel)
-
-
-@njit("float64(float64, float64, float64, float64, float64, float64, float64)", cache=True)
-def _with_task(length: float, v0: float, v1: float, owed: float, top: float, accel: float,
-               trim: float) -> float:
-    """Least time to drive `length` and manipulate for `owed` seconds meanwhile."""
-    run = _run(length, v0, v1, top, accel)
-    if trim <= 0.0:
-        return run + owed  # standing still while manipulating
-    return max(run, owed + max(length - trim * owed, 0.0) / top)
-
-
-@njit("float64[:, :, :](float64[:, :], float64[:], float64[:], float64[:], float64[:],"
-      " float64, float64, float64, float64, float64, boolean, float64, float64, float64,"
-      " float64, float64)", cache=True)
-def time_bounds_kernel(states: np.ndarray, sheets: np.ndarray, from_start: np.ndarray,
-                       to_goal: np.ndarray, to_object: np.ndarray, start_v: float,
-                       goal_tolerance: float, goal_tau: float, top: float, accel: float,
-                       task: bool, radius: float, duration: float, trim: float,
-                       start_disc: float, goal_disc: float) -> np.ndarray:
-    """`TimeBounds` of each state (N, 5) on each sheet (S,) (the tau it takes where its
-    own is NaN) as (N, S, 2): cost-to-come, cost-to-go; from the states' path lengths
-    to the start, the goal and the object (N,) each (to_object unused without a task)
-    and, with a task, the start's and the goal's path lengths into the object's disc
-    of `radius` (see the module docstring for the terms)."""
-    out = np.empty((states.shape[0], sheets.size, 2))
-    for i in range(states.shape[0]):
-        v = states[i, V]
-        for j in range(sheets.size):
-            tau = sheets[j] if math.isnan(states[i, TAU]) else states[i, TAU]
-            come = from_start[i]
-            go = max(to_goal[i] - goal_tolerance, 0.0)
-            if not task:
-                out[i, j, 0] = _run(come, start_v, v, top, accel)
-                out[i, j, 1] = _run(go, v, 0.0, top, accel)
-                continue
-            disc = max(to_object[i] - radius, 0.0)
-            if tau >= 1.0:  # done: it detoured by the object
-                come = max(come, start_disc + disc)
-            if tau <= 0.0:  # not begun: it must detour by it
-                go = max(go, disc + max(goal_disc - goal_tolerance, 0.0))
-            out[i, j, 0] = _with_task(come, start_v, v, tau * duration, top, accel, trim)
-            owed = max(goal_tau - tau, 0.0) * duration
-            out[i, j, 1] = _with_task(go, v, 0.0, owed, top, accel, trim)
-    return out
 
 
 def time_bounds(start: np.ndarray, primitives: list[Primitive],
@@ -303,22 +143,24 @@ class InformedSearch:
         """The first sample of `batch` (state, reach exactly) through which a plan
         cheaper than `best` could pass, with tau pinned where only one sheet can; None if
         none. Dimensions outside the primitive's image space are left open unless the
-        sample is to be reached exactly (a full state)."""
+        sample is to be reached exactly (a full state). One compiled call judges the
+        batch (`first_admitted`)."""
         probes = np.array([z for z, _ in batch])
         open_dims = self._open[pi]
         if open_dims.size:
             for k, (_, exact) in enumerate(batch):
                 if not exact:
                     probes[k, open_dims] = np.nan
-        ok = self.bounds.through_sheets(probes, self._sheets) < best - EPS
-        for (z, exact), on_sheets in zip(batch, ok.tolist(), strict=True):
-            if all(on_sheets):
-                return z, exact
-            if any(on_sheets):
-                pinned = z.copy()
-                pinned[TAU] = self._sheets[on_sheets.index(True)]
-                return pinned, exact
-        return None
+        b = self.bounds
+        k, sheet = first_admitted(probes, self._sheets, best - EPS, b.lengths.bank,
+                                  b.task is not None, b.terms)
+        if k < 0:
+            return None
+        z, exact = batch[k]
+        if sheet >= 0:
+            z = z.copy()
+            z[TAU] = self._sheets[sheet]
+        return z, exact
 
     def near_best(self, pi: int, rng: np.random.Generator) -> tuple[np.ndarray, bool] | None:
         """A state of primitive pi near the best plan, and whether to reach it exactly;
@@ -432,11 +274,3 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
                 queue.append(c)
     return new, renumber
 
-
-def _path_length(bound: Callable[[np.ndarray], np.ndarray] | None, points: np.ndarray,
-                 source: np.ndarray) -> np.ndarray:
-    """A lower bound on the free path length from each point to `source`: `bound`'s, or
-    the straight line's."""
-    if bound is not None:
-        return bound(points)
-    return np.hypot(points[:, 0] - source[0], points[:, 1] - source[1])

@@ -9,7 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.informed import InformedSearch, TaskBounds, TimeBounds, time_bounds
+from planner.informed import InformedSearch, time_bounds
+from planner.informed_bounds import TaskBounds, TimeBounds
 from planner.primitives.speed_profile import least_run_time
 from planner.psearch import PSearch
 from planner.tree import Tree
