@@ -41,6 +41,7 @@ class ImageSpace:
                            [k for k, wraps in enumerate(self.circular) if wraps])
         object.__setattr__(self, "_low", self.bounds[:, 0].copy())
         object.__setattr__(self, "_high", self.bounds[:, 1].copy())
+        object.__setattr__(self, "_span", self._high - self._low)
         object.__setattr__(self, "_periods", np.array(
             [2 * np.pi * w[k] if wraps else 0.0 for k, wraps in enumerate(self.circular)]))
         if self.bounds.shape != (n, 2) or w.shape != (n,):
@@ -64,8 +65,9 @@ class ImageSpace:
         return weighted_distances(coords, coord, self._periods)
 
     def sample_uniform(self, rng: np.random.Generator, out: np.ndarray) -> np.ndarray:
-        """Fill this space's dimensions of `out` (a full state) uniformly within the bounds."""
-        out[self._dim_list] = rng.uniform(self._low, self._high)
+        """Fill this space's dimensions of `out` (a full state) uniformly within the bounds:
+        numpy's uniform(low, high) as numpy draws it, less its per-call checks."""
+        out[self._dim_list] = self._low + self._span * rng.random(len(self.dims))
         return out
 
     def measure(self) -> float:

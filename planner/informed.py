@@ -21,12 +21,14 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 from planner.collision import DiscWorld
 from planner.geodesic import GeodesicDistance
 from planner.goal import GoalRegion, PoseGoal
+from planner.image_space import ImageSpace, dims_index
 from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
 from planner.primitive import Primitive
@@ -110,6 +112,7 @@ class InformedSearch:
         self._along: list[np.ndarray] = [np.zeros((0, len(bounds.start)))
                                          for _ in primitives]
         self._entries = list(self._along)
+        self._steps = [NearStep.of(p.space) for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
 
@@ -178,12 +181,12 @@ class InformedSearch:
         along = self._along[pi]
         if len(along) == 0:
             return None
+        step = self._steps[pi]
         z = along[rng.integers(len(along))].copy()
-        dims = list(self.prims[pi].space.dims)
-        z[dims] += rng.normal(0.0, PATH_STEP[dims])
-        lo, hi = self.prims[pi].space.bounds.T
-        z[dims] = np.clip(z[dims], lo, hi)
-        if THETA in dims:
+        # numpy's normal(0, deviations) as numpy draws it, less its per-call checks
+        moved = z[step.index] + (0.0 + step.deviations * rng.standard_normal(step.size))
+        z[step.index] = np.minimum(np.maximum(moved, step.low), step.high)
+        if step.wraps:
             z[THETA] = wrap_angle(z[THETA])
         return z, False
 
@@ -274,3 +277,24 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
                 queue.append(c)
     return new, renumber
 
+
+@dataclass(frozen=True)
+class NearStep:
+    """`InformedSearch.near_best`'s step in one image space: its dimensions' index into
+    a state, the step's deviations there (PATH_STEP), the space's bounds, and whether
+    theta (which wraps) is among them."""
+
+    index: slice | list[int]
+    deviations: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    wraps: bool
+
+    @classmethod
+    def of(cls, space: ImageSpace) -> NearStep:
+        return cls(dims_index(space.dims), PATH_STEP[list(space.dims)],
+                   space.bounds[:, 0].copy(), space.bounds[:, 1].copy(), THETA in space.dims)
+
+    @property
+    def size(self) -> int:
+        return self.deviations.size

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from planner.collision import DiscWorld
-from planner.geodesic import CORNER_CHORDS, GeodesicDistance, inscribed_polygons
+from planner.geodesic import CORNER_CHORDS, GeodesicDistance, PathLengths, inscribed_polygons
 
 BOXES = np.array([[0.6, -0.3, 0.9, 0.3], [1.5, 0.3, 1.8, 0.6]])
 RADIUS = 0.2
@@ -72,3 +72,23 @@ def test_a_query_is_the_shortest_path_via_any_vertex_in_sight():
             want = min(via, default=math.inf)
             want = want if want < math.inf else direct
         assert d == want
+
+
+def test_a_bank_of_sources_gives_each_sources_own_lengths_bit_for_bit():
+    """PathLengths judges a point against several sources, each around its own
+    obstacles, in one call: the same as each GeodesicDistance alone, and as the
+    straight line (numpy's) for a source without one."""
+    rng = np.random.default_rng(2)
+    points = rng.uniform((-0.5, -1.0), (3.5, 1.5), (400, 2))
+    pillar = DiscWorld((-0.5, 3.5, -1.0, 1.5), BOXES[1:], RADIUS)
+    both, one = GeodesicDistance(world(), (3.0, 0.0)), GeodesicDistance(pillar, (0.0, 0.2))
+    straight = np.array([1.2, -0.8])
+    bank = PathLengths([(both.source, both), (straight, None), (one.source, one)])
+    got = bank(points)
+    assert got.shape == (3, len(points))
+    np.testing.assert_array_equal(got[0], both(points))
+    np.testing.assert_array_equal(got[1], np.hypot(points[:, 0] - straight[0],
+                                                   points[:, 1] - straight[1]))
+    np.testing.assert_array_equal(got[2], one(points))
+    # each around its own obstacles: not those of the source beside it
+    assert np.any(got[2] < GeodesicDistance(world(), one.source)(points))

@@ -39,3 +39,15 @@ def test_dims_index_picks_the_same_values_as_the_dims_listed():
         runs_on = list(dims) == list(range(dims[0], dims[0] + len(dims)))
         assert isinstance(index, slice) == runs_on
         np.testing.assert_array_equal(z[index], z[list(dims)])
+
+
+@pytest.mark.parametrize("dims", [(0, 1, 2, 3), (0, 1, 4)])
+def test_uniform_samples_are_numpys_uniform_draws_bit_for_bit(dims):
+    world = DiscWorld((-5.0, 5.0, -5.0, 5.0), np.zeros((0, 4)), 0.1)
+    bounds = np.array([(-5, 5), (-2.5, 4), (-3.2, 3.2), (0, 1), (0, 1)])[list(dims)]
+    space = ImageSpace("space", dims, bounds, world)
+    ours, numpys = np.random.default_rng(4), np.random.default_rng(4)
+    for _ in range(2000):
+        z = space.sample_uniform(ours, np.full(5, np.nan))
+        assert np.array_equal(z[list(dims)], numpys.uniform(bounds[:, 0], bounds[:, 1]))
+    assert ours.bit_generator.state == numpys.bit_generator.state

@@ -2,6 +2,7 @@
 the search finds, pruning keeps the tree's invariants and the best plan, the sampler
 draws only where a cheaper plan could pass, and the search stays deterministic."""
 
+import copy
 import dataclasses
 
 import numpy as np
@@ -9,8 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.informed import InformedSearch, time_bounds
-from planner.informed_bounds import TaskBounds, TimeBounds
+from planner.informed import PATH_STEP, InformedSearch, time_bounds
+from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
+from planner.planar import wrap_angle
 from planner.primitives.speed_profile import least_run_time
 from planner.psearch import PSearch
 from planner.tree import Tree
@@ -194,6 +196,55 @@ def test_after_the_first_plan_samples_can_improve_it_and_goal_bias_stops(scenari
             probe = np.array([probe, probe])
             probe[:, 4] = [0.0, 1.0]
         assert bounds.through(np.atleast_2d(probe)).min() < best
+
+
+@pytest.fixture(scope="module")
+def informed(scenario):
+    """A search of mm_table_grasp, informed since its first plan."""
+    planner, result = search(scenario, "parallel", informed=True, seed=3, iterations=400)
+    assert result.found
+    return planner
+
+
+def test_a_batch_is_judged_as_its_bounds_on_each_sheet_say(informed):
+    """The compiled judge of a batch against the plain rule on `through_sheets`: the
+    first state with some sheet below the limit, pinned to the first such sheet unless
+    all are."""
+    bounds, sheets = informed.informed.bounds, np.array([0.0, 1.0])
+    rng = np.random.default_rng(5)
+    for b in (bounds, _bounds(0.29)):
+        for _ in range(300):
+            n = int(rng.integers(1, 6))
+            s = np.column_stack([rng.uniform(-1, 4, n), rng.uniform(-2, 2, n),
+                                 rng.uniform(-3, 3, n), rng.uniform(0, 0.3, n),
+                                 rng.choice([np.nan, 0.0, 0.5, 1.0], n)])
+            s[rng.random(n) < 0.3, 3] = np.nan
+            below = float(rng.uniform(0.5, 1.5) * b.through_sheets(s, sheets).min())
+            ok = b.through_sheets(s, sheets) < below
+            rows = np.flatnonzero(ok.any(axis=1))
+            want = (-1, -1) if rows.size == 0 else (
+                int(rows[0]), -1 if ok[rows[0]].all() else int(np.argmax(ok[rows[0]])))
+            assert first_admitted(s, sheets, below, b.lengths.bank, b.task is not None,
+                                  b.terms) == want
+
+
+def test_a_step_near_the_best_plan_is_a_clipped_gaussian_step_bit_for_bit(informed):
+    """near_best's steps along the plan against numpy's normal and clip, drawn from
+    generators of the same seed."""
+    search = copy.copy(informed.informed)
+    search._entries = [e[:0] for e in search._entries]  # only steps along the plan
+    ours, plain = np.random.default_rng(6), np.random.default_rng(6)
+    for pi, p in enumerate(informed.prims):
+        dims, (lo, hi) = list(p.space.dims), p.space.bounds.T
+        along = search._along[pi]
+        for _ in range(200):
+            z, exact = search.near_best(pi, ours)
+            want = along[plain.integers(len(along))].copy()
+            want[dims] = np.clip(want[dims] + plain.normal(0.0, PATH_STEP[dims]), lo, hi)
+            if 2 in dims:
+                want[2] = wrap_angle(want[2])
+            assert not exact and np.array_equal(z, want)
+    assert ours.bit_generator.state == plain.bit_generator.state
 
 
 def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenario):
