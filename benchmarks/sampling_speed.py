@@ -1,8 +1,11 @@
 """Informed sampling's hot calls against a baseline revision, replayed in one process:
-`InformedSearch.admit` and `EntryPlacement.sample`, recorded from one plan per scenario
-and mode, then run by this checkout's code and by the baseline's (its informed.py,
-manipulation_entries.py and arc.py, loaded from git beside this checkout's modules; the
-primitives, their trigger and checks, and the geodesic bounds are this checkout's).
+`InformedSearch.admit`, `InformedSearch.near_best` and `EntryPlacement.sample`
+(`ImageSpace.sample_uniform` through the locomotion's samples), recorded from one plan
+per scenario
+and mode, then run by this checkout's code and by the baseline's (its geodesic.py,
+informed_bounds.py where it has one, informed.py, manipulation_entries.py and arc.py,
+loaded from git beside this checkout's modules; the primitives, their trigger and
+checks are this checkout's).
 
     python benchmarks/sampling_speed.py                 # baseline: main
     python benchmarks/sampling_speed.py --baseline HEAD~3 --iterations 800
@@ -27,20 +30,28 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ("mm_table_grasp", "humanoid_remove_object")
 MODES = ("parallel", "sequential")
-#: the baseline's modules, as they import one another (arc first)
-BASELINE = (("arc_baseline", "planner/primitives/arc.py"),
-            ("informed_baseline", "planner/informed.py"),
-            ("entries_baseline", "planner/primitives/manipulation_entries.py"))
+#: the baseline's modules, as they import one another (each before its importers)
+BASELINE = (("arc_baseline", "planner.primitives.arc"),
+            ("geodesic_baseline", "planner.geodesic"),
+            ("bounds_baseline", "planner.informed_bounds"),
+            ("informed_baseline", "planner.informed"),
+            ("entries_baseline", "planner.primitives.manipulation_entries"))
 
 
 def load_baseline(rev: str, folder: Path) -> dict:
-    """The baseline's modules under their own names, its arc.py in place of this one's
-    where the entry placement imports it."""
+    """The baseline's modules under their own names, each importing the others' baseline
+    in place of this checkout's (a module the baseline does not have is left out)."""
     out = {}
-    for name, path in BASELINE:
-        text = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT, check=True,
-                              capture_output=True, text=True).stdout
-        text = text.replace("from planner.primitives.arc import", "from arc_baseline import")
+    for name, module in BASELINE:
+        path = module.replace(".", "/") + ".py"
+        shown = subprocess.run(["git", "show", f"{rev}:{path}"], cwd=ROOT,
+                               capture_output=True, text=True)
+        if shown.returncode != 0:
+            continue
+        text = shown.stdout
+        for loaded, of in BASELINE:
+            if loaded in out:
+                text = text.replace(f"from {of} import", f"from {loaded} import")
         (folder / f"{name}.py").write_text(text)
         spec = importlib.util.spec_from_file_location(name, folder / f"{name}.py")
         module = importlib.util.module_from_spec(spec)
@@ -50,20 +61,29 @@ def load_baseline(rev: str, folder: Path) -> dict:
     return out
 
 
-def record(name: str, mode: str, iterations: int | None) -> tuple[list, list]:
-    """The admit calls and the entry samples (generator state before and after) of one
-    plan of seed 0."""
+def record(name: str, mode: str, iterations: int | None) -> tuple[list, list, list]:
+    """The admit calls, the steps near the best plan (the plan's states they were drawn
+    from) and the entry samples (generator state before and after) of one plan of seed
+    0."""
     from planner.informed import InformedSearch
     from planner.primitives.manipulation_entries import EntryPlacement
     from scenarios.problem import plan_scenario
     from scenarios.schema import load_scenario
 
-    admits, entries = [], []
-    admit, sample = InformedSearch.admit, EntryPlacement.sample
+    admits, nears, entries = [], [], []
+    admit, near_best, sample = InformedSearch.admit, InformedSearch.near_best, \
+        EntryPlacement.sample
 
     def recorded_admit(self, pi, batch, best):
         out = admit(self, pi, batch, best)
         admits.append((self, pi, [(z.copy(), e) for z, e in batch], best, out))
+        return out
+
+    def recorded_near_best(self, pi, rng):
+        before = copy.deepcopy(rng.bit_generator.state)
+        out = near_best(self, pi, rng)
+        nears.append((self._along, self._entries, pi, before, out,
+                      copy.deepcopy(rng.bit_generator.state)))
         return out
 
     def recorded_sample(self, rng, tries=400):
@@ -72,12 +92,14 @@ def record(name: str, mode: str, iterations: int | None) -> tuple[list, list]:
         entries.append((self, before, tries, out, copy.deepcopy(rng.bit_generator.state)))
         return out
 
-    InformedSearch.admit, EntryPlacement.sample = recorded_admit, recorded_sample
+    InformedSearch.admit, InformedSearch.near_best, EntryPlacement.sample = \
+        recorded_admit, recorded_near_best, recorded_sample
     try:
         plan_scenario(load_scenario(name), seed=0, mode=mode, max_iterations=iterations)
     finally:
-        InformedSearch.admit, EntryPlacement.sample = admit, sample
-    return admits, entries
+        InformedSearch.admit, InformedSearch.near_best, EntryPlacement.sample = \
+            admit, near_best, sample
+    return admits, nears, entries
 
 
 def same_sample(a, b) -> bool:
@@ -96,15 +118,15 @@ def cpu_per_call(run, calls: list, repeats: int = 3) -> float:
 
 
 def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> None:
-    admits, entries = record(name, mode, iterations)
+    from scenarios.problem import build_problem
+    from scenarios.schema import load_scenario
+
+    admits, nears, entries = record(name, mode, iterations)
     informed = baseline["informed_baseline"]
     new = admits[0][0]
-    b = new.bounds
-    task = None if b.task is None else informed.TaskBounds(
-        b.task.object_xy, b.task.radius, b.task.duration, b.task.trim_speed)
-    old = informed.InformedSearch(informed.TimeBounds(
-        b.start, b.goal_xy, b.goal_tolerance, b.goal_tau, b.top_speed, b.accel, task,
-        b.from_start, b.to_goal, b.to_object), new.prims, None)
+    goal = build_problem(load_scenario(name), seed=0, mode=mode)[0].goal
+    old = informed.InformedSearch(informed.time_bounds(new.bounds.start, new.prims, goal),
+                                  new.prims, None)
     same = all(same_sample(old.admit(pi, batch, best), out)
                for _, pi, batch, best, out in admits)
 
@@ -115,12 +137,29 @@ def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> Non
     print(f"{name:<24} {mode:<10} admit        {len(admits):5d} calls: baseline "
           f"{t_old * 1e6:7.1f} us, now {t_new * 1e6:7.1f} us, ratio {t_old / t_new:4.2f}, "
           f"same samples {same}", flush=True)
+    rng = np.random.default_rng()
+
+    def replay_near(searcher, check=False):
+        ok = True
+        for along, entries_of, pi, before, out, after in nears:
+            searcher._along, searcher._entries = along, entries_of
+            rng.bit_generator.state = before
+            z = searcher.near_best(pi, rng)
+            ok = ok and (not check or (same_sample(z, out)
+                                       and rng.bit_generator.state == after))
+        return ok
+
+    same = replay_near(old, check=True)
+    t_old = cpu_per_call(lambda: replay_near(old), nears)
+    t_new = cpu_per_call(lambda: replay_near(new), nears)
+    print(f"{name:<24} {mode:<10} near_best    {len(nears):5d} calls: baseline "
+          f"{t_old * 1e6:7.1f} us, now {t_new * 1e6:7.1f} us, ratio {t_old / t_new:4.2f}, "
+          f"same samples {same}", flush=True)
     if not entries:
         return
     placement = entries[0][0]
     old_placement = baseline["entries_baseline"].EntryPlacement(
         placement.primitive, placement.toward, placement.stop_share)
-    rng = np.random.default_rng()
 
     def replay(p, check=False):
         ok = True
