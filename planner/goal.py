@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
+from planner.compiled_planar import compiled_wrap_angle
 from planner.image_space import dims_index
-from planner.planar import wrap_angles
 from planner.state import TAU, THETA, V, X, Y, state
 
 
@@ -47,14 +49,11 @@ class PoseGoal(GoalRegion):
     primitive: int = 0
 
     def satisfied(self, states: np.ndarray) -> np.ndarray:
-        s = np.atleast_2d(states)
-        ok = np.hypot(s[:, X] - self.x, s[:, Y] - self.y) <= self.tolerance
-        ok &= np.abs(s[:, V]) <= self.stop_speed
-        ok &= np.abs(s[:, TAU] - self.tau) <= 1e-9
-        if self.theta is not None:
-            ok &= np.abs(wrap_angles(s[:, THETA] - self.theta)) \
-                <= self.theta_tolerance
-        return ok
+        """Compiled (`pose_goal_reached`): the search asks it of every new node."""
+        s = np.atleast_2d(np.asarray(states, dtype=float))
+        theta = math.nan if self.theta is None else self.theta
+        return pose_goal_reached(s, self.x, self.y, self.tolerance, self.stop_speed,
+                                 self.tau, theta, self.theta_tolerance)
 
     connect_radius: float = 2.0
 
@@ -71,6 +70,24 @@ class PoseGoal(GoalRegion):
         theta = self.theta if self.theta is not None else float(
             np.arctan2(self.y - z[Y], self.x - z[X]))
         return state(self.x, self.y, theta, 0.0, self.tau)
+
+
+@njit("boolean[:](float64[:, :], float64, float64, float64, float64, float64, float64,"
+      " float64)", cache=True)
+def pose_goal_reached(states: np.ndarray, x: float, y: float, tolerance: float,
+                      stop_speed: float, tau: float, theta: float,
+                      theta_tolerance: float) -> np.ndarray:
+    """`PoseGoal.satisfied` of each state (N, 5): within `tolerance` of (x, y), stopped
+    (|v| <= stop_speed), at `tau`, and heading within `theta_tolerance` of theta (any
+    heading where theta is NaN)."""
+    out = np.empty(states.shape[0], dtype=np.bool_)
+    for i in range(states.shape[0]):
+        s = states[i]
+        out[i] = math.hypot(s[X] - x, s[Y] - y) <= tolerance \
+            and abs(s[V]) <= stop_speed and abs(s[TAU] - tau) <= 1e-9 \
+            and (math.isnan(theta)
+                 or abs(compiled_wrap_angle(s[THETA] - theta)) <= theta_tolerance)
+    return out
 
 
 @dataclass
