@@ -95,6 +95,28 @@ def _geodesic(world: DiscWorld, centre, radius: float) -> GeodesicDistance | Non
     return GeodesicDistance(dataclasses.replace(world, boxes=clear), (cx, cy))
 
 
+@dataclass(frozen=True)
+class NearStep:
+    """`InformedSearch.near_best`'s step in one image space: its dimensions' index into
+    a state, the step's deviations there (PATH_STEP), the space's bounds, and whether
+    theta (which wraps) is among them."""
+
+    index: slice | list[int]
+    deviations: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    wraps: bool
+
+    @classmethod
+    def of(cls, space: ImageSpace) -> NearStep:
+        return cls(dims_index(space.dims), PATH_STEP[list(space.dims)],
+                   space.bounds[:, 0].copy(), space.bounds[:, 1].copy(), THETA in space.dims)
+
+    @property
+    def size(self) -> int:
+        return self.deviations.size
+
+
 class InformedSearch:
     """The informed sampler and the pruning rule of one search."""
 
@@ -277,24 +299,3 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
                 queue.append(c)
     return new, renumber
 
-
-@dataclass(frozen=True)
-class NearStep:
-    """`InformedSearch.near_best`'s step in one image space: its dimensions' index into
-    a state, the step's deviations there (PATH_STEP), the space's bounds, and whether
-    theta (which wraps) is among them."""
-
-    index: slice | list[int]
-    deviations: np.ndarray
-    low: np.ndarray
-    high: np.ndarray
-    wraps: bool
-
-    @classmethod
-    def of(cls, space: ImageSpace) -> NearStep:
-        return cls(dims_index(space.dims), PATH_STEP[list(space.dims)],
-                   space.bounds[:, 0].copy(), space.bounds[:, 1].copy(), THETA in space.dims)
-
-    @property
-    def size(self) -> int:
-        return self.deviations.size
