@@ -11,7 +11,8 @@ informed set of a search exclude the far side of a pillar.
 
 The distances from one fixed source point (the start or the goal) to every polygon
 vertex are found once (Dijkstra over the visibility graph); a query point then costs
-a visibility test per vertex nearer than the nearest in sight, compiled.
+a visibility test per vertex nearer than the nearest in sight, compiled. `PathLengths`
+stacks several sources, so that a kernel judges a point against all of them at once.
 """
 
 from __future__ import annotations
