@@ -25,14 +25,9 @@ from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath
 from planner.primitives.speed_profile import SpeedProfile
 from planner.primitives.unicycle_build import built_connection, built_options
-from planner.primitives.unicycle_options import (
-    NONE,
-    TURN,
-    fastest_words,
-    valid_options,
-    word_free,
-)
+from planner.primitives.unicycle_options import NONE, TURN, fastest_words
 from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
+from planner.primitives.unicycle_valid import valid_options, word_free
 from planner.state import TAU, THETA, XY, V, X, Y, state, states
 
 

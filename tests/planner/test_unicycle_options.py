@@ -9,7 +9,7 @@ from numba import njit
 
 from planner.collision import DiscWorld, polyline_free
 from planner.primitives.dubins import polyline_of, word_lengths
-from planner.primitives.unicycle_options import _word_free, fastest_words
+from planner.primitives.unicycle_options import fastest_words
 from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
@@ -19,6 +19,7 @@ from planner.primitives.unicycle_timing import (
     word_time_bound,
     word_timing,
 )
+from planner.primitives.unicycle_valid import _word_free
 
 LIMITS = dict(max_speed=0.3, turn_rate=1.0, accel=0.4)
 RADII = np.array([0.12, 0.3])
