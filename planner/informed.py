@@ -63,10 +63,14 @@ PATH_BIAS = 0.5
 PATH_STEP = np.array([0.1, 0.1, 0.3, 0.1, 0.05])
 PATH_DT = 0.1
 #: share of those that refine the plan's manipulation entry instead, the standard
-#: deviation of its speed step (m/s) and of its pose step (m, rad)
+#: deviation of its speed step (m/s), of the pass's radius step (m), angle and heading
+#: steps (rad) and curvature step (1/m), and how many candidates one round places
 ENTRY_SHARE = 0.2
 ENTRY_SPEED_STEP = 0.05
 ENTRY_STEP = 0.02
+ENTRY_ANGLE_STEP = 0.1
+ENTRY_CURVATURE_STEP = 0.3
+ENTRY_TRIES = 16
 
 
 @dataclass(frozen=True)
@@ -324,15 +328,16 @@ class InformedSearch:
         """A state of primitive pi near the best plan, and whether to reach it exactly;
         None before a plan exists. Mostly one of the plan's own states where pi ran it,
         moved by a Gaussian step (PATH_STEP per state dimension) and clipped into pi's
-        image space. A share ENTRY_SHARE of them is instead the plan's manipulation
-        entry (a state pi ran to), to be reached exactly: faster by a half-Gaussian
-        step up to the trim speed and moved back by the longer lead that speed needs,
-        so that the grasp on the move gets faster, which the moving entry's
-        construction rarely offers twice. Uniform informed samples keep the rest of the
-        set covered: these only make the search refine the plan it has."""
+        image space. A share ENTRY_SHARE of them is instead an entry for a faster
+        grasp like the plan's (`_faster_entry`, from the plan's manipulation entries pi
+        ran to), to be reached exactly: the grasp on the move gets faster, which the
+        moving entry's construction rarely offers twice. Uniform informed samples keep
+        the rest of the set covered: these only make the search refine the plan it
+        has."""
         entries = self._entries[pi]
         if len(entries) and rng.random() < ENTRY_SHARE:
-            return self._faster_entry(entries[rng.integers(len(entries))], rng), True
+            z = self._faster_entry(entries[rng.integers(len(entries))], rng)
+            return None if z is None else (z, True)
         along = self._along[pi]
         if len(along) == 0:
             return None
@@ -345,18 +350,47 @@ class InformedSearch:
             z[THETA] = wrap_angle(z[THETA])
         return z, False
 
-    def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-        z = entry.copy()
-        task = self._manipulation.task
-        trim = self.bounds.task.trim_speed
-        v = min(z[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim) if trim > 0 else 0.0
-        back = float(task.lead(v) - task.lead(z[V]))
-        z[X] -= back * math.cos(z[THETA])
-        z[Y] -= back * math.sin(z[THETA])
-        z[V] = v
-        z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
-        z[THETA] = wrap_angle(z[THETA] + rng.normal(0.0, ENTRY_STEP))
-        return z
+    def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
+        """An entry for a grasp like the best plan's but faster, or None: candidates placed
+        as `EntryPlacement.candidates` places them (back along the pass from where the yaw
+        axis is in the engaged window's middle) at a speed a half-Gaussian step above the
+        entry's, up to the trim speed, around the best plan's own pass: the yaw axis'
+        angle and distance from the object in the window's middle, the heading and the
+        curvature there, each moved by a small step. The first of ENTRY_TRIES whose whole
+        task completes (free and in reach): the set of entries that complete is thin,
+        and a step from the best entry alone almost always misses it. Where the task
+        is done standing (sequential), a stop nearby."""
+        m = self._manipulation
+        task, trim = m.task, self.bounds.task.trim_speed
+        if trim <= 0.0:
+            return _stop_nearby(entry, rng)
+        mid, k = self._best_pass()
+        v = min(entry[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim)
+        (ox, oy, _), (mx, my) = m.object_in_base(mid[None])[0], task.arm.mount_xy
+        r = math.hypot(ox - mx, oy - my)
+        a = mid[THETA] + math.atan2(my - oy, mx - ox)  # the yaw axis seen from the object
+        n = ENTRY_TRIES
+        curvature = k + rng.normal(0.0, ENTRY_CURVATURE_STEP, n)
+        # the pass as near as the plan's, no farther than each arc keeps the object in reach
+        widest = np.maximum(m.entries.widest_pass(v, curvature)[1], EPS)
+        near = max(r + rng.normal(0.0, ENTRY_STEP), 0.0)
+        z, ok = m.entries.candidates(
+            v, 0.0, a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
+            mid[THETA] + rng.normal(0.0, ENTRY_ANGLE_STEP, n), curvature,
+            np.minimum(near / widest, 1.0) ** 2)
+        survivors = np.flatnonzero(ok)
+        passing = m.entries.first_completing(z[survivors])
+        return None if passing is None else z[survivors[passing]]
+
+    def _best_pass(self) -> tuple[np.ndarray, float]:
+        """The best plan's manipulation state in the engaged window's middle and its
+        curvature there (heading change per metre; 0 standing still)."""
+        along = self._along[self.prims.index(self._manipulation)]
+        middle = (1.0 + self._manipulation.task.engage_tau) / 2.0
+        i = int(np.argmin(np.abs(along[:, TAU] - middle)))
+        a, b = along[max(i - 1, 0)], along[min(i + 1, len(along) - 1)]
+        run = math.hypot(b[X] - a[X], b[Y] - a[Y])
+        return along[i], wrap_angle(b[THETA] - a[THETA]) / run if run > EPS else 0.0
 
     def _record_best(self, tree: Tree, best_node: int) -> None:
         """The best plan's states every PATH_DT seconds along each edge, by the
@@ -431,6 +465,15 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
                                       float(tree.edge_cost[c]))
                 queue.append(c)
     return new, renumber
+
+
+def _stop_nearby(entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A standing entry moved by a small step (ENTRY_STEP) in position and heading."""
+    z = entry.copy()
+    z[V] = 0.0
+    z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
+    z[THETA] = wrap_angle(z[THETA] + rng.normal(0.0, ENTRY_STEP))
+    return z
 
 
 def _path_length(bound: Callable[[np.ndarray], np.ndarray] | None, points: np.ndarray,

@@ -114,12 +114,23 @@ class EntryPlacement:
         them survive the trigger and the free points along their arc (`entry_candidates`)."""
         m = self.primitive
         task = m.task
-        # w = v (1 - engage_tau) duration / 2 from the window's middle to its ends
-        w = v * (1.0 - task.engage_tau) * task.duration / 2.0
+        w = self.half_window(v)
         along = v * task.duration * RUN_SHARES if v > 0.0 else NO_RUN
         bounds, boxes, radius = m.space.world.arrays()
         return entry_candidates(v, r_min, a, heading, k, u, w, task.lead(v), along,
                                 task.reach, *m.trigger_constants, bounds, boxes, radius)
+
+    def half_window(self, v: float) -> float:
+        """How far the run at speed v goes from the engaged window's middle to its ends."""
+        task = self.primitive.task
+        return v * (1.0 - task.engage_tau) * task.duration / 2.0
+
+    def widest_pass(self, v: float, k: np.ndarray) -> tuple[float, np.ndarray]:
+        """`half_window` w, and the farthest the yaw axis may pass the object in the
+        window's middle on arcs of curvature k (`pass_radius`)."""
+        w, reach = self.half_window(v), self.primitive.task.reach
+        return w, np.array([pass_radius(reach, w, float(c)) for c in np.ravel(k)]
+                           ).reshape(np.shape(k))
 
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
@@ -146,6 +157,14 @@ class EntryPlacement:
         return None
 
 
+@njit("float64(float64, float64, float64)", cache=True)
+def pass_radius(reach: float, w: float, k: float) -> float:
+    """The farthest the arm's yaw axis may pass the object in the engaged window's middle
+    on an arc of curvature k, w from the window's ends: there the axis is about
+    sqrt((r + |k| w^2 / 2)^2 + w^2) from the object, which must stay within reach."""
+    return math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k) * w * w / 2.0
+
+
 @njit("Tuple((float64[:, :], boolean[:]))(float64, float64, float64[:], float64[:],"
       " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
       " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
@@ -166,9 +185,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     r2 = radius * radius
     for i in range(a.size):
         theta = compiled_wrap_angle(heading[i])
-        # the yaw axis at the window's ends is about sqrt((r + |k| w^2 / 2)^2 + w^2)
-        # from the object: keep that within reach
-        r_max = math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k[i]) * w * w / 2.0
+        r_max = pass_radius(reach, w, k[i])
         r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
         c, sn = math.cos(theta), math.sin(theta)
         # the base where its yaw axis is in the window's middle, then back along the arc

@@ -202,13 +202,18 @@ def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenari
     xy = np.column_stack([plan.x, plan.y])
     rng = np.random.default_rng(0)
     for pi, p in enumerate(planner.prims):
-        draws = [planner.informed.near_best(pi, rng) for _ in range(300)]
+        draws = [d for d in (planner.informed.near_best(pi, rng) for _ in range(300))
+                 if d is not None]
         drawn = np.array([z for z, exact in draws if not exact])
         entries = np.array([z for z, exact in draws if exact])
         if pi == 0:  # faster manipulation entries, on the sheet before the task
-            assert len(entries) > 20 and np.all(entries[:, 4] == 0.0)
+            assert len(entries) > 5 and np.all(entries[:, 4] == 0.0)
             trim = planner.informed.bounds.task.trim_speed
-            assert np.all((entries[:, 3] >= 0.0) & (entries[:, 3] <= trim))
+            slowest = planner.informed._entries[0][:, 3].min()
+            assert np.all((entries[:, 3] >= slowest) & (entries[:, 3] <= trim))
+            # each one placed so that the whole task completes from it
+            placement = planner.prims[1].entries
+            assert all(placement.first_completing(e[None]) == 0 for e in entries)
         else:
             assert len(entries) == 0
         lo, hi = p.space.bounds.T
