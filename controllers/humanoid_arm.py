@@ -36,10 +36,11 @@ the plan's pose where tau first reaches engage_tau; >= 0 is the left arm.
 
 placo's kinematic model and the simulated robot differ at the hand: the measured pelvis
 sways, and a lateral push tips the whole robot over its stance foot (0.15 rad of roll
-within 0.2 s, which drops a hand stretched 0.5 m out by 7 cm); the arm servos sag. While
-the hand reaches, the target sent to placo is moved by the measured pelvis pose against
-placo's at once (`_base_error`); always, by the low-pass filtered difference between
-placo's hand, so placed, and the measured one (the servos' sag).
+within 0.2 s, which drops a hand stretched 0.5 m out by 7 cm); the arm servos sag. The
+target sent to placo is moved by the measured pelvis pose against placo's at once
+(`_base_error`), then by the low-pass filtered difference between placo's hand, so
+placed, and the measured one (the servos' sag), learnt slower than the gait while
+carrying (`carry_offset_gain`).
 """
 
 from __future__ import annotations
@@ -78,6 +79,9 @@ class HumanoidArmSettings:
     descend_reach: float = 0.50      # m from the shoulder: farther, the hand does not go down
     over_tolerance: float = 0.03     # m: the hand goes down only this close above the object
     offset_gain: float = 0.1         # per tick, low-pass of the placo-vs-measured hand offset
+    # ... while carrying: a time constant of 1 s, slower than the gait's 0.52 s step, whose
+    # sway the offset chased at 0.1 with a lag and swung the loaded arm with (`_carry`)
+    carry_offset_gain: float = 0.01
     max_offset: float = 0.08         # m
     catch_up: float = 1.5            # executed tau may rise this much faster than planned
     give_up: float = 1.5             # s after the plan's tau = 1 without a grasp
@@ -145,14 +149,12 @@ class HumanoidArm:
             target = self._clip(target)
             self._last_target = target.copy()
             # placo's hand carried onto the measured pelvis: what is left of its
-            # difference to the measured hand is the servos' sag, which the offset learns.
-            # Only while the hand reaches over the table: a carried load at the carry's
-            # low weight is left to the offset alone, as the walk comes first
-            reaching = self.phase in ("approach", "descend", "grasp")
-            base = self._base_error(walker) if reaching else np.eye(4)
+            # difference to the measured hand is the servos' sag, which the offset learns
+            base = self._base_error(walker)
             placo_hand = np.linalg.solve(base, np.linalg.inv(walker.D) @ np.append(
                 walker.robot.get_T_world_frame(f"{self.side}_hand")[:3, 3], 1.0))
-            self._offset += self.s.offset_gain * (placo_hand[:3] - hand - self._offset)
+            gain = self.s.carry_offset_gain if self.phase == "carry" else self.s.offset_gain
+            self._offset += gain * (placo_hand[:3] - hand - self._offset)
             n = float(np.linalg.norm(self._offset))
             if n > self.s.max_offset:
                 self._offset *= self.s.max_offset / n
@@ -342,7 +344,11 @@ class HumanoidArm:
         solves for: placo places the hand off its own upright pelvis, so a target sent
         through it lands on the measured, tipped body where it is meant to. Left to the
         offset filter (0.1 s), a push's roll dropped the stretched hand onto the object's
-        edge, which tipped the box over out of reach (a 10 N s push during the grasp)."""
+        edge, which tipped the box over out of reach (a 10 N s push during the grasp).
+        Carrying too: the measured pelvis sways with every step against placo's, and the
+        offset that was left to learn that sway lagged it, so the loaded arm swung 3-4 cm
+        fore and aft with the gait; walking on at 0.35 m/s the G1 fell so in the carry
+        (humanoid_remove_object seed 2, parallel, a grasp at 0.18 m/s)."""
         believed = np.linalg.inv(walker.D) @ walker.robot.get_T_world_frame("trunk")
         measured = np.eye(4)
         measured[:3, :3] = self.data.xmat[self._pelvis].reshape(3, 3)
