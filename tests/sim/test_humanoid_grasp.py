@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from controllers.humanoid_arm import ARM_SETTINGS, PHASES
 from models.g1_arm import G1_MANIPULATION
 from scenarios.schema import Box, load_scenario
 from sim.episodes.hand_plans import manipulation_walk_plan
@@ -54,10 +55,36 @@ def _assert_taken(run, scenario):
     assert run.arm.tau == 1.0 and run.arm.phase == "carry"
 
 
-def test_grasp_while_walking_past_the_table(scenario):
+def _carried_sway(log: FrameLog) -> np.ndarray:
+    """The carried object's standard deviation (m) in x, y, z of the pelvis' floor frame
+    while the robot walks on with it drawn in (`HumanoidArmSettings` settle + carry time
+    after the carry began): how much the load swings with the gait."""
+    carry = float(PHASES.index("carry"))
+    t_carry = next(t for t, _, s in log.rows if s["arm/phase"] == carry)
+    tucked = t_carry + ARM_SETTINGS.settle_time + ARM_SETTINGS.carry_time
+    local = []
+    for t, poses, s in log.rows:
+        if t < tucked or s["arm/phase"] != carry or s["walk/plan_v"] <= 0.05:
+            continue
+        (p, (w, qx, qy, qz)), (o, _) = poses["robot/pelvis"], poses["object"]
+        yaw = np.arctan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        d = np.asarray(o) - np.asarray(p)
+        local.append((np.cos(yaw) * d[0] + np.sin(yaw) * d[1],
+                      -np.sin(yaw) * d[0] + np.cos(yaw) * d[1], d[2]))
+    assert len(local) > 100           # a second of walking on, at least
+    return np.std(local, axis=0)
+
+
+@pytest.fixture(scope="module")
+def walked_past(scenario):
+    """The walk past the table grasping at GRASP_SPEED: the plan, the run and its frames."""
     plan = _walk_past(scenario, GRASP_SPEED, x_tau=1.45)
     log = FrameLog()
-    run = simulate_humanoid(scenario, plan, recorder=log)
+    return plan, simulate_humanoid(scenario, plan, recorder=log), log
+
+
+def test_grasp_while_walking_past_the_table(scenario, walked_past):
+    plan, run, log = walked_past
     _assert_taken(run, scenario)
     # it really walked while grasping: the plan's speed at the weld, and the pelvis moved
     t_weld = run.grasp.activation_time
@@ -79,6 +106,18 @@ def test_grasp_while_walking_past_the_table(scenario):
     assert all(s["tau/achieved"] <= s["tau/planned"] + 1e-9 for _, _, s in log.rows)
     # while it went down onto the box the hand tracked its target to within a few cm
     assert run.max_hand_error < 0.08
+
+
+def test_the_carried_box_rides_still_while_walking_on(walked_past):
+    """The carried box stays put against the pelvis as the robot walks on: its target is
+    carried onto the measured pelvis and the servo-sag offset is learnt slower than the
+    gait (controllers/humanoid_arm.py). When the offset chased the gait's pelvis sway it
+    swung the box 1.8 cm (std) fore and aft here, 3-4 cm on the planner's 0.35 m/s
+    carries, where the G1 fell (humanoid_remove_object seed 2, parallel)."""
+    _, run, log = walked_past
+    assert run.result.success
+    sway = _carried_sway(log)
+    assert np.all(sway[:2] < 0.01), sway
 
 
 def test_grasp_standing_still_beside_the_table(scenario):
