@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from planner.compiled_planar import compiled_to_local
+from planner.primitives.serial_arm import chain_points, grid_joints
 from planner.state import TAU, THETA, V, X, Y
 
 GRAVITY = 9.81
@@ -159,9 +161,7 @@ def zmp_error(base: np.ndarray, arm_points: np.ndarray, arm_masses: np.ndarray,
     for t in range(n):
         px = com[t, 0] - com_height / GRAVITY * com_acc[t, 0]
         py = com[t, 1] - com_height / GRAVITY * com_acc[t, 1]
-        dx, dy = zmp[t, 0] - px, zmp[t, 1] - py
-        c, s = np.cos(base[t, 2]), np.sin(base[t, 2])
-        err[t, 0], err[t, 1] = c * dx + s * dy, -s * dx + c * dy
+        err[t, 0], err[t, 1] = compiled_to_local((px, py, base[t, 2]), zmp[t, 0], zmp[t, 1])
     return err
 
 
@@ -174,9 +174,8 @@ def _arm_targets(states: np.ndarray, obj: np.ndarray, engage_tau: float
     n = states.shape[0]
     local, blend = np.empty((n, 2)), np.empty(n)
     for t in range(n):
-        c, s = np.cos(states[t, THETA]), np.sin(states[t, THETA])
-        dx, dy = obj[0] - states[t, X], obj[1] - states[t, Y]
-        local[t, 0], local[t, 1] = c * dx + s * dy, -s * dx + c * dy
+        pose = (states[t, X], states[t, Y], states[t, THETA])
+        local[t, 0], local[t, 1] = compiled_to_local(pose, obj[0], obj[1])
         b = min(max(states[t, TAU] / engage_tau, 0.0), 1.0)
         blend[t] = b * b * (3 - 2 * b)
     return local, blend
@@ -214,6 +213,31 @@ def _whole_body_error(states: np.ndarray, arm_points: np.ndarray, grip: np.ndarr
                      quasi_static)
 
 
+@njit("float64[:, :](float64[:, :], float64[:, ::1], float64[::1], float64[:], float64[:],"
+      " float64[:], float64, float64[:, :, :], boolean[:, :], float64[:], float64[:, ::1],"
+      " float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, ::1], float64[:], float64,"
+      " float64, float64, float64, float64, float64, boolean)", cache=True)
+def _arm_error(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow: np.ndarray,
+               xs: np.ndarray, ys: np.ndarray, step: float, solutions: np.ndarray,
+               reaching: np.ndarray, rest: np.ndarray, mount: np.ndarray, origins: np.ndarray,
+               axes: np.ndarray, links: np.ndarray, points: np.ndarray, masses: np.ndarray,
+               robot_mass: float, com_height: float, object_mass: float, close_tau: float,
+               lift_height: float, dt: float, quasi_static: bool) -> np.ndarray:
+    """`BalanceCheck.error` once the arm's side is known, in one compiled call (the search
+    checks every manipulation edge it keeps): the arm's joints `blend` (N,) of the way
+    from `stow` to the grid's solution (`ReachGrid.solutions`, xs to rest) at the object
+    in the base frame (`local` (N, 2)), its points by `chain_points` (mount to points,
+    `SerialArm.point_kinematics` with masses), then `_whole_body_error`."""
+    grasp = grid_joints(local, xs, ys, step, solutions, reaching, rest)
+    q = np.empty(grasp.shape)
+    for t in range(q.shape[0]):
+        for j in range(q.shape[1]):
+            q[t, j] = stow[j] + blend[t] * (grasp[t, j] - stow[j])
+    pts = chain_points(q, mount, origins, axes, links, points)
+    return _whole_body_error(states, pts[:, :-1], pts[:, -1], masses, robot_mass, com_height,
+                             object_mass, close_tau, lift_height, dt, quasi_static)
+
+
 class BalanceCheck:
     """Unfeasible for humanoid manipulation: the arm (joint-space blend from its stow
     pose to the grasp solution while tau < engage, then tracking the object) and the held
@@ -235,12 +259,11 @@ class BalanceCheck:
         states = np.asarray(states, dtype=float)
         local, blend = _arm_targets(states, self.obj, self.engage_tau)
         side = self.arms.side(local.mean(axis=0))
-        arm, grid, stow = self.arms.arms[side], self.arms.grids[side], self.arms.stow[side]
-        q = stow + blend[:, None] * (grid.joints(local) - stow)
-        pts, masses, hand = arm.centres_of_mass_and_grip(q)      # base frame
-        return _whole_body_error(states, pts, hand, masses, self.robot_mass, self.com_height,
-                                 self.object_mass, self.close_tau, self.lift_height,
-                                 float(dt), bool(quasi_static))
+        return _arm_error(states, local, blend, self.arms.stow[side],
+                          *self.arms.grids[side].solutions,
+                          *self.arms.arms[side].point_kinematics, self.robot_mass,
+                          self.com_height, self.object_mass, self.close_tau, self.lift_height,
+                          float(dt), bool(quasi_static))
 
     def __call__(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> bool:
         """True when balanced all along."""

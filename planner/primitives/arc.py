@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from planner.compiled_planar import compiled_wrap_angle
 from planner.planar import wrap_angles
 from planner.primitive import Edge
 from planner.state import TAU, THETA, V, X, Y, states
@@ -35,16 +36,14 @@ class ArcEdge(Edge):
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         return arc_states(self.start[None], self.v, self.curvature, self.tau_rate, t)
 
+    def sample_evenly(self, n: int) -> np.ndarray:
+        """`sample` at linspace(0, duration, n), in one compiled call (`arc_samples`)."""
+        return arc_samples(self.start, self.v, self.curvature, self.tau_rate,
+                           self.duration, n)
+
     def controls(self, times: np.ndarray) -> np.ndarray:
         n = np.asarray(times).size
         return np.tile([self.v, self.v * self.curvature], (n, 1))
-
-
-def arc_pose(start: np.ndarray, v: float, k: float, t: np.ndarray) -> np.ndarray:
-    """Poses (N, 3) x, y, heading (unwrapped) t (N,) seconds along the arc from start."""
-    out = np.empty((np.size(t), 3))
-    out[:, 0], out[:, 1], out[:, 2] = _arcs(start[X], start[Y], start[THETA], k, v * t)
-    return out
 
 
 def arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
@@ -60,15 +59,29 @@ def arc_states(starts: np.ndarray, v: np.ndarray | float, k: np.ndarray | float,
 
 
 def arc_end(start: np.ndarray, v: float, k: float, t: float) -> tuple[float, float, float]:
-    """`arc_pose` at one time t, in plain floats (the same formula, without arrays)."""
+    """The pose x, y, heading (unwrapped) t seconds along the arc from start, in plain
+    floats."""
     x, y, th = start[:THETA + 1].tolist()
     return arc_step(x, y, th, float(k), float(v * t))
 
 
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
+def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
+    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
+    plain floats (compiled, for the kernels and `arc_end`; `_arcs` on arrays)."""
+    if abs(k) < 1e-12:
+        return x + s * math.cos(th), y + s * math.sin(th), th
+    th1 = th + k * s
+    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
+
+
+@njit("Tuple((float64[:, ::1], float64))(float64[:], float64, float64, float64, float64)",
+      cache=True)
 def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagitta: float
                ) -> tuple[np.ndarray, float]:
     """`ArcEdge.geometry`: chord vertices (M, 2) of the arc, each chord at most
-    max_sagitta from it, and the chords' actual sagitta."""
+    max_sagitta from it, at times linspace(0, duration, M), and the chords' actual
+    sagitta. (Compiled: every manipulation edge checked and every entry placed asks.)"""
     length = v * duration
     if length > 0 and abs(k) > 1e-12:
         step = 2.0 * math.acos(max(1.0 - max_sagitta * abs(k), -1.0)) / abs(k)
@@ -77,8 +90,28 @@ def arc_chords(start: np.ndarray, v: float, k: float, duration: float, max_sagit
         sagitta = (1.0 - math.cos(angle / 2.0)) / abs(k)
     else:
         n, sagitta = 1, 0.0
-    ts = np.linspace(0.0, duration, n + 1) if length > 0 else np.zeros(1)
-    return arc_pose(start, v, k, ts)[:, :2], sagitta
+    count = n + 1 if length > 0 else 1  # a base that stays put: its start alone
+    out = np.empty((count, 2))
+    for j in range(count):
+        t = duration if j == n else j * (duration / n)
+        out[j, 0], out[j, 1], _ = arc_step(start[X], start[Y], start[THETA], k, v * t)
+    return out, sagitta
+
+
+@njit("float64[:, ::1](float64[:], float64, float64, float64, float64, int64)", cache=True)
+def arc_samples(start: np.ndarray, v: float, k: float, tau_rate: float, duration: float,
+                n: int) -> np.ndarray:
+    """`ArcEdge.sample` at times linspace(0, duration, n >= 2), the states (n, 5) in one
+    compiled call (Unfeasible checks every manipulation edge at these, entry placement
+    every completion arc)."""
+    out = np.empty((n, 5))
+    step = duration / (n - 1)
+    for j in range(n):
+        t = duration if j == n - 1 else min(max(j * step, 0.0), duration)
+        x, y, th = arc_step(start[X], start[Y], start[THETA], k, v * t)
+        out[j, X], out[j, Y], out[j, THETA] = x, y, compiled_wrap_angle(th)
+        out[j, V], out[j, TAU] = v, min(start[TAU] + tau_rate * t, 1.0)
+    return out
 
 
 def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.ndarray
@@ -100,15 +133,3 @@ def _arcs(x: np.ndarray, y: np.ndarray, th: np.ndarray, k: np.ndarray, s: np.nda
     return (np.where(straight, x + s * np.cos(th), x + (np.sin(th1) - np.sin(th)) / kk),
             np.where(straight, y + s * np.sin(th), y - (np.cos(th1) - np.cos(th)) / kk),
             np.where(straight, th, th1))
-
-
-@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
-def arc_step(x: float, y: float, th: float, k: float, s: float) -> tuple[float, float, float]:
-    """x, y, heading (unwrapped) s metres along an arc of curvature k from (x, y, th), in
-    plain floats (compiled, for `completion_arcs` and `arc_end`; `_arcs` on arrays)."""
-    if abs(k) < 1e-12:
-        return x + s * math.cos(th), y + s * math.sin(th), th
-    th1 = th + k * s
-    return x + (math.sin(th1) - math.sin(th)) / k, y - (math.cos(th1) - math.cos(th)) / k, th1
-
-

@@ -17,16 +17,21 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from planner.collision import DiscWorld, points_free
-from planner.compiled_planar import compiled_to_local, compiled_to_world, compiled_wrap_angle
 from planner.image_space import ImageSpace
-from planner.planar import wrap_angle
+from planner.planar import to_local, wrap_angle
 from planner.primitive import SAME_STATE_TOLERANCE, Edge, Primitive
-from planner.primitives.arc import ArcEdge, arc_end, arc_step
+from planner.primitives.arc import ArcEdge, arc_end
 from planner.primitives.arm_kinematics import ArmModel
+from planner.primitives.manipulation_connections import (
+    completion_arcs,
+    connection_arc,
+    connection_arcs,
+    max_curvature,
+)
 from planner.primitives.manipulation_entries import EntryPlacement
+from planner.primitives.manipulation_reach import arms_clear, engaged_in_reach
 from planner.primitives.manipulation_trigger import trigger_holds, triggers_hold
 from planner.state import TAU, THETA, V, X, Y, state
 
@@ -65,14 +70,6 @@ class ManipulationTask:
         """How far a base at speed v drives before the hand must be at the object."""
         return v * (self.engage_tau * self.duration)
 
-
-
-def _mount(x, y, theta, mount_xy: tuple[float, float], sin, cos):
-    """World x, y of the arm's yaw axis, mount_xy in the base frame at (x, y, theta);
-    `sin` and `cos` from numpy for arrays, from math for floats."""
-    mx, my = mount_xy
-    c, sn = cos(theta), sin(theta)
-    return x + c * mx - sn * my, y + sn * mx + c * my
 
 
 class Manipulation(Primitive):
@@ -262,11 +259,11 @@ class Manipulation(Primitive):
         return targets
 
     # -- Unfeasible ------------------------------------------------------------------
-    def unfeasible(self, edge: Edge, parent_primitive: str | None) -> bool:
+    def unfeasible(self, edge: ArcEdge, parent_primitive: str | None) -> bool:
         if edge.start[V] > self._speed_cap() + 1e-12:
             return True
         n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
-        states = edge.sample(np.linspace(0.0, edge.duration, n))
+        states = edge.sample_evenly(n)
         if not self._arm_reaches(states):
             return True
         # last, as the dearest: the balance of the whole body along the edge
@@ -284,28 +281,22 @@ class Manipulation(Primitive):
         task = self.task
         mount_x, mount_y = task.arm.mount_xy
         # the same margin on the reach as the trigger trusts
-        ok, rows, local, reach_from = engaged_in_reach(
-            np.ascontiguousarray(states, dtype=float), np.ascontiguousarray(group, np.int64),
-            n, self._obj_xy[0], self._obj_xy[1], mount_x, mount_y, task.engage_tau,
-            self._reach)
+        group = np.ascontiguousarray(group, np.int64)
+        ok, rows, targets, reach_from = engaged_in_reach(
+            np.ascontiguousarray(states, dtype=float), group, n, *self._obj, mount_x,
+            mount_y, task.engage_tau, self._reach)
         if rows.size:
             g = group[rows]
-            targets = np.column_stack([local, np.full(rows.size, self._obj[2])])
             ok[g[~task.arm.reachable(targets)]] = False
-            keep = ok[g]
-            if keep.any():
-                # the arm reaching from its yaw axis to the object must clear other obstacles
-                reach_from = reach_from[keep]
-                to = np.broadcast_to(self._obj[:2], reach_from.shape)
-                ok[g[keep][~self._arm_world.segments_free(reach_from, to)]] = False
+            # the arm reaching from its yaw axis to the object must clear other obstacles
+            arms_clear(ok, g, reach_from, *self._obj_xy, *self._arm_world.arrays())
         return ok
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""
-        c, s = np.cos(states[:, THETA]), np.sin(states[:, THETA])
-        dx, dy = self._obj[0] - states[:, X], self._obj[1] - states[:, Y]
-        out = np.empty((len(states), 3))
-        out[:, 0], out[:, 1], out[:, 2] = c * dx + s * dy, -s * dx + c * dy, self._obj[2]
+        out = np.full((len(states), 3), self._obj[2])
+        for i, pose in enumerate(states[:, :THETA + 1].tolist()):
+            out[i, :2] = to_local(tuple(pose), *self._obj_xy)
         return out
 
     # -- helpers ---------------------------------------------------------------------
@@ -314,12 +305,6 @@ class Manipulation(Primitive):
 
     def _max_curvature(self, v: float) -> float:
         return max_curvature(v, self.task.max_turn_rate, self._tightest)
-
-    def _mount_world(self, s: np.ndarray) -> np.ndarray:
-        out = np.empty((s.shape[0], 2))
-        out[:, 0], out[:, 1] = _mount(s[:, X], s[:, Y], s[:, THETA], self.task.arm.mount_xy,
-                                      np.sin, np.cos)
-        return out
 
     def _edge(self, z_from: np.ndarray, v: float, k: float, duration: float, tau_rate: float,
               end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
@@ -330,139 +315,3 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
-
-
-@njit("Tuple((boolean[::1], int64[::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1],"
-      " int64[::1], int64, float64, float64, float64, float64, float64, float64)", cache=True)
-def engaged_in_reach(states: np.ndarray, group: np.ndarray, n: int, obj_x: float,
-                     obj_y: float, mount_x: float, mount_y: float, engage_tau: float,
-                     reach: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The reach check of `_arm_reaches_each`, the cheapest: per edge (n; group (M,) the
-    edge of each state (M, 5)), whether at each of its engaged states (tau >=
-    engage_tau) the object (obj_x, obj_y) lies within `reach` of the arm's yaw axis
-    (mount_x, mount_y in the base frame). And, for the engaged states of the edges that
-    pass, what the next checks need: their rows, the object in their base frame (K, 2)
-    and the yaw axis in the world (K, 2). (Compiled: every manipulation edge checked
-    and every entry placed asks.)"""
-    m = states.shape[0]
-    ok = np.ones(n, dtype=np.bool_)
-    engaged = np.zeros(m, dtype=np.bool_)
-    local = np.empty((m, 2))
-    for i in range(m):
-        if states[i, 4] >= engage_tau:
-            engaged[i] = True
-            pose = (states[i, 0], states[i, 1], states[i, 2])
-            local[i, 0], local[i, 1] = compiled_to_local(pose, obj_x, obj_y)
-            if math.hypot(local[i, 0] - mount_x, local[i, 1] - mount_y) > reach:
-                ok[group[i]] = False
-    count = 0
-    for i in range(m):
-        if engaged[i] and ok[group[i]]:
-            count += 1
-    rows = np.empty(count, dtype=np.int64)
-    kept, world = np.empty((count, 2)), np.empty((count, 2))
-    count = 0
-    for i in range(m):
-        if engaged[i] and ok[group[i]]:
-            rows[count] = i
-            kept[count, 0], kept[count, 1] = local[i, 0], local[i, 1]
-            pose = (states[i, 0], states[i, 1], states[i, 2])
-            world[count, 0], world[count, 1] = compiled_to_world(pose, mount_x, mount_y)
-            count += 1
-    return ok, rows, kept, world
-
-
-@njit("float64(float64, float64, float64)", cache=True)
-def max_curvature(v: float, max_turn_rate: float, tightest: float) -> float:
-    """The tightest arc a base at speed v > 0 may drive while manipulating: its turn
-    rate, and the turn radius the arm can follow at low speed."""
-    return min(max_turn_rate / v, tightest)
-
-
-@njit("UniTuple(float64, 4)(float64, float64, float64, float64, float64, float64, float64,"
-      " float64, float64, float64, float64, float64, float64)", cache=True)
-def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: float,
-                   y1: float, tau1: float, d: float, fastest: float, rate: float,
-                   max_turn_rate: float, tightest: float) -> tuple[float, float, float, float]:
-    """The exact arc from (x0, y0, th0) at speed v and progress tau0 onto (x1, y1) and
-    tau1, d apart: v, curvature, duration and tau's rate; NaNs where none exists. Tau
-    must rise (to at most 1) no faster than `rate`, the start be no faster than
-    `fastest`, a standing base stay put, and a moving one reach x1, y1 on an arc at its
-    speed no tighter than `max_curvature`."""
-    none = (math.nan, math.nan, math.nan, math.nan)
-    progress = tau1 - tau0
-    if progress < 1e-9 or tau1 > 1.0 or v > fastest:
-        return none
-    if v <= 1e-9:
-        return none if d > 1e-9 else (0.0, 0.0, progress / rate, rate)
-    if d < 1e-9:
-        return none
-    alpha = compiled_wrap_angle(math.atan2(y1 - y0, x1 - x0) - th0)
-    k = 2.0 * math.sin(alpha) / d
-    if abs(k) > max_curvature(v, max_turn_rate, tightest):
-        return none
-    arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
-    duration = arc / v
-    if progress / duration > rate * (1 + 1e-9):
-        return none  # tau cannot keep up with the base: the arm is too slow
-    return v, k, duration, progress / duration
-
-
-@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[::1], float64, float64,"
-      " float64, float64)", cache=True)
-def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest: float,
-                    rate: float, max_turn_rate: float, tightest: float) -> np.ndarray:
-    """`connection_arc` from each start onto its end (N or 1, 5 each, broadcast; d (N,)
-    the distances between them), as rows (N, 4). (Compiled as a whole: ChooseParent and
-    Rewire ask for every Near candidate.)"""
-    out = np.empty((d.size, 4))
-    for i in range(d.size):
-        s, e = starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)]
-        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = connection_arc(
-            s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], d[i], fastest, rate,
-            max_turn_rate, tightest)
-    return out
-
-
-@njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
-      " float64, float64)", cache=True)
-def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
-                    mount_y: float, engage_tau: float, duration: float, max_turn_rate: float,
-                    tightest: float) -> np.ndarray:
-    """Per entry (N, 5), the arc its whole task runs on (`completion_target`): the
-    curvature k and the end's x, y and wrapped heading after v duration metres, as rows
-    (N, 4). k is the root nearest straight, within the manipulation's turn limits
-    (max_turn_rate / v and tightest, shrunk by 1e-9), of the yaw axis's along-track
-    offset from the object lead + w along the arc (lead = v engage_tau duration, w half
-    the engaged window), found on 33 curvatures from -limit to limit by linear
-    interpolation; 0 where none crosses, or the entry stands still. (Compiled: every
-    fresh node where the trigger holds asks for it, entry sampling for each candidate.)"""
-    m = 33  # an odd count: straight is one of them
-    out = np.empty((entries.shape[0], 4))
-    ks = np.empty(m)
-    f = np.empty(m)
-    for n in range(entries.shape[0]):
-        x, y, th, v = entries[n, 0], entries[n, 1], entries[n, 2], entries[n, 3]
-        k = 0.0
-        if v > 1e-9:
-            k_max = max_curvature(v, max_turn_rate, tightest) * (1.0 - 1e-9)
-            step = (k_max - (-k_max)) / (m - 1)
-            s = v * (engage_tau * duration) + v * (1.0 - engage_tau) * duration / 2.0
-            for i in range(m):
-                ks[i] = i * step + (-k_max) if i < m - 1 else k_max
-                px, py, pth = arc_step(x, y, th, ks[i], s)
-                pth = compiled_wrap_angle(pth)
-                c, sn = math.cos(pth), math.sin(pth)
-                ax, ay = px + c * mount_x - sn * mount_y, py + sn * mount_x + c * mount_y
-                f[i] = (obj_x - ax) * c + (obj_y - ay) * sn
-            best = math.inf
-            for i in range(m - 1):
-                if f[i] * f[i + 1] <= 0.0:
-                    df = f[i + 1] - f[i]
-                    root = ks[i] - f[i] * (ks[i + 1] - ks[i]) / (1.0 if df == 0.0 else df)
-                    if abs(root) < best:
-                        best, k = abs(root), root
-        ex, ey, eth = arc_step(x, y, th, k, v * duration)
-        out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
-        out[n, 3] = compiled_wrap_angle(eth)
-    return out

@@ -14,9 +14,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from planner.collision import point_clear, point_in_bounds
+from planner.collision import point_clear, point_in_bounds, polyline_free
 from planner.compiled_planar import compiled_wrap_angle
-from planner.primitives.arc import arc_chords, arc_step
+from planner.primitives.arc import arc_chords, arc_samples, arc_step
 from planner.primitives.manipulation_trigger import trigger_holds
 from planner.state import TAU, THETA, V, X, Y
 
@@ -101,7 +101,8 @@ class EntryPlacement:
         for lo, hi in zip(ends[:-1], ends[1:], strict=True):
             z, ok = self.candidates(v, r_min, a[lo:hi], heading[lo:hi], k[lo:hi], u[lo:hi])
             survivors = np.flatnonzero(ok)
-            for chunk in np.split(survivors, [1, 16]):  # the first passing one is often early
+            # the first passing one is often early
+            for chunk in (survivors[:1], survivors[1:16], survivors[16:]):
                 passing = self.first_completing(z[chunk])
                 if passing is not None:
                     return z[chunk[passing]], True
@@ -129,21 +130,16 @@ class EntryPlacement:
         if not entries.shape[0]:
             return None
         m = self.primitive
-        targets = m._completion_targets(entries)
-        found = [(i, arc) for i, (a, b) in enumerate(zip(entries, targets, strict=True))
-                 if (arc := m._connection(a, b)) is not None]
-        if not found:
+        arcs = m._connections(entries, m._completion_targets(entries))
+        index = np.flatnonzero(~np.isnan(arcs[:, 2]))
+        if not index.size:
             return None
-        index = np.array([i for i, _ in found])
-        v, k, duration, rate = np.array([arc for _, arc in found]).T
+        v, k, duration, rate = arcs[index].T
         samples, edge = completion_samples(entries[index], v, k, duration, rate, m.check_step)
         reaches = m._arm_reaches_each(samples, edge, index.size)
-        world = m.space.world
-        for j in np.flatnonzero(reaches):
-            if world.polyline_free(*arc_chords(entries[index[j]], v[j], k[j], duration[j],
-                                               m.max_sagitta)):
-                return int(index[j])
-        return None
+        j = first_free_arc(entries[index], v, k, duration, reaches, m.max_sagitta,
+                           *m.space.world.arrays())
+        return None if j < 0 else int(index[j])
 
 
 @njit("Tuple((float64[:, :], boolean[:]))(float64, float64, float64[:], float64[:],"
@@ -195,7 +191,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
 def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
                        duration: np.ndarray, rate: np.ndarray, check_step: float
                        ) -> tuple[np.ndarray, np.ndarray]:
-    """The states (`arc_states`) along each entry's (M, 5) completion arc (speed v,
+    """The states (`arc_samples`) along each entry's (M, 5) completion arc (speed v,
     curvature k, duration and tau's rate, (M,) each) at the sample times Unfeasible
     checks an edge at, linspace(0, duration, n), end to end, and the arc each belongs
     to (a stopped base holds one pose: its start and end decide as all samples would)."""
@@ -206,13 +202,25 @@ def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
     edge = np.empty(n.sum(), dtype=np.int64)
     row = 0
     for e in range(entries.shape[0]):
-        step = duration[e] / (n[e] - 1)
-        for j in range(n[e]):
-            t = duration[e] if j == n[e] - 1 else min(max(j * step, 0.0), duration[e])
-            x, y, th = arc_step(entries[e, X], entries[e, Y], entries[e, THETA], k[e],
-                                v[e] * t)
-            out[row, X], out[row, Y], out[row, THETA] = x, y, compiled_wrap_angle(th)
-            out[row, V], out[row, TAU] = v[e], min(entries[e, TAU] + rate[e] * t, 1.0)
-            edge[row] = e
-            row += 1
+        out[row:row + n[e]] = arc_samples(entries[e], v[e], k[e], rate[e], duration[e], n[e])
+        edge[row:row + n[e]] = e
+        row += n[e]
     return out, edge
+
+
+@njit("int64(float64[:, :], float64[:], float64[:], float64[:], boolean[::1], float64,"
+      " float64[:], float64[:, :], float64)", cache=True)
+def first_free_arc(starts: np.ndarray, v: np.ndarray, k: np.ndarray, duration: np.ndarray,
+                   candidates: np.ndarray, max_sagitta: float, bounds: np.ndarray,
+                   boxes: np.ndarray, radius: float) -> int:
+    """The first of the `candidates` (M,) whose arc from starts (M, 5) (speed v, curvature
+    k for duration, (M,) each) the disc (the world's arrays) sweeps free, checked as
+    Unfeasible checks an edge (`ArcEdge.geometry`'s chords, `DiscWorld.polyline_free`
+    with their sagitta as the margin), else -1. (Compiled: `first_completing` asks for
+    a whole chunk of entries.)"""
+    for i in range(starts.shape[0]):
+        if candidates[i]:
+            chords, sagitta = arc_chords(starts[i], v[i], k[i], duration[i], max_sagitta)
+            if polyline_free(chords, bounds, boxes, radius + sagitta, sagitta):
+                return i
+    return -1

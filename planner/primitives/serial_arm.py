@@ -63,9 +63,18 @@ class SerialArm:
     def centres_of_mass_and_grip(self, q: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`centres_of_mass` and `forward` at once, from one pass of the kinematics."""
-        links, local, masses = self._points
-        pts = chain_points(_joints(q), *self._chain, links, local)
+        *kinematics, masses = self.point_kinematics
+        pts = chain_points(_joints(q), *kinematics)
         return pts[:, :-1], masses, pts[:, -1]
+
+    @cached_property
+    def point_kinematics(self) -> tuple[np.ndarray, ...]:
+        """The arm as `chain_points` takes it after the joints, for the centres of mass
+        and the grip point (mount, origins, axes, frame indices, positions in them), and
+        the masses at the centres of mass: what a kernel that runs the kinematics of
+        `centres_of_mass_and_grip` itself needs."""
+        links, local, masses = self._points
+        return (*self._chain, links, local, masses)
 
     @cached_property
     def _chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -281,4 +290,11 @@ class ReachGrid:
         moving smoothly gets smooth joints (the ZMP check differentiates them twice);
         the rest pose where a cell does not reach."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
-        return grid_joints(xy, self.xs, self.ys, self.step, self.q, self.ok, self.arm.rest)
+        return grid_joints(xy, *self.solutions)
+
+    @property
+    def solutions(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
+                                 np.ndarray]:
+        """The grid as `grid_joints` takes it after the points: grid lines xs, ys, step,
+        joints q, reaching cells ok and the rest pose."""
+        return self.xs, self.ys, self.step, self.q, self.ok, self.arm.rest

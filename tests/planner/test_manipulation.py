@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from planner.planar import to_world
 from planner.state import TAU
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -155,7 +156,7 @@ def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
         assert edge is not None and not manip.unfeasible(edge, "locomotion")
         bends.append(abs(edge.curvature))
     assert max(bends) > 0.5 and max(bends) <= 1.0 / task.min_turn_radius + 1e-9  # curved passes
-    start_distance = [np.hypot(*(manip._obj[:2] - manip._mount_world(z[None])[0]))
+    start_distance = [np.hypot(*(manip._obj[:2] - to_world(z[:3], *task.arm.mount_xy)))
                       for z in entries]
     assert max(start_distance) > task.reach
 

@@ -8,7 +8,7 @@ import pytest
 
 from planner.planar import wrap_angle
 from planner.primitive import Primitive
-from planner.primitives.arc import arc_end
+from planner.primitives.arc import arc_end, arc_states
 from planner.state import TAU, THETA, V, X, Y
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -188,3 +188,31 @@ def test_rewire_builds_no_edge_onto_another_speed_and_keeps_the_rest(manip):
                 same_edges(a, b)
                 kept += 1
     assert kept >= 20
+
+
+def random_arcs(m, rng, n):
+    """Arc edges from random starts: moving and standing, straight and bending, tau
+    rising past 1 on some."""
+    starts, _ = random_pairs(m, rng, n)
+    k = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(-3.0, 3.0, n))
+    duration = rng.uniform(0.0, 3.0, n) * (rng.random(n) < 0.95)
+    return [m._edge(z, z[V], float(k[i]), float(duration[i]), rng.uniform(0.1, 0.5))
+            for i, z in enumerate(starts)]
+
+
+def test_compiled_arc_samples_and_chords_are_the_plain_arcs_bit_for_bit(manip):
+    """The compiled samples Unfeasible checks are `ArcEdge.sample` at linspace, and the
+    compiled chords the numpy arcs at linspace, bit for bit."""
+    rng = np.random.default_rng(5)
+    for edge in random_arcs(manip, rng, 400):
+        for n in (2, 3, int(rng.integers(4, 60))):
+            np.testing.assert_array_equal(edge.sample_evenly(n),
+                                          edge.sample(np.linspace(0.0, edge.duration, n)))
+        chords, sagitta = edge.geometry()
+        t = np.linspace(0.0, edge.duration, len(chords)) if len(chords) > 1 else np.zeros(1)
+        plain = arc_states(edge.start[None], edge.v, edge.curvature, 0.0, t)[:, :THETA]
+        np.testing.assert_array_equal(chords, plain)
+        if edge.v * edge.duration > 0 and abs(edge.curvature) > 1e-12:
+            assert 0.0 < sagitta <= manip.max_sagitta * (1 + 1e-9)
+        else:
+            assert sagitta == 0.0 and len(chords) == (2 if edge.v * edge.duration > 0 else 1)

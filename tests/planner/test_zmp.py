@@ -13,6 +13,8 @@ from planner.zmp import (
     GRAVITY,
     BalanceCheck,
     SupportPolygon,
+    _arm_targets,
+    _whole_body_error,
     multibody_zmp,
     second_derivative,
     zmp_error,
@@ -209,3 +211,23 @@ def test_balance_error_matches_the_plain_pipeline(manipulation):
     for scale in (0.5, 1.0, 2.0, 4.0):  # errors around the limits: verdicts both ways
         err = np.abs(reference_balance_error(check, standing, dt / scale))
         assert check(standing, dt / scale) == bool(np.all(err <= limits))
+
+
+def test_compiled_balance_error_is_the_composed_kernels_bit_for_bit(manipulation):
+    """`BalanceCheck.error` in one compiled call is the grid's joints, the arm's
+    kinematics and the whole-body error called one after the other, bit for bit."""
+    check = manipulation.task.balance
+    rng = np.random.default_rng(4)
+    for duration in (0.6, 2.0):
+        states, dt = swing(manipulation, duration)
+        states = states + rng.normal(0.0, [0.02, 0.02, 0.05, 0.0, 0.0], states.shape)
+        for quasi_static in (False, True):
+            local, blend = _arm_targets(states, check.obj, check.engage_tau)
+            side = check.arms.side(local.mean(axis=0))
+            stow = check.arms.stow[side]
+            q = stow + blend[:, None] * (check.arms.grids[side].joints(local) - stow)
+            pts, masses, hand = check.arms.arms[side].centres_of_mass_and_grip(q)
+            composed = _whole_body_error(states, pts, hand, masses, check.robot_mass,
+                                         check.com_height, check.object_mass, check.close_tau,
+                                         check.lift_height, dt, quasi_static)
+            np.testing.assert_array_equal(check.error(states, dt, quasi_static), composed)

@@ -1,0 +1,112 @@
+"""The arcs the manipulation primitive drives on, compiled: the exact connection onto
+a state (one pair, or a whole Near set's pairs in one call, as ChooseParent and Rewire
+ask) and the completion arc an entry's whole task runs on.
+
+The primitive (planner/primitives/manipulation.py) steers, checks and builds edges;
+the formulas of its arcs live once, here, for it and for the entry placement.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from planner.compiled_planar import compiled_to_local, compiled_to_world, compiled_wrap_angle
+from planner.primitives.arc import arc_step
+
+
+@njit("float64(float64, float64, float64)", cache=True)
+def max_curvature(v: float, max_turn_rate: float, tightest: float) -> float:
+    """The tightest arc a base at speed v > 0 may drive while manipulating: its turn
+    rate, and the turn radius the arm can follow at low speed."""
+    return min(max_turn_rate / v, tightest)
+
+
+@njit("UniTuple(float64, 4)(float64, float64, float64, float64, float64, float64, float64,"
+      " float64, float64, float64, float64, float64, float64)", cache=True)
+def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: float,
+                   y1: float, tau1: float, d: float, fastest: float, rate: float,
+                   max_turn_rate: float, tightest: float) -> tuple[float, float, float, float]:
+    """The exact arc from (x0, y0, th0) at speed v and progress tau0 onto (x1, y1) and
+    tau1, d apart: v, curvature, duration and tau's rate; NaNs where none exists. Tau
+    must rise (to at most 1) no faster than `rate`, the start be no faster than
+    `fastest`, a standing base stay put, and a moving one reach x1, y1 on an arc at its
+    speed no tighter than `max_curvature`."""
+    none = (math.nan, math.nan, math.nan, math.nan)
+    progress = tau1 - tau0
+    if progress < 1e-9 or tau1 > 1.0 or v > fastest:
+        return none
+    if v <= 1e-9:
+        return none if d > 1e-9 else (0.0, 0.0, progress / rate, rate)
+    if d < 1e-9:
+        return none
+    alpha = compiled_wrap_angle(math.atan2(y1 - y0, x1 - x0) - th0)
+    k = 2.0 * math.sin(alpha) / d
+    if abs(k) > max_curvature(v, max_turn_rate, tightest):
+        return none
+    arc = d * (alpha / math.sin(alpha)) if abs(alpha) > 1e-9 else d
+    duration = arc / v
+    if progress / duration > rate * (1 + 1e-9):
+        return none  # tau cannot keep up with the base: the arm is too slow
+    return v, k, duration, progress / duration
+
+
+@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[::1], float64, float64,"
+      " float64, float64)", cache=True)
+def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest: float,
+                    rate: float, max_turn_rate: float, tightest: float) -> np.ndarray:
+    """`connection_arc` from each start onto its end (N or 1, 5 each, broadcast; d (N,)
+    the distances between them), as rows (N, 4). (Compiled as a whole: ChooseParent and
+    Rewire ask for every Near candidate.)"""
+    out = np.empty((d.size, 4))
+    for i in range(d.size):
+        s, e = starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)]
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = connection_arc(
+            s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], d[i], fastest, rate,
+            max_turn_rate, tightest)
+    return out
+
+
+@njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, engage_tau: float, duration: float, max_turn_rate: float,
+                    tightest: float) -> np.ndarray:
+    """Per entry (N, 5), the arc its whole task runs on (`completion_target`): the
+    curvature k and the end's x, y and wrapped heading after v duration metres, as rows
+    (N, 4). k is the root nearest straight, within the manipulation's turn limits
+    (max_turn_rate / v and tightest, shrunk by 1e-9), of the yaw axis's along-track
+    offset from the object lead + w along the arc (lead = v engage_tau duration, w half
+    the engaged window), found on 33 curvatures from -limit to limit by linear
+    interpolation; 0 where none crosses, or the entry stands still. (Compiled: every
+    fresh node where the trigger holds asks for it, entry sampling for each candidate.)"""
+    m = 33  # an odd count: straight is one of them
+    out = np.empty((entries.shape[0], 4))
+    ks = np.empty(m)
+    f = np.empty(m)
+    for n in range(entries.shape[0]):
+        x, y, th, v = entries[n, 0], entries[n, 1], entries[n, 2], entries[n, 3]
+        k = 0.0
+        if v > 1e-9:
+            k_max = max_curvature(v, max_turn_rate, tightest) * (1.0 - 1e-9)
+            step = (k_max - (-k_max)) / (m - 1)
+            s = v * (engage_tau * duration) + v * (1.0 - engage_tau) * duration / 2.0
+            for i in range(m):
+                ks[i] = i * step + (-k_max) if i < m - 1 else k_max
+                px, py, pth = arc_step(x, y, th, ks[i], s)
+                pth = compiled_wrap_angle(pth)
+                ax, ay = compiled_to_world((px, py, pth), mount_x, mount_y)
+                f[i] = compiled_to_local((ax, ay, pth), obj_x, obj_y)[0]
+            best = math.inf
+            for i in range(m - 1):
+                if f[i] * f[i + 1] <= 0.0:
+                    df = f[i + 1] - f[i]
+                    root = ks[i] - f[i] * (ks[i + 1] - ks[i]) / (1.0 if df == 0.0 else df)
+                    if abs(root) < best:
+                        best, k = abs(root), root
+        ex, ey, eth = arc_step(x, y, th, k, v * duration)
+        out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
+        out[n, 3] = compiled_wrap_angle(eth)
+    return out
