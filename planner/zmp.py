@@ -258,7 +258,8 @@ class BalanceCheck:
         """ZMP error (N, 2) along and across the heading."""
         states = np.asarray(states, dtype=float)
         local, blend = _arm_targets(states, self.obj, self.engage_tau)
-        side = self.arms.side(local.mean(axis=0))
+        # local.mean(axis=0), the same sum and division without numpy's Python wrapper
+        side = self.arms.side(np.add.reduce(local, axis=0) / len(local))
         return _arm_error(states, local, blend, self.arms.stow[side],
                           *self.arms.grids[side].solutions,
                           *self.arms.arms[side].point_kinematics, self.robot_mass,

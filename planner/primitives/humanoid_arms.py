@@ -13,7 +13,7 @@ import copy
 
 import numpy as np
 
-from planner.primitives.serial_arm import ReachGrid, SerialArm
+from planner.primitives.serial_arm import ReachGrid, SerialArm, sided_reachable
 
 
 class HumanoidArms:
@@ -50,13 +50,10 @@ class HumanoidArms:
 
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         """Per target (N, 3) in the base frame: the arm on its side reaches it."""
-        t = np.atleast_2d(np.asarray(targets, dtype=float))
-        left = t[:, 1] >= 0
-        if left.all():
-            return self.grids["left"].reachable(t)
-        if not left.any():
-            return self.grids["right"].reachable(t)
-        return np.where(left, self.grids["left"].reachable(t), self.grids["right"].reachable(t))
+        left, right = self.grids["left"], self.grids["right"]
+        return sided_reachable(np.atleast_2d(np.asarray(targets, dtype=float)), left.xs[0],
+                               left.ys[0], left.step, left.ok, right.xs[0], right.ys[0],
+                               right.step, right.ok)
 
     @staticmethod
     def side(target: np.ndarray) -> str:

@@ -17,10 +17,11 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
-from planner.collision import DiscWorld, points_free
+from planner.collision import DiscWorld, point_clear, point_in_bounds
 from planner.image_space import ImageSpace
-from planner.planar import to_local, wrap_angle
+from planner.planar import TWO_PI, to_local, wrap_angle
 from planner.primitive import SAME_STATE_TOLERANCE, Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end
 from planner.primitives.arm_kinematics import ArmModel
@@ -132,16 +133,13 @@ class Manipulation(Primitive):
         """chi_M: base positions around the object (free ones, by rejection), any tau."""
         z = state()
         radius = self._reach + math.hypot(*self.task.arm.mount_xy)
-        ox, oy = self._obj_xy
-        bounds, boxes, clearance = self.space.world.arrays()
-        point = np.empty((1, 2))
-        for _ in range(tries):
-            r = radius * math.sqrt(rng.random())
-            a = rng.uniform(-math.pi, math.pi)
-            point[0, 0] = z[X] = ox + r * math.cos(a)
-            point[0, 1] = z[Y] = oy + r * math.sin(a)
-            if points_free(point, bounds, boxes, clearance, 0.0)[0]:
-                break
+        # the whole rejection round in one compiled call: all tries' draws at once, then
+        # the stream rewound to just after the try taken, as though drawn one by one
+        before = rng.bit_generator.state
+        taken, z[X], z[Y] = first_free_around(rng.random(2 * tries), *self._obj_xy, radius,
+                                              *self.space.world.arrays())
+        rng.bit_generator.state = before
+        rng.random(2 * (taken + 1))
         z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
         return z
 
@@ -315,3 +313,25 @@ class Manipulation(Primitive):
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)
+
+
+@njit("Tuple((int64, float64, float64))(float64[::1], float64, float64, float64, float64[:],"
+      " float64[:, :], float64)", cache=True)
+def first_free_around(draws: np.ndarray, x: float, y: float, radius: float,
+                      bounds: np.ndarray, boxes: np.ndarray, clearance: float
+                      ) -> tuple[int, float, float]:
+    """`Manipulation.sample`'s rejection round: per try two of the uniform `draws` in
+    [0, 1) (2 tries,) in turn, a point uniform on the disc of `radius` about (x, y)
+    (the radius by the square root of the first, the angle as rng.uniform(-pi, pi) makes
+    it of the second); the first try whose point is free (`points_free` of the world's
+    arrays), else the last: its index and the point."""
+    r2 = clearance * clearance
+    tries = draws.size // 2
+    for i in range(tries):
+        r = radius * math.sqrt(draws[2 * i])
+        a = -math.pi + TWO_PI * draws[2 * i + 1]
+        px, py = x + r * math.cos(a), y + r * math.sin(a)
+        if (point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)) \
+                or i == tries - 1:
+            return i, px, py
+    return -1, math.nan, math.nan  # no tries at all

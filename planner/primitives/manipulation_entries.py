@@ -84,7 +84,8 @@ class EntryPlacement:
         the full check on the survivors in order until one passes."""
         m = self.primitive
         a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
-        heading = a + math.pi + rng.choice([-0.5, 0.5], tries) * math.pi  # tangent there
+        side = rng.integers(0, 2, tries) - 0.5  # (as rng.choice([-0.5, 0.5]) draws it)
+        heading = a + math.pi + side * math.pi  # tangent there
         if self.toward is not None:
             # mostly the tangent that carries on toward where the robot goes next
             gx, gy = self.toward[0] - m._obj[0], self.toward[1] - m._obj[1]

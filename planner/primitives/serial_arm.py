@@ -223,16 +223,38 @@ def _corners_reach(ok: np.ndarray, ix: int, iy: int) -> bool:
     return ok[ix, iy] and ok[ix + 1, iy] and ok[ix, iy + 1] and ok[ix + 1, iy + 1]
 
 
+@njit(cache=True)
+def _grid_reaches(x: float, y: float, x0: float, y0: float, step: float,
+                  ok: np.ndarray) -> bool:
+    """Whether (x, y) is inside the grid with origin (x0, y0) and all four corners of its
+    cell reach (ok (nx, ny))."""
+    ix, iy, inside = _cell(x, y, x0, y0, step, ok.shape[0], ok.shape[1])
+    return inside and _corners_reach(ok, ix, iy)
+
+
 @njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :])", cache=True)
 def grid_reachable(xy: np.ndarray, x0: float, y0: float, step: float,
                    ok: np.ndarray) -> np.ndarray:
     """Per point (columns 0 and 1 of xy (N, >= 2)): inside the grid with origin (x0, y0)
     and all four corners of its cell reaching (ok (nx, ny))."""
-    nx, ny = ok.shape
     out = np.zeros(xy.shape[0], dtype=np.bool_)
     for k in range(xy.shape[0]):
-        ix, iy, inside = _cell(xy[k, 0], xy[k, 1], x0, y0, step, nx, ny)
-        out[k] = inside and _corners_reach(ok, ix, iy)
+        out[k] = _grid_reaches(xy[k, 0], xy[k, 1], x0, y0, step, ok)
+    return out
+
+
+@njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :], float64, float64,"
+      " float64, boolean[:, :])", cache=True)
+def sided_reachable(xy: np.ndarray, left_x0: float, left_y0: float, left_step: float,
+                    left_ok: np.ndarray, right_x0: float, right_y0: float, right_step: float,
+                    right_ok: np.ndarray) -> np.ndarray:
+    """`grid_reachable` of each point on the left arm's grid where it lies on the left
+    (y >= 0), else on the right arm's (`HumanoidArms.reachable`, in one call)."""
+    out = np.zeros(xy.shape[0], dtype=np.bool_)
+    for k in range(xy.shape[0]):
+        x, y = xy[k, 0], xy[k, 1]
+        out[k] = (_grid_reaches(x, y, left_x0, left_y0, left_step, left_ok) if y >= 0
+                  else _grid_reaches(x, y, right_x0, right_y0, right_step, right_ok))
     return out
 
 

@@ -216,3 +216,28 @@ def test_compiled_arc_samples_and_chords_are_the_plain_arcs_bit_for_bit(manip):
             assert 0.0 < sagitta <= manip.max_sagitta * (1 + 1e-9)
         else:
             assert sagitta == 0.0 and len(chords) == (2 if edge.v * edge.duration > 0 else 1)
+
+
+def reference_sample(m, rng, tries=50):
+    """`Manipulation.sample` drawing its tries one by one."""
+    z = np.zeros(5)
+    radius = m._reach + math.hypot(*m.task.arm.mount_xy)
+    for _ in range(tries):
+        r = radius * math.sqrt(rng.random())
+        a = rng.uniform(-math.pi, math.pi)
+        z[X], z[Y] = m._obj[0] + r * math.cos(a), m._obj[1] + r * math.sin(a)
+        if m.space.world.points_free(z[None, :2])[0]:
+            break
+    z[TAU] = 1.0 if rng.random() < 0.3 else rng.uniform(0.0, 1.0)
+    return z
+
+
+@pytest.mark.parametrize("tries", [1, 3, 50])
+def test_sample_in_one_round_is_drawing_each_try_in_turn(manip, tries):
+    """The compiled rejection round gives the same samples and leaves the random stream
+    where drawing try after try would (some rounds find no free point at all)."""
+    rng, ref = np.random.default_rng(8), np.random.default_rng(8)
+    for _ in range(300):
+        np.testing.assert_array_equal(manip.sample(rng, tries), reference_sample(manip, ref,
+                                                                                 tries))
+    assert rng.random() == ref.random()

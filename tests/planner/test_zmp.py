@@ -231,3 +231,17 @@ def test_compiled_balance_error_is_the_composed_kernels_bit_for_bit(manipulation
                                          check.com_height, check.object_mass, check.close_tau,
                                          check.lift_height, dt, quasi_static)
             np.testing.assert_array_equal(check.error(states, dt, quasi_static), composed)
+
+
+def test_both_arms_reach_in_one_call_as_each_arm_on_its_side(manipulation):
+    """`HumanoidArms.reachable` asks the grid of the arm on each target's side."""
+    arms = manipulation.task.arm
+    rng = np.random.default_rng(6)
+    targets = np.column_stack([rng.uniform(-0.4, 0.8, 4000), rng.uniform(-1.0, 1.0, 4000),
+                               np.full(4000, arms.height)])
+    targets[::97, 1] = 0.0
+    left = targets[:, 1] >= 0
+    want = np.where(left, arms.grids["left"].reachable(targets),
+                    arms.grids["right"].reachable(targets))
+    np.testing.assert_array_equal(arms.reachable(targets), want)
+    assert 0 < want.sum() < want.size
