@@ -1,6 +1,7 @@
 """The constant-curvature arc edge and its geometry: the motion of a base at a constant
-speed and curvature, its poses, states and chords, on arrays (numpy) and on one pose in
-plain floats (a compiled kernel, which other kernels call too).
+speed and curvature, its states at any times on arrays (numpy), its pose in plain floats
+(a compiled kernel, which other kernels call too), and its chords and evenly spaced
+states, each in one compiled call (the checks of every manipulation edge ask for them).
 
 The manipulation primitive drives on these arcs; its entry placement and completion
 target build on the same formulas, so each lives once, here.

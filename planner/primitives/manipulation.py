@@ -258,6 +258,8 @@ class Manipulation(Primitive):
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: ArcEdge, parent_primitive: str | None) -> bool:
+        """Too fast to manipulate, or at one of the edge's evenly spaced samples (every
+        check_step, its own arc's `sample_evenly`) out of the arm's reach or balance."""
         if edge.start[V] > self._speed_cap() + 1e-12:
             return True
         n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
