@@ -50,10 +50,8 @@ class HumanoidArms:
 
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         """Per target (N, 3) in the base frame: the arm on its side reaches it."""
-        left, right = self.grids["left"], self.grids["right"]
-        return sided_reachable(np.atleast_2d(np.asarray(targets, dtype=float)), left.xs[0],
-                               left.ys[0], left.step, left.ok, right.xs[0], right.ys[0],
-                               right.step, right.ok)
+        return sided_reachable(np.atleast_2d(np.asarray(targets, dtype=float)),
+                               *self.grids["left"].cells, *self.grids["right"].cells)
 
     @staticmethod
     def side(target: np.ndarray) -> str:

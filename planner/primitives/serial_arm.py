@@ -305,7 +305,13 @@ class ReachGrid:
     def reachable(self, xy: np.ndarray) -> np.ndarray:
         """Conservative: a point counts only if all four corners of its cell reach."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
-        return grid_reachable(xy, self.xs[0], self.ys[0], self.step, self.ok)
+        return grid_reachable(xy, *self.cells)
+
+    @property
+    def cells(self) -> tuple[float, float, float, np.ndarray]:
+        """The grid as `grid_reachable` takes it after the points: origin x0, y0, step
+        and the reaching cells ok."""
+        return float(self.xs[0]), float(self.ys[0]), self.step, self.ok
 
     def joints(self, xy: np.ndarray) -> np.ndarray:
         """Joint solutions (N, n), bilinear between the cell's corners so that a point
