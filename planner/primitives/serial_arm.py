@@ -63,9 +63,18 @@ class SerialArm:
     def centres_of_mass_and_grip(self, q: np.ndarray
                                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """`centres_of_mass` and `forward` at once, from one pass of the kinematics."""
-        links, local, masses = self._points
-        pts = chain_points(_joints(q), *self._chain, links, local)
+        *kinematics, masses = self.point_kinematics
+        pts = chain_points(_joints(q), *kinematics)
         return pts[:, :-1], masses, pts[:, -1]
+
+    @cached_property
+    def point_kinematics(self) -> tuple[np.ndarray, ...]:
+        """The arm as `chain_points` takes it after the joints, for the centres of mass
+        and the grip point (mount, origins, axes, frame indices, positions in them), and
+        the masses at the centres of mass: what a kernel that runs the kinematics of
+        `centres_of_mass_and_grip` itself needs."""
+        links, local, masses = self._points
+        return (*self._chain, links, local, masses)
 
     @cached_property
     def _chain(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -214,16 +223,38 @@ def _corners_reach(ok: np.ndarray, ix: int, iy: int) -> bool:
     return ok[ix, iy] and ok[ix + 1, iy] and ok[ix, iy + 1] and ok[ix + 1, iy + 1]
 
 
+@njit(cache=True)
+def _grid_reaches(x: float, y: float, x0: float, y0: float, step: float,
+                  ok: np.ndarray) -> bool:
+    """Whether (x, y) is inside the grid with origin (x0, y0) and all four corners of its
+    cell reach (ok (nx, ny))."""
+    ix, iy, inside = _cell(x, y, x0, y0, step, ok.shape[0], ok.shape[1])
+    return inside and _corners_reach(ok, ix, iy)
+
+
 @njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :])", cache=True)
 def grid_reachable(xy: np.ndarray, x0: float, y0: float, step: float,
                    ok: np.ndarray) -> np.ndarray:
     """Per point (columns 0 and 1 of xy (N, >= 2)): inside the grid with origin (x0, y0)
     and all four corners of its cell reaching (ok (nx, ny))."""
-    nx, ny = ok.shape
     out = np.zeros(xy.shape[0], dtype=np.bool_)
     for k in range(xy.shape[0]):
-        ix, iy, inside = _cell(xy[k, 0], xy[k, 1], x0, y0, step, nx, ny)
-        out[k] = inside and _corners_reach(ok, ix, iy)
+        out[k] = _grid_reaches(xy[k, 0], xy[k, 1], x0, y0, step, ok)
+    return out
+
+
+@njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :], float64, float64,"
+      " float64, boolean[:, :])", cache=True)
+def sided_reachable(xy: np.ndarray, left_x0: float, left_y0: float, left_step: float,
+                    left_ok: np.ndarray, right_x0: float, right_y0: float, right_step: float,
+                    right_ok: np.ndarray) -> np.ndarray:
+    """`grid_reachable` of each point on the left arm's grid where it lies on the left
+    (y >= 0), else on the right arm's (`HumanoidArms.reachable`, in one call)."""
+    out = np.zeros(xy.shape[0], dtype=np.bool_)
+    for k in range(xy.shape[0]):
+        x, y = xy[k, 0], xy[k, 1]
+        out[k] = (_grid_reaches(x, y, left_x0, left_y0, left_step, left_ok) if y >= 0
+                  else _grid_reaches(x, y, right_x0, right_y0, right_step, right_ok))
     return out
 
 
@@ -274,11 +305,24 @@ class ReachGrid:
     def reachable(self, xy: np.ndarray) -> np.ndarray:
         """Conservative: a point counts only if all four corners of its cell reach."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
-        return grid_reachable(xy, self.xs[0], self.ys[0], self.step, self.ok)
+        return grid_reachable(xy, *self.cells)
+
+    @property
+    def cells(self) -> tuple[float, float, float, np.ndarray]:
+        """The grid as `grid_reachable` takes it after the points: origin x0, y0, step
+        and the reaching cells ok."""
+        return float(self.xs[0]), float(self.ys[0]), self.step, self.ok
 
     def joints(self, xy: np.ndarray) -> np.ndarray:
         """Joint solutions (N, n), bilinear between the cell's corners so that a point
         moving smoothly gets smooth joints (the ZMP check differentiates them twice);
         the rest pose where a cell does not reach."""
         xy = np.atleast_2d(np.asarray(xy, dtype=float))
-        return grid_joints(xy, self.xs, self.ys, self.step, self.q, self.ok, self.arm.rest)
+        return grid_joints(xy, *self.solutions)
+
+    @property
+    def solutions(self) -> tuple[np.ndarray, np.ndarray, float, np.ndarray, np.ndarray,
+                                 np.ndarray]:
+        """The grid as `grid_joints` takes it after the points: grid lines xs, ys, step,
+        joints q, reaching cells ok and the rest pose."""
+        return self.xs, self.ys, self.step, self.q, self.ok, self.arm.rest
