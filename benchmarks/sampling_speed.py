@@ -149,12 +149,7 @@ def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> Non
                                        and rng.bit_generator.state == after))
         return ok
 
-    same = replay_near(old, check=True)
-    t_old = cpu_per_call(lambda: replay_near(old), nears)
-    t_new = cpu_per_call(lambda: replay_near(new), nears)
-    print(f"{name:<24} {mode:<10} near_best    {len(nears):5d} calls: baseline "
-          f"{t_old * 1e6:7.1f} us, now {t_new * 1e6:7.1f} us, ratio {t_old / t_new:4.2f}, "
-          f"same samples {same}", flush=True)
+    _compare(f"{name:<24} {mode:<10} near_best   ", replay_near, old, new, nears)
     if not entries:
         return
     placement = entries[0][0]
@@ -170,12 +165,17 @@ def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> Non
                                        and rng.bit_generator.state == after))
         return ok
 
-    same = replay(old_placement, check=True)
-    t_old = cpu_per_call(lambda: replay(old_placement), entries)
-    t_new = cpu_per_call(lambda: replay(placement), entries)
-    print(f"{name:<24} {mode:<10} entry_sample {len(entries):5d} calls: baseline "
-          f"{t_old * 1e6:7.1f} us, now {t_new * 1e6:7.1f} us, ratio {t_old / t_new:4.2f}, "
-          f"same samples {same}", flush=True)
+    _compare(f"{name:<24} {mode:<10} entry_sample", replay, old_placement, placement, entries)
+
+
+def _compare(label: str, replay, old, new, calls: list) -> None:
+    """Replay the recorded calls on the baseline (checking its samples) and on ours."""
+    same = replay(old, check=True)
+    t_old = cpu_per_call(lambda: replay(old), calls)
+    t_new = cpu_per_call(lambda: replay(new), calls)
+    print(f"{label} {len(calls):5d} calls: baseline {t_old * 1e6:7.1f} us, now "
+          f"{t_new * 1e6:7.1f} us, ratio {t_old / t_new:4.2f}, same samples {same}",
+          flush=True)
 
 
 def main() -> None:
