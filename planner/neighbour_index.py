@@ -91,8 +91,8 @@ class NeighbourIndex:
         if self.n < MIN_INDEXED:
             return self._all(coord, admit)
         kind = (k == 1, admit is not None)
-        r = min(limit, self._guess[kind] * BALL_SLACK if kind in self._guess
-                else self._grid_width())
+        guess = self._guess.get(kind, 0.0)  # (0: a query on a member, which cannot widen)
+        r = min(limit, guess * BALL_SLACK if guess > 0.0 else self._grid_width())
         while True:
             pos, n_inside, kth = self._ball(coord, r, 0 if admit is not None else k)
             pos = self._admitted(pos, admit)
