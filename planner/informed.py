@@ -341,4 +341,3 @@ def _stop_nearby(entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     z[X:Y + 1] += rng.normal(0.0, ENTRY_STEP, 2)
     z[THETA] = wrap_angle(z[THETA] + rng.normal(0.0, ENTRY_STEP))
     return z
-

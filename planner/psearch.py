@@ -333,7 +333,7 @@ class PSearch:
         `near_pi` is the Near set already found in the new node's own image space."""
         tree = self.tree
         z_new, c_new = tree.states[new], tree.cost[new]
-        after = self._names[tree.origin[new]]
+        after = self._origin_names(new)
         ancestors: set[int] | None = None  # of new, itself included: rewiring them loops
         for qi, q in enumerate(self.prims):
             if not member[qi]:
@@ -357,12 +357,13 @@ class PSearch:
                 if e is not None:
                     tree.rewire(j, new, e, e.cost)
 
-    def _origin_names(self, nodes: np.ndarray) -> np.ndarray:
-        """The names of the primitives that made `nodes` (None for the start)."""
+    def _origin_names(self, nodes: int | np.ndarray) -> str | None | np.ndarray:
+        """The names of the primitives that made `nodes`, a node or an array of them
+        (None for the start)."""
         return self._names[self.tree.origin[nodes]]
 
     def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
-        return p.valid(edge, self._names[self.tree.origin[parent]])
+        return p.valid(edge, self._origin_names(parent))
 
     def _index_new(self, node: int) -> list[bool]:
         """Register the node in every image space it lies in; returns the membership."""

@@ -258,7 +258,7 @@ class UnicycleLocomotion(Primitive):
         ranked, timed and swept in one compiled call, and one edge is built."""
         rs, ws = valid_options(np.ascontiguousarray(starts), z_to[None],
                                np.ascontiguousarray(budgets, dtype=float), *self._kernel_args(),
-                               True)
+                               first_only=True)
         found = np.flatnonzero(ws != NONE)
         if found.size == 0:
             return None
@@ -269,7 +269,7 @@ class UnicycleLocomotion(Primitive):
                           after: str | None) -> list[Edge | None]:
         rs, ws = valid_options(z_from[None], np.ascontiguousarray(ends),
                                np.ascontiguousarray(budgets, dtype=float), *self._kernel_args(),
-                               False)
+                               first_only=False)
         return [None if w == NONE else self._connection(z_from, end, r, w)
                 for end, r, w in zip(ends, rs.tolist(), ws.tolist(), strict=True)]
 
