@@ -165,20 +165,26 @@ def zmp_error(base: np.ndarray, arm_points: np.ndarray, arm_masses: np.ndarray,
     return err
 
 
-@njit("Tuple((float64[:, ::1], float64[::1]))(float64[:, :], float64[:], float64)", cache=True)
+@njit("Tuple((float64[:, ::1], float64[::1], float64[::1]))(float64[:, :], float64[:],"
+      " float64)", cache=True)
 def _arm_targets(states: np.ndarray, obj: np.ndarray, engage_tau: float
-                 ) -> tuple[np.ndarray, np.ndarray]:
-    """The object in each state's base frame (N, 2), and how far the arm has gone from its
-    stow pose toward the grasp (0 to 1, all the way from tau = engage_tau on), with a
-    smoothstep in tau so that the arm starts and stops gently."""
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The object in each state's base frame (N, 2) and its mean (2,) (which arm reaches,
+    `HumanoidArms.side`; summed in row order, as numpy's mean over axis 0 of (N, 2)),
+    and how far the arm has gone from its stow pose toward the grasp (0 to 1, all the
+    way from tau = engage_tau on), with a smoothstep in tau so that the arm starts and
+    stops gently."""
     n = states.shape[0]
-    local, blend = np.empty((n, 2)), np.empty(n)
+    local, blend, mean = np.empty((n, 2)), np.empty(n), np.zeros(2)
     for t in range(n):
         pose = (states[t, X], states[t, Y], states[t, THETA])
         local[t, 0], local[t, 1] = compiled_to_local(pose, obj[0], obj[1])
+        mean[0] += local[t, 0]
+        mean[1] += local[t, 1]
         b = min(max(states[t, TAU] / engage_tau, 0.0), 1.0)
         blend[t] = b * b * (3 - 2 * b)
-    return local, blend
+    mean[0], mean[1] = mean[0] / n, mean[1] / n
+    return local, blend, mean
 
 
 @njit("float64[:, :](float64[:, :], float64[:, :, :], float64[:, :], float64[:], float64,"
@@ -238,6 +244,28 @@ def _arm_error(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow: n
                              object_mass, close_tau, lift_height, dt, quasi_static)
 
 
+@njit("boolean(float64[:, :], float64[:, ::1], float64[::1], float64[:], float64[:],"
+      " float64[:], float64, float64[:, :, :], boolean[:, :], float64[:], float64[:, ::1],"
+      " float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, ::1], float64[:], float64,"
+      " float64, float64, float64, float64, float64, boolean, float64, float64, float64)",
+      cache=True)
+def _arm_balanced(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow: np.ndarray,
+                  xs: np.ndarray, ys: np.ndarray, step: float, solutions: np.ndarray,
+                  reaching: np.ndarray, rest: np.ndarray, mount: np.ndarray,
+                  origins: np.ndarray, axes: np.ndarray, links: np.ndarray,
+                  points: np.ndarray, masses: np.ndarray, robot_mass: float,
+                  com_height: float, object_mass: float, close_tau: float,
+                  lift_height: float, dt: float, quasi_static: bool, along: float,
+                  walking: float, both_feet: float) -> bool:
+    """`BalanceCheck.__call__` once the arm's side is known, in one compiled call: the
+    `_arm_error` of the states `_within_support` (the half extents along, walking and
+    both_feet)."""
+    err = _arm_error(states, local, blend, stow, xs, ys, step, solutions, reaching, rest,
+                     mount, origins, axes, links, points, masses, robot_mass, com_height,
+                     object_mass, close_tau, lift_height, dt, quasi_static)
+    return _within_support(err, states, along, walking, both_feet)
+
+
 class BalanceCheck:
     """Unfeasible for humanoid manipulation: the arm (joint-space blend from its stow
     pose to the grasp solution while tau < engage, then tracking the object) and the held
@@ -253,20 +281,31 @@ class BalanceCheck:
         self.obj = np.asarray(object_position, dtype=float)
         self.engage_tau, self.close_tau = engage_tau, close_tau
         self.lift_height = lift_height
+        #: per side, the arm as `_arm_error` takes it after the targets: stow pose, grid
+        #: (`ReachGrid.solutions`) and kinematics (`SerialArm.point_kinematics`)
+        self._arm_args = {side: (arms.stow[side], *arms.grids[side].solutions,
+                                 *arms.arms[side].point_kinematics) for side in arms.arms}
+
+    def _arm_side(self, states: np.ndarray) -> tuple[tuple, np.ndarray, np.ndarray]:
+        """The arm on the object's side (its `_arm_args`), the object in each state's
+        base frame and the arm's blend toward the grasp (`_arm_targets`)."""
+        local, blend, mean = _arm_targets(states, self.obj, self.engage_tau)
+        return self._arm_args[self.arms.side(mean)], local, blend
+
+    def _body_args(self, dt: float, quasi_static: bool) -> tuple:
+        """What `_arm_error` takes after the arm: the body, the object and the sampling."""
+        return (self.robot_mass, self.com_height, self.object_mass, self.close_tau,
+                self.lift_height, float(dt), bool(quasi_static))
 
     def error(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> np.ndarray:
         """ZMP error (N, 2) along and across the heading."""
         states = np.asarray(states, dtype=float)
-        local, blend = _arm_targets(states, self.obj, self.engage_tau)
-        # local.mean(axis=0), the same sum and division without numpy's Python wrapper
-        side = self.arms.side(np.add.reduce(local, axis=0) / len(local))
-        return _arm_error(states, local, blend, self.arms.stow[side],
-                          *self.arms.grids[side].solutions,
-                          *self.arms.arms[side].point_kinematics, self.robot_mass,
-                          self.com_height, self.object_mass, self.close_tau, self.lift_height,
-                          float(dt), bool(quasi_static))
+        arm, local, blend = self._arm_side(states)
+        return _arm_error(states, local, blend, *arm, *self._body_args(dt, quasi_static))
 
     def __call__(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> bool:
-        """True when balanced all along."""
-        return _within_support(self.error(states, dt, quasi_static), np.asarray(states, float),
-                               *self.support.half_extents())
+        """True when balanced all along (the error within the support, in one call)."""
+        states = np.asarray(states, dtype=float)
+        arm, local, blend = self._arm_side(states)
+        return _arm_balanced(states, local, blend, *arm, *self._body_args(dt, quasi_static),
+                             *self.support.half_extents())

@@ -102,6 +102,11 @@ class Manipulation(Primitive):
                                   task.reach, task.lead(1.0), self._fastest)
         self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
                                     task.arm_radius)
+        #: what `engaged_in_reach` takes after the edges (the object, the arm's yaw axis,
+        #: engage_tau and the trusted reach) and `arms_clear` after the arm's verdicts
+        self._reach_constants = (*map(float, self._obj), *map(float, task.arm.mount_xy),
+                                 float(task.engage_tau), float(self._reach))
+        self._clear_constants = (*self._obj_xy, *self._arm_world.arrays())
         #: where a manipulation can begin (toward: the goal the robot heads to after it)
         self.entries = EntryPlacement(self, toward, entry_stop_share)
 
@@ -199,7 +204,7 @@ class Manipulation(Primitive):
         cheaper than their budget get an edge, built when the caller comes to it."""
         arcs = self._connections(starts, ends)
         last_start, last_end = len(starts) - 1, len(ends) - 1
-        for k in np.flatnonzero(arcs[:, 2] < budgets).tolist():
+        for k in (arcs[:, 2] < budgets).nonzero()[0].tolist():
             z_from, z_to = starts[min(k, last_start)], ends[min(k, last_end)]
             yield k, iter((self._connection_edge(z_from, z_to, *arcs[k].tolist()),))
 
@@ -260,36 +265,50 @@ class Manipulation(Primitive):
     def unfeasible(self, edge: ArcEdge, parent_primitive: str | None) -> bool:
         """Too fast to manipulate, or at one of the edge's evenly spaced samples (every
         check_step, its own arc's `sample_evenly`) out of the arm's reach or balance."""
-        if edge.start[V] > self._speed_cap() + 1e-12:
-            return True
-        n = max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
-        states = edge.sample_evenly(n)
-        if not self._arm_reaches(states):
-            return True
-        # last, as the dearest: the balance of the whole body along the edge
+        states = self._reaching_samples(edge)
+        return states is None or not self._balanced(edge, states)
+
+    def valid(self, edge: ArcEdge, parent_primitive: str | None) -> bool:
+        """`Primitive.valid` with ObstacleFree before the balance, the dearest check of
+        all (the same verdict: every check must pass)."""
+        states = self._reaching_samples(edge)
+        return states is not None and self.space.world.polyline_free(*edge.geometry()) \
+            and self._balanced(edge, states)
+
+    def _reaching_samples(self, edge: ArcEdge) -> np.ndarray | None:
+        """The edge's samples for the checks (`unfeasible`), or None where it is too
+        fast to manipulate or the arm does not reach at one of them."""
+        if edge.start[V] > self._fastest:
+            return None
+        states = edge.sample_evenly(self._check_count(edge))
+        return states if self._arm_reaches(states) else None
+
+    def _check_count(self, edge: ArcEdge) -> int:
+        """How many evenly spaced samples of the edge the checks look at."""
+        return max(2, int(math.ceil(edge.duration / self.check_step)) + 1)
+
+    def _balanced(self, edge: ArcEdge, states: np.ndarray) -> bool:
+        """The balance of the whole body along the edge at its samples (if the task asks)."""
         balance = self.task.balance
-        return balance is not None and not balance(states, edge.duration / (n - 1))
+        return balance is None or balance(states, edge.duration / (len(states) - 1))
 
     def _arm_reaches(self, states: np.ndarray) -> bool:
         """Whether the hand can be at the object wherever tau has reached engage_tau:
         within the trusted reach, inside the joint limits, the arm clear of obstacles."""
-        return bool(self._arm_reaches_each(states, np.zeros(len(states), dtype=int), 1)[0])
+        return bool(self._arm_reaches_each(states, np.zeros(len(states), dtype=np.int64),
+                                           1)[0])
 
     def _arm_reaches_each(self, states: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
         """`_arm_reaches` of n edges at once: states (M, 5) of all, group (M,) which edge
         each belongs to; each check only on the edges that passed the cheaper ones."""
-        task = self.task
-        mount_x, mount_y = task.arm.mount_xy
         # the same margin on the reach as the trigger trusts
         group = np.ascontiguousarray(group, np.int64)
         ok, rows, targets, reach_from = engaged_in_reach(
-            np.ascontiguousarray(states, dtype=float), group, n, *self._obj, mount_x,
-            mount_y, task.engage_tau, self._reach)
+            np.ascontiguousarray(states, dtype=float), group, n, *self._reach_constants)
         if rows.size:
-            g = group[rows]
-            ok[g[~task.arm.reachable(targets)]] = False
-            # the arm reaching from its yaw axis to the object must clear other obstacles
-            arms_clear(ok, g, reach_from, *self._obj_xy, *self._arm_world.arrays())
+            # the arm's joint limits, then its sweep from its yaw axis to the object
+            reachable = np.ascontiguousarray(self.task.arm.reachable(targets), np.bool_)
+            arms_clear(ok, group, rows, reachable, reach_from, *self._clear_constants)
         return ok
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:

@@ -59,17 +59,24 @@ def engaged_in_reach(states: np.ndarray, group: np.ndarray, n: int, obj_x: float
     return ok, rows, kept, world
 
 
-@njit("void(boolean[::1], int64[::1], float64[:, ::1], float64, float64, float64[:],"
-      " float64[:, :], float64)", cache=True)
-def arms_clear(ok: np.ndarray, group: np.ndarray, reach_from: np.ndarray, obj_x: float,
-               obj_y: float, bounds: np.ndarray, boxes: np.ndarray, radius: float) -> None:
-    """The last check of `_arm_reaches_each`: clears ok[group[i]] of an edge still ok
-    where the arm, a disc of `radius` swept from its yaw axis reach_from[i] (K, 2) to the
-    object, meets an obstacle (`DiscWorld.segments_free`)."""
+@njit("void(boolean[::1], int64[::1], int64[::1], boolean[::1], float64[:, ::1], float64,"
+      " float64, float64[:], float64[:, :], float64)", cache=True)
+def arms_clear(ok: np.ndarray, group: np.ndarray, rows: np.ndarray, reachable: np.ndarray,
+               reach_from: np.ndarray, obj_x: float, obj_y: float, bounds: np.ndarray,
+               boxes: np.ndarray, radius: float) -> None:
+    """The last checks of `_arm_reaches_each`, on `engaged_in_reach`'s rows (K,) of the
+    states of edges group (M,): clears ok of the edge of each row its arm does not reach
+    (`reachable` (K,), the arm model's verdict), then of each edge still ok where the
+    arm, a disc of `radius` swept from its yaw axis reach_from (K, 2) to the object,
+    meets an obstacle (`DiscWorld.segments_free`)."""
+    for i in range(rows.size):
+        if not reachable[i]:
+            ok[group[rows[i]]] = False
     pair = np.empty((2, 2))
     pair[1, 0], pair[1, 1] = obj_x, obj_y
-    for i in range(group.size):
-        if ok[group[i]]:
+    for i in range(rows.size):
+        g = group[rows[i]]
+        if ok[g]:
             pair[0, 0], pair[0, 1] = reach_from[i, 0], reach_from[i, 1]
             if not polyline_free(pair, bounds, boxes, radius, 0.0):
-                ok[group[i]] = False
+                ok[g] = False

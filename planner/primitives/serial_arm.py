@@ -206,7 +206,8 @@ def chain_points(q: np.ndarray, mount: np.ndarray, origins: np.ndarray, axes: np
     return out
 
 
-@njit(cache=True)
+@njit("Tuple((int64, int64, boolean))(float64, float64, float64, float64, float64, int64,"
+      " int64)", cache=True)
 def _cell(x: float, y: float, x0: float, y0: float, step: float, nx: int,
           ny: int) -> tuple[int, int, bool]:
     """The grid cell (its lower corner) holding (x, y), and whether the point is inside
@@ -218,12 +219,12 @@ def _cell(x: float, y: float, x0: float, y0: float, step: float, nx: int,
     return int(fx), int(fy), True
 
 
-@njit(cache=True)
+@njit("boolean(boolean[:, :], int64, int64)", cache=True)
 def _corners_reach(ok: np.ndarray, ix: int, iy: int) -> bool:
     return ok[ix, iy] and ok[ix + 1, iy] and ok[ix, iy + 1] and ok[ix + 1, iy + 1]
 
 
-@njit(cache=True)
+@njit("boolean(float64, float64, float64, float64, float64, boolean[:, :])", cache=True)
 def _grid_reaches(x: float, y: float, x0: float, y0: float, step: float,
                   ok: np.ndarray) -> bool:
     """Whether (x, y) is inside the grid with origin (x0, y0) and all four corners of its

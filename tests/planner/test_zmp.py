@@ -222,8 +222,9 @@ def test_compiled_balance_error_is_the_composed_kernels_bit_for_bit(manipulation
         states, dt = swing(manipulation, duration)
         states = states + rng.normal(0.0, [0.02, 0.02, 0.05, 0.0, 0.0], states.shape)
         for quasi_static in (False, True):
-            local, blend = _arm_targets(states, check.obj, check.engage_tau)
-            side = check.arms.side(local.mean(axis=0))
+            local, blend, mean = _arm_targets(states, check.obj, check.engage_tau)
+            np.testing.assert_array_equal(mean, local.mean(axis=0))
+            side = check.arms.side(mean)
             stow = check.arms.stow[side]
             q = stow + blend[:, None] * (check.arms.grids[side].joints(local) - stow)
             pts, masses, hand = check.arms.arms[side].centres_of_mass_and_grip(q)
