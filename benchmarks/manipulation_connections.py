@@ -1,7 +1,7 @@
 """ChooseParent's and Rewire's manipulation candidates: the batched path (every Near
 pair's arc in one compiled call, edges built only where one exists) against asking each
-candidate in turn (`Primitive.connection_options_each`, the readable default), on the
-calls one plan makes, replayed in this process.
+candidate in turn (`Primitive.choose_parent` and `Primitive.valid_connections`, the
+readable defaults), on the calls one plan makes, replayed in this process.
 
     python benchmarks/manipulation_connections.py [--repeats 5]
 
@@ -22,19 +22,21 @@ from scenarios.schema import load_scenario
 
 SCENARIOS = ("mm_table_grasp", "humanoid_remove_object")
 MODES = ("parallel", "sequential")
+BATCHED = ("choose_parent", "valid_connections")  # Manipulation's overrides
 
 
 def record(name: str, mode: str) -> list[tuple[Manipulation, str, tuple]]:
-    """The manipulation's first_valid_connection and valid_connections calls of one plan
-    (seed 0), with copies of their arguments."""
+    """The manipulation's choose_parent and valid_connections calls of one plan (seed 0),
+    with copies of their arguments."""
     calls = []
-    methods = {m: getattr(Manipulation, m) for m in ("first_valid_connection",
-                                                     "valid_connections")}
+    methods = {m: getattr(Manipulation, m) for m in BATCHED}
 
     def recorder(method):
         def call(self, *args):
-            calls.append((self, method, tuple(a.copy() if isinstance(a, np.ndarray) else a
-                                              for a in args)))
+            copies = [a.copy() if isinstance(a, np.ndarray) else a for a in args]
+            if method == "choose_parent":  # the origins' names as they are now
+                copies[4] = args[4](np.arange(len(args[1]))).__getitem__
+            calls.append((self, method, tuple(copies)))
             return methods[method](self, *args)
         return call
 
@@ -68,10 +70,11 @@ def main() -> None:
             batched, each = [], []
             for _ in range(args.repeats):
                 batched.append(replay(calls))
-                primitive.connection_options_each = (
-                    lambda *a, p=primitive: Primitive.connection_options_each(p, *a))
+                for method in BATCHED:
+                    setattr(primitive, method, getattr(Primitive, method).__get__(primitive))
                 each.append(replay(calls))
-                del primitive.connection_options_each
+                for method in BATCHED:
+                    delattr(primitive, method)
             print(f"{name:<24} {mode:<10} {len(calls):>6} {min(each):>7.3f} "
                   f"{min(batched):>8.3f} {min(each) / min(batched):>6.2f}", flush=True)
 

@@ -22,7 +22,7 @@ from numba import njit
 from planner.collision import DiscWorld, point_clear, point_in_bounds
 from planner.image_space import ImageSpace
 from planner.planar import TWO_PI, to_local, wrap_angle
-from planner.primitive import SAME_STATE_TOLERANCE, Edge, Primitive
+from planner.primitive import EPS, SAME_STATE_TOLERANCE, Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end
 from planner.primitives.arm_kinematics import ArmModel
 from planner.primitives.manipulation_connections import (
@@ -190,23 +190,45 @@ class Manipulation(Primitive):
         if arc is not None and arc[2] < budget:
             yield self._connection_edge(z_from, z_to, *arc)
 
+    def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                      candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
+                      bar: float) -> tuple[int, Edge] | None:
+        """`Primitive.choose_parent` with every candidate's arc onto z_to from one
+        compiled call (`_connections`): its exact cost is known before its edge is built,
+        so only the candidates that can still win (in the order of their bounds, each
+        one found valid lowering the bar, as there) get an edge and a check."""
+        starts, costs = states.take(candidates, axis=0), costs[candidates]
+        bound = costs + self.connect_costs(starts, z_to[None, :], bar - costs)
+        order = (bound < bar - EPS).nonzero()[0]  # (the rest cannot win)
+        if order.size == 0:
+            return None
+        order = order[np.argsort(bound[order], kind="stable")]
+        arcs, names = self._connections(starts[order], z_to[None]), after(candidates[order])
+        best = None
+        for i, (k, lower, cost, duration) in enumerate(zip(
+                order.tolist(), bound[order].tolist(), costs[order].tolist(),
+                arcs[:, 2].tolist(), strict=True)):
+            if lower < bar - EPS and duration < bar - cost - EPS:  # (False where no arc)
+                edge = self._connection_edge(starts[k], z_to, *arcs[i].tolist())
+                if self.valid(edge, names[i]):
+                    best, bar = (k, edge), cost + edge.cost
+        return best
+
     def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
                           after: str | None) -> list[Edge | None]:
-        """`Primitive.valid_connections`, with no edge built onto an end at another speed:
-        the arc keeps z_from's, so no such edge reproduces the end (`same_state`)."""
-        other_speed = np.abs(ends[:, V] - z_from[V]) > SAME_STATE_TOLERANCE[V]
-        return super().valid_connections(z_from, ends, np.where(other_speed, -np.inf, budgets),
-                                         after)
-
-    def connection_options_each(self, starts: np.ndarray, ends: np.ndarray,
-                                budgets: np.ndarray) -> Iterator[tuple[int, Iterator[Edge]]]:
-        """Every pair's arc at once (`_connections`): only the pairs that have one
-        cheaper than their budget get an edge, built when the caller comes to it."""
-        arcs = self._connections(starts, ends)
-        last_start, last_end = len(starts) - 1, len(ends) - 1
-        for k in (arcs[:, 2] < budgets).nonzero()[0].tolist():
-            z_from, z_to = starts[min(k, last_start)], ends[min(k, last_end)]
-            yield k, iter((self._connection_edge(z_from, z_to, *arcs[k].tolist()),))
+        """`Primitive.valid_connections` with every end's arc from one compiled call
+        (`_connections`): only the ends with one cheaper than their budget get an edge,
+        and none at another speed (the arc keeps z_from's, so no such edge reproduces
+        the end: `same_state`)."""
+        arcs = self._connections(z_from[None], ends)
+        cheaper = (arcs[:, 2] < budgets) \
+            & (np.abs(ends[:, V] - z_from[V]) <= SAME_STATE_TOLERANCE[V])
+        out: list[Edge | None] = [None] * len(ends)
+        for j in cheaper.nonzero()[0].tolist():
+            edge = self._connection_edge(z_from, ends[j], *arcs[j].tolist())
+            if self.same_state(edge.end, ends[j]) and self.valid(edge, after):
+                out[j] = edge
+        return out
 
     def _connection(self, z_from: np.ndarray, z_to: np.ndarray
                     ) -> tuple[float, float, float, float] | None:

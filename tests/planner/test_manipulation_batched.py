@@ -96,42 +96,50 @@ def same_edges(a, b):
         np.testing.assert_array_equal(a.end, b.end)
 
 
-def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip, monkeypatch):
-    """The batch leaves out only pairs without an option, so the first valid connection
-    and every rewiring edge are those of trying each candidate in turn."""
+def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip):
+    """ChooseParent and Rewire with every pair's arc from one compiled call pick the same
+    parent and build the same edges as `Primitive`'s defaults, which ask each candidate
+    in turn (`connect_options`)."""
     rng = np.random.default_rng(11)
     starts, ends = random_pairs(manip, rng, 400)
-    budgets = rng.uniform(0.0, 2.0 * manip.task.duration, len(starts))
-    batched = [(k, list(edges)) for k, edges in manip.connection_options_each(
-        starts, ends, budgets)]
-    each = [(k, list(edges)) for k, edges in Primitive.connection_options_each(
-        manip, starts, ends, budgets)]
-    offered = [(k, edges) for k, edges in each if edges]
-    assert len(offered) == len(batched) >= 20
-    for (k, edges), (j, fast) in zip(offered, batched, strict=True):
-        assert k == j and len(edges) == len(fast) == 1
-        same_edges(fast[0], edges[0])
-    # through ChooseParent's and Rewire's entry points, once batched, once per candidate
-    after = ["locomotion"] * len(starts)
-    choices, rewires = [], []
-    for per_candidate in (False, True):
-        if per_candidate:
-            monkeypatch.setattr(manip, "connection_options_each",
-                                lambda *a: Primitive.connection_options_each(manip, *a))
-        for first in range(0, 400, 40):
-            end = ends[first]
-            choices.append(manip.first_valid_connection(
-                starts[first:], end, budgets[first:], after[first:]))
-        rewires.append(manip.valid_connections(starts[0], ends, budgets, "locomotion"))
-    half = len(choices) // 2
-    assert sum(c is not None for c in choices[:half]) >= 1
-    for fast, slow in zip(choices[:half], choices[half:], strict=True):
-        assert (fast is None) == (slow is None)
-        if fast is not None:
-            assert fast[0] == slow[0]
-            same_edges(fast[1], slow[1])
-    for fast, slow in zip(*rewires, strict=True):
-        same_edges(fast, slow)
+    found = 0
+    for first in range(0, 400, 5):
+        # candidates: the start of an arc onto z_to at other progress (with other costs,
+        # so that each one found lowers the bar for the rest) among random others
+        z_to = ends[first]
+        variants = np.repeat(starts[first:first + 1], 8, axis=0)
+        variants[:, TAU] += rng.uniform(-0.2, 1.0, 8) * (z_to[TAU] - variants[:, TAU])
+        states = np.concatenate([starts, variants])
+        costs = rng.uniform(0.0, 2.0 * manip.task.duration, len(states))
+        candidates = rng.permutation(np.r_[rng.integers(0, 400, 20), 400 + np.arange(8)])
+        names = np.array(["locomotion", None, "manipulation"], dtype=object)
+
+        def after(ids, names=names):
+            return names[ids % 3]
+
+        for bar in (math.inf, float(np.median(costs[candidates])) + manip.task.duration):
+            fast = manip.choose_parent(z_to, states, costs, candidates, after, bar)
+            slow = Primitive.choose_parent(manip, z_to, states, costs, candidates, after, bar)
+            assert (fast is None) == (slow is None)
+            if fast is not None:
+                found += 1
+                assert fast[0] == slow[0]
+                same_edges(fast[1], slow[1])
+    assert found >= 10, found
+    budgets = rng.uniform(0.0, 2.0 * manip.task.duration, len(ends))
+    kept = 0
+    for k in range(0, 400, 2):
+        # ends reached from starts[k] exactly (so that same_state holds) among the rest
+        near = ends.copy()
+        edge = manip.connect(starts[k], ends[k])
+        if edge is not None:
+            near[k] = edge.end
+        fast = manip.valid_connections(starts[k], near, budgets, "locomotion")
+        slow = Primitive.valid_connections(manip, starts[k], near, budgets, "locomotion")
+        for a, b in zip(fast, slow, strict=True):
+            same_edges(a, b)
+            kept += a is not None
+    assert kept >= 10
 
 
 def reference_arm_reaches_each(m, states, group, n):
