@@ -232,22 +232,24 @@ class InformedSearch:
         if trim <= 0.0:
             return _stop_nearby(entry, rng)
         mid, k = self._best_pass()
-        v = min(entry[V] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim)
         (ox, oy, _), (mx, my) = m.object_in_base(mid[None])[0], task.arm.mount_xy
         r = math.hypot(ox - mx, oy - my)
         a = mid[THETA] + math.atan2(my - oy, mx - ox)  # the yaw axis seen from the object
         n = ENTRY_TRIES
-        curvature = k + rng.normal(0.0, ENTRY_CURVATURE_STEP, n)
+        # the steps, numpy's normal(0, deviation) as numpy draws them one call each (the
+        # speed's, n curvatures', the radius', n angles', n headings'), in one call
+        g = rng.standard_normal(3 * n + 2)
+        v = min(entry[V] + abs(0.0 + ENTRY_SPEED_STEP * g[0]), trim)
+        curvature = k + (0.0 + ENTRY_CURVATURE_STEP * g[1:n + 1])
         # the pass as near as the plan's, no farther than each arc keeps the object in reach
         widest = np.maximum(m.entries.widest_pass(v, curvature)[1], EPS)
-        near = max(r + rng.normal(0.0, ENTRY_STEP), 0.0)
-        z, ok = m.entries.candidates(
-            v, 0.0, a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
-            mid[THETA] + rng.normal(0.0, ENTRY_ANGLE_STEP, n), curvature,
-            np.minimum(near / widest, 1.0) ** 2)
-        survivors = np.flatnonzero(ok)
-        passing = m.entries.first_completing(z[survivors])
-        return None if passing is None else z[survivors[passing]]
+        near = max(r + (0.0 + ENTRY_STEP * g[n + 1]), 0.0)
+        angles = 0.0 + ENTRY_ANGLE_STEP * g[n + 2:]
+        z, ok = m.entries.candidates(v, 0.0, a + angles[:n], mid[THETA] + angles[n:],
+                                     curvature, np.minimum(near / widest, 1.0) ** 2)
+        survivors = z[ok]
+        passing = m.entries.first_completing(survivors)
+        return None if passing is None else survivors[passing]
 
     def _best_pass(self) -> tuple[np.ndarray, float]:
         """The best plan's manipulation state in the engaged window's middle and its

@@ -18,13 +18,11 @@ from planner.collision import point_clear, point_in_bounds, polyline_free
 from planner.compiled_planar import compiled_wrap_angle
 from planner.primitives.arc import arc_chords, arc_samples, arc_step
 from planner.primitives.manipulation_trigger import trigger_holds
-from planner.state import TAU, THETA, V, X, Y
+from planner.state import THETA, V, X, Y
 
 if TYPE_CHECKING:
     from planner.primitives.manipulation import Manipulation
 
-#: entry sampling checks this many candidates first, the rest only if none of them passes
-ENTRY_PREFIX = 48
 #: shares of a moving candidate's task run at which its arc must be free (a stop: none)
 RUN_SHARES = np.linspace(0.0, 1.0, 7)
 NO_RUN = np.zeros(0)
@@ -79,48 +77,59 @@ class EntryPlacement:
         and in reach (else the last of `tries` candidates). A moving candidate runs a
         constant-curvature arc (a third straight, the rest bending either way up to the
         manipulation's limit), tangent to the reach circle in the engaged window's
-        middle. All candidates are drawn at once; the trigger and points along each
-        arc are tested on many of them together (the first few dozen, then the rest),
-        the full check on the survivors in order until one passes."""
-        m = self.primitive
-        a = rng.uniform(-math.pi, math.pi, tries)  # the yaw axis at angle a from the object
-        side = rng.integers(0, 2, tries) - 0.5  # (as rng.choice([-0.5, 0.5]) draws it)
-        heading = a + math.pi + side * math.pi  # tangent there
-        if self.toward is not None:
-            # mostly the tangent that carries on toward where the robot goes next
-            gx, gy = self.toward[0] - m._obj[0], self.toward[1] - m._obj[1]
-            flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
-            heading = heading + np.where(flip, math.pi, 0.0)
-        if v == 0.0:  # a stop: any heading near the tangent
-            k = np.zeros(tries)
-            heading = heading + rng.normal(0.0, 0.3, tries)
-        else:
-            k_max = m._max_curvature(v)
-            k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
-        u = rng.random(tries)
-        ends = sorted({0, min(ENTRY_PREFIX, tries), tries})
-        for lo, hi in zip(ends[:-1], ends[1:], strict=True):
-            z, ok = self.candidates(v, r_min, a[lo:hi], heading[lo:hi], k[lo:hi], u[lo:hi])
-            survivors = np.flatnonzero(ok)
-            # the first passing one is often early
-            for chunk in (survivors[:1], survivors[1:16], survivors[16:]):
-                passing = self.first_completing(z[chunk])
-                if passing is not None:
-                    return z[chunk[passing]], True
-        return z[-1], False
+        middle. All candidates' numbers are drawn at once (`_pass_draws`); the trigger
+        and points along each arc are tested in order only as far as the survivors
+        asked for (one, then fifteen, then the rest: the first passing one is often
+        early), the full check on them until one passes."""
+        a, side, flip, bend, k_draws, u = self._pass_draws(rng, v, tries)
+        gx, gy = (math.nan, math.nan) if self.toward is None else \
+            (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
+        k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
+        a, heading, k = entry_passes(a, side, flip, bend, k_draws, gx, gy, k_max)
+        tail = self._placement_constants(v)
+        start = 0
+        for count in (1, 15, tries):
+            z, start = surviving_candidates(start, count, v, r_min, a, heading, k, u, *tail)
+            passing = self.first_completing(z)
+            if passing is not None:
+                return z[passing], True
+        return self.candidates(v, r_min, a[-1:], heading[-1:], k[-1:], u[-1:])[0][0], False
+
+    def _pass_draws(self, rng: np.random.Generator, v: float, tries: int) -> tuple:
+        """`place`'s numbers for `tries` candidates, as (tries,) arrays drawn in the order
+        and the way numpy draws them for: the yaw axis's angle from the object
+        (rng.uniform(-pi, pi), as a uniform [0, 1) draw), the tangent's side
+        (rng.choice([-0.5, 0.5]) as integers draws it), whether to turn toward where the
+        robot goes next (none without `toward`); a stop's heading step (rng.normal(0,
+        0.3)), a moving one's straight-or-bent and curvature draws (rng.uniform(-k_max,
+        k_max), as a uniform [0, 1) draw); and the radius's. Consecutive uniform
+        draws are one call: the same stream."""
+        a = rng.random(tries)
+        side = rng.integers(0, 2, tries)
+        flips = int(self.toward is not None)
+        if v == 0.0:
+            flip = rng.random(tries) if flips else NO_RUN
+            bend = rng.normal(0.0, 0.3, tries)
+            return a, side, flip, bend, NO_RUN, rng.random(tries)
+        draws = rng.random((flips + 3) * tries).reshape(flips + 3, tries)
+        flip = draws[0] if flips else NO_RUN
+        return a, side, flip, draws[flips], draws[flips + 1], draws[flips + 2]
 
     def candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
                    k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """`place`'s candidates (N, 5) at speed v from their draws (yaw axis at
-        angle a from the object, heading, curvature, u for the radius), and which of
-        them survive the trigger and the free points along their arc (`entry_candidates`)."""
+        """Candidates (N, 5) at speed v from their draws (yaw axis at angle a from the
+        object, heading, curvature, u for the radius), and which of them survive the
+        trigger and the free points along their arc (`entry_candidates`)."""
+        return entry_candidates(v, r_min, a, heading, k, u, *self._placement_constants(v))
+
+    def _placement_constants(self, v: float) -> tuple:
+        """The constants a candidate at speed v is placed and tested with, as
+        `place_candidate` takes them after its draws."""
         m = self.primitive
         task = m.task
-        w = self.half_window(v)
         along = v * task.duration * RUN_SHARES if v > 0.0 else NO_RUN
-        bounds, boxes, radius = m.space.world.arrays()
-        return entry_candidates(v, r_min, a, heading, k, u, w, task.lead(v), along,
-                                task.reach, *m.trigger_constants, bounds, boxes, radius)
+        return (self.half_window(v), task.lead(v), along, task.reach, *m.trigger_constants,
+                *m.space.world.arrays())
 
     def half_window(self, v: float) -> float:
         """How far the run at speed v goes from the engaged window's middle to its ends."""
@@ -130,9 +139,8 @@ class EntryPlacement:
     def widest_pass(self, v: float, k: np.ndarray) -> tuple[float, np.ndarray]:
         """`half_window` w, and the farthest the yaw axis may pass the object in the
         window's middle on arcs of curvature k (`pass_radius`)."""
-        w, reach = self.half_window(v), self.primitive.task.reach
-        return w, np.array([pass_radius(reach, w, float(c)) for c in np.ravel(k)]
-                           ).reshape(np.shape(k))
+        w = self.half_window(v)
+        return w, pass_radii(self.primitive.task.reach, w, k)
 
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
@@ -162,6 +170,79 @@ def pass_radius(reach: float, w: float, k: float) -> float:
     return math.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(k) * w * w / 2.0
 
 
+@njit("float64[:](float64, float64, float64[:])", cache=True)
+def pass_radii(reach: float, w: float, k: np.ndarray) -> np.ndarray:
+    """`pass_radius` on arcs of each curvature k (N,)."""
+    out = np.empty(k.size)
+    for i in range(k.size):
+        out[i] = pass_radius(reach, w, k[i])
+    return out
+
+
+@njit("Tuple((float64[:], float64[:], float64[:]))(float64[:], int64[:], float64[:],"
+      " float64[:], float64[:], float64, float64, float64)", cache=True)
+def entry_passes(a_draws: np.ndarray, side: np.ndarray, flip: np.ndarray, bend: np.ndarray,
+                 k_draws: np.ndarray, gx: float, gy: float, k_max: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`EntryPlacement.place`'s passes from its draws (`_pass_draws`): the yaw axis's
+    angle a from the object, the heading (the tangent there on the drawn side; mostly
+    the one that carries on toward (gx, gy) from the object, where `flip` was drawn) and
+    the curvature (a stop, k_max 0: the heading moved by its `bend` step, straight; else
+    straight where `bend` < 1/3, otherwise k_max at most either way). Each number is
+    made as numpy's uniform makes it from its [0, 1) draw, low + (high - low) draw.
+    (Compiled: every entry sample places hundreds.)"""
+    n = a_draws.size
+    a, heading, k = np.empty(n), np.empty(n), np.zeros(n)
+    for i in range(n):
+        a[i] = -math.pi + (math.pi - -math.pi) * a_draws[i]
+        h = a[i] + math.pi + (side[i] - 0.5) * math.pi  # tangent there
+        if flip.size > 0 and flip[i] < 0.8 and math.cos(h) * gx + math.sin(h) * gy < 0:
+            h = h + math.pi
+        if k_max == 0.0:
+            h = h + bend[i]
+        elif bend[i] >= 1 / 3:
+            k[i] = -k_max + (k_max - -k_max) * k_draws[i]
+        heading[i] = h
+    return a, heading, k
+
+
+@njit("UniTuple(float64, 4)(int64, float64, float64, float64[:], float64[:], float64[:],"
+      " float64[:], float64, float64, float64[:], float64, float64, float64, float64, float64,"
+      " float64, float64, float64, float64[:], float64[:, :], float64)", cache=True)
+def place_candidate(i: int, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
+                    k: np.ndarray, u: np.ndarray, w: float, lead: float, along: np.ndarray,
+                    reach: float, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, trigger_reach: float, lead_time: float, fastest: float,
+                    bounds: np.ndarray, boxes: np.ndarray, radius: float
+                    ) -> tuple[float, float, float, float]:
+    """Candidate i of `EntryPlacement.candidates`, in plain floats: its x, y, heading
+    and whether it survives (1.0, else 0.0) the trigger and the free points along its
+    arc. w from the engaged window's middle to its ends, lead the entry's lead before
+    the window (`ManipulationTask.lead`), along the distances from the entry at which
+    its arc must be free; the rest of the trigger's constants as `trigger_holds` takes
+    them, the world's as `points_free`."""
+    r2 = radius * radius
+    theta = compiled_wrap_angle(heading[i])
+    r_max = pass_radius(reach, w, k[i])
+    r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
+    c, sn = math.cos(theta), math.sin(theta)
+    # the base where its yaw axis is in the window's middle, then back along the arc
+    mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
+    mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
+    x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
+    th = compiled_wrap_angle(th)
+    free = (r_max > r_min
+            and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
+                              trigger_reach, lead_time, fastest)
+            and point_in_bounds(x, y, bounds, 0.0) and point_clear(x, y, boxes, r2))
+    for j in range(along.size):
+        if not free:
+            break
+        px, py, _ = arc_step(x, y, th, k[i], along[j])
+        free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
+    return x, y, th, 1.0 if free else 0.0
+
+
 @njit("Tuple((float64[:, :], boolean[:]))(float64, float64, float64[:], float64[:],"
       " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
       " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
@@ -172,36 +253,45 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
                      mount_y: float, trigger_reach: float, lead_time: float, fastest: float,
                      bounds: np.ndarray, boxes: np.ndarray, radius: float
                      ) -> tuple[np.ndarray, np.ndarray]:
-    """`EntryPlacement.candidates`, each candidate in plain floats (compiled: every entry
-    sample places dozens): w from the engaged window's middle to its ends, lead the
-    entry's lead before the window (`ManipulationTask.lead`), along the distances from
-    the entry at which its arc must be free; the rest of the trigger's constants as
-    `trigger_holds` takes them, the world's as `points_free`."""
-    z = np.empty((a.size, 5))
+    """`EntryPlacement.candidates`, all of them (`place_candidate`; compiled: the
+    informed search places a batch near the best plan's pass)."""
+    z = np.zeros((a.size, 5))
     ok = np.empty(a.size, dtype=np.bool_)
-    r2 = radius * radius
     for i in range(a.size):
-        theta = compiled_wrap_angle(heading[i])
-        r_max = pass_radius(reach, w, k[i])
-        r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
-        c, sn = math.cos(theta), math.sin(theta)
-        # the base where its yaw axis is in the window's middle, then back along the arc
-        mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
-        mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
-        x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
-        th = compiled_wrap_angle(th)
-        z[i, X], z[i, Y], z[i, THETA], z[i, V], z[i, TAU] = x, y, th, v, 0.0
-        free = (r_max > r_min
-                and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
-                                  trigger_reach, lead_time, fastest)
-                and point_in_bounds(x, y, bounds, 0.0) and point_clear(x, y, boxes, r2))
-        for j in range(along.size):
-            if not free:
-                break
-            px, py, _ = arc_step(x, y, th, k[i], along[j])
-            free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
-        ok[i] = free
+        x, y, th, free = place_candidate(i, v, r_min, a, heading, k, u, w, lead, along,
+                                         reach, obj_x, obj_y, mount_x, mount_y,
+                                         trigger_reach, lead_time, fastest, bounds, boxes,
+                                         radius)
+        z[i, X], z[i, Y], z[i, THETA], z[i, V] = x, y, th, v
+        ok[i] = free > 0.0
     return z, ok
+
+
+@njit("Tuple((float64[:, :], int64))(int64, int64, float64, float64, float64[:], float64[:],"
+      " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
+      " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
+      cache=True)
+def surviving_candidates(start: int, count: int, v: float, r_min: float, a: np.ndarray,
+                         heading: np.ndarray, k: np.ndarray, u: np.ndarray, w: float,
+                         lead: float, along: np.ndarray, reach: float, obj_x: float,
+                         obj_y: float, mount_x: float, mount_y: float, trigger_reach: float,
+                         lead_time: float, fastest: float, bounds: np.ndarray,
+                         boxes: np.ndarray, radius: float) -> tuple[np.ndarray, int]:
+    """The next `count` candidates from candidate `start` on that survive
+    (`place_candidate`), in order, (<= count, 5), and the candidate after the last
+    of them (or the end): `place` tests only as many as it checks in full."""
+    z = np.zeros((count, 5))
+    found, i = 0, start
+    while i < a.size and found < count:
+        x, y, th, free = place_candidate(i, v, r_min, a, heading, k, u, w, lead, along,
+                                         reach, obj_x, obj_y, mount_x, mount_y,
+                                         trigger_reach, lead_time, fastest, bounds, boxes,
+                                         radius)
+        if free > 0.0:
+            z[found, X], z[found, Y], z[found, THETA], z[found, V] = x, y, th, v
+            found += 1
+        i += 1
+    return z[:found], i
 
 
 @njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:], float64[:], float64[:],"
