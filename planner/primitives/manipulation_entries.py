@@ -81,19 +81,21 @@ class EntryPlacement:
         and points along each arc are tested in order only as far as the survivors
         asked for (one, then fifteen, then the rest: the first passing one is often
         early), the full check on them until one passes."""
-        a, side, flip, bend, k_draws, u = self._pass_draws(rng, v, tries)
+        draws = self._pass_draws(rng, v, tries)
         gx, gy = (math.nan, math.nan) if self.toward is None else \
             (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
         k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
-        a, heading, k = entry_passes(a, side, flip, bend, k_draws, gx, gy, k_max)
-        tail = self._placement_constants(v)
+        constants = self._placement_constants(v)
         start = 0
         for count in (1, 15, tries):
-            z, start = surviving_candidates(start, count, v, r_min, a, heading, k, u, *tail)
+            z, start, last = surviving_candidates(start, count, v, r_min, *draws, gx, gy,
+                                                  k_max, *constants)
             passing = self.first_completing(z)
             if passing is not None:
                 return z[passing], True
-        return self.candidates(v, r_min, a[-1:], heading[-1:], k[-1:], u[-1:])[0][0], False
+            if start == tries:
+                break
+        return last, False
 
     def _pass_draws(self, rng: np.random.Generator, v: float, tries: int) -> tuple:
         """`place`'s numbers for `tries` candidates, as (tries,) arrays drawn in the order
@@ -151,15 +153,12 @@ class EntryPlacement:
             return None
         m = self.primitive
         arcs = m._connections(entries, m._completion_targets(entries))
-        index = np.flatnonzero(~np.isnan(arcs[:, 2]))
-        if not index.size:
+        samples, edge = completion_samples(entries, arcs, m.check_step)
+        if not samples.shape[0]:
             return None
-        v, k, duration, rate = arcs[index].T
-        samples, edge = completion_samples(entries[index], v, k, duration, rate, m.check_step)
-        reaches = m._arm_reaches_each(samples, edge, index.size)
-        j = first_free_arc(entries[index], v, k, duration, reaches, m.max_sagitta,
-                           *m.space.world.arrays())
-        return None if j < 0 else int(index[j])
+        reaches = m._arm_reaches_each(samples, edge, entries.shape[0])
+        j = first_free_arc(entries, arcs, reaches, m.max_sagitta, *m.space.world.arrays())
+        return None if j < 0 else j
 
 
 @njit("float64(float64, float64, float64)", cache=True)
@@ -179,57 +178,52 @@ def pass_radii(reach: float, w: float, k: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit("Tuple((float64[:], float64[:], float64[:]))(float64[:], int64[:], float64[:],"
-      " float64[:], float64[:], float64, float64, float64)", cache=True)
-def entry_passes(a_draws: np.ndarray, side: np.ndarray, flip: np.ndarray, bend: np.ndarray,
-                 k_draws: np.ndarray, gx: float, gy: float, k_max: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`EntryPlacement.place`'s passes from its draws (`_pass_draws`): the yaw axis's
-    angle a from the object, the heading (the tangent there on the drawn side; mostly
-    the one that carries on toward (gx, gy) from the object, where `flip` was drawn) and
-    the curvature (a stop, k_max 0: the heading moved by its `bend` step, straight; else
-    straight where `bend` < 1/3, otherwise k_max at most either way). Each number is
-    made as numpy's uniform makes it from its [0, 1) draw, low + (high - low) draw.
-    (Compiled: every entry sample places hundreds.)"""
-    n = a_draws.size
-    a, heading, k = np.empty(n), np.empty(n), np.zeros(n)
-    for i in range(n):
-        a[i] = -math.pi + (math.pi - -math.pi) * a_draws[i]
-        h = a[i] + math.pi + (side[i] - 0.5) * math.pi  # tangent there
-        if flip.size > 0 and flip[i] < 0.8 and math.cos(h) * gx + math.sin(h) * gy < 0:
-            h = h + math.pi
-        if k_max == 0.0:
-            h = h + bend[i]
-        elif bend[i] >= 1 / 3:
-            k[i] = -k_max + (k_max - -k_max) * k_draws[i]
-        heading[i] = h
+@njit("UniTuple(float64, 3)(float64, int64, float64, float64, float64, float64, float64,"
+      " float64)", cache=True)
+def entry_pass(a_draw: float, side: int, flip: float, bend: float, k_draw: float, gx: float,
+               gy: float, k_max: float) -> tuple[float, float, float]:
+    """One of `EntryPlacement.place`'s passes from its draws (`_pass_draws`): the yaw
+    axis's angle a from the object, the heading (the tangent there on the drawn side;
+    mostly the one that carries on toward (gx, gy) from the object, where `flip` was
+    drawn, NaN: not) and the curvature (a stop, k_max 0: the heading moved by its
+    `bend` step, straight; else straight where `bend` < 1/3, otherwise at most k_max
+    either way). Each number is made as numpy's uniform makes it from its [0, 1)
+    draw, low + (high - low) draw."""
+    a = -math.pi + (math.pi - -math.pi) * a_draw
+    heading = a + math.pi + (side - 0.5) * math.pi  # tangent there
+    if flip < 0.8 and math.cos(heading) * gx + math.sin(heading) * gy < 0:
+        heading = heading + math.pi
+    k = 0.0
+    if k_max == 0.0:
+        heading = heading + bend
+    elif bend >= 1 / 3:
+        k = -k_max + (k_max - -k_max) * k_draw
     return a, heading, k
 
 
-@njit("UniTuple(float64, 4)(int64, float64, float64, float64[:], float64[:], float64[:],"
-      " float64[:], float64, float64, float64[:], float64, float64, float64, float64, float64,"
-      " float64, float64, float64, float64[:], float64[:, :], float64)", cache=True)
-def place_candidate(i: int, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
-                    k: np.ndarray, u: np.ndarray, w: float, lead: float, along: np.ndarray,
-                    reach: float, obj_x: float, obj_y: float, mount_x: float,
-                    mount_y: float, trigger_reach: float, lead_time: float, fastest: float,
-                    bounds: np.ndarray, boxes: np.ndarray, radius: float
-                    ) -> tuple[float, float, float, float]:
-    """Candidate i of `EntryPlacement.candidates`, in plain floats: its x, y, heading
-    and whether it survives (1.0, else 0.0) the trigger and the free points along its
-    arc. w from the engaged window's middle to its ends, lead the entry's lead before
-    the window (`ManipulationTask.lead`), along the distances from the entry at which
-    its arc must be free; the rest of the trigger's constants as `trigger_holds` takes
-    them, the world's as `points_free`."""
+@njit("UniTuple(float64, 4)(float64, float64, float64, float64, float64, float64, float64,"
+      " float64, float64[:], float64, float64, float64, float64, float64, float64, float64,"
+      " float64, float64[:], float64[:, :], float64)", cache=True)
+def place_candidate(v: float, r_min: float, a: float, heading: float, k: float, u: float,
+                    w: float, lead: float, along: np.ndarray, reach: float, obj_x: float,
+                    obj_y: float, mount_x: float, mount_y: float, trigger_reach: float,
+                    lead_time: float, fastest: float, bounds: np.ndarray, boxes: np.ndarray,
+                    radius: float) -> tuple[float, float, float, float]:
+    """One of `EntryPlacement.candidates` from its draws, in plain floats: its x, y,
+    heading and whether it survives (1.0, else 0.0) the trigger and the free points
+    along its arc. w from the engaged window's middle to its ends, lead the entry's
+    lead before the window (`ManipulationTask.lead`), along the distances from the
+    entry at which its arc must be free; the rest of the trigger's constants as
+    `trigger_holds` takes them, the world's as `points_free`."""
     r2 = radius * radius
-    theta = compiled_wrap_angle(heading[i])
-    r_max = pass_radius(reach, w, k[i])
-    r = math.sqrt(r_min ** 2 + u[i] * (max(r_max, r_min) ** 2 - r_min ** 2))
+    theta = compiled_wrap_angle(heading)
+    r_max = pass_radius(reach, w, k)
+    r = math.sqrt(r_min ** 2 + u * (max(r_max, r_min) ** 2 - r_min ** 2))
     c, sn = math.cos(theta), math.sin(theta)
     # the base where its yaw axis is in the window's middle, then back along the arc
-    mid_x = obj_x + r * math.cos(a[i]) - (c * mount_x - sn * mount_y)
-    mid_y = obj_y + r * math.sin(a[i]) - (sn * mount_x + c * mount_y)
-    x, y, th = arc_step(mid_x, mid_y, theta, k[i], -(lead + w))
+    mid_x = obj_x + r * math.cos(a) - (c * mount_x - sn * mount_y)
+    mid_y = obj_y + r * math.sin(a) - (sn * mount_x + c * mount_y)
+    x, y, th = arc_step(mid_x, mid_y, theta, k, -(lead + w))
     th = compiled_wrap_angle(th)
     free = (r_max > r_min
             and trigger_holds(x, y, th, v, 0.0, obj_x, obj_y, mount_x, mount_y,
@@ -238,7 +232,7 @@ def place_candidate(i: int, v: float, r_min: float, a: np.ndarray, heading: np.n
     for j in range(along.size):
         if not free:
             break
-        px, py, _ = arc_step(x, y, th, k[i], along[j])
+        px, py, _ = arc_step(x, y, th, k, along[j])
         free = point_in_bounds(px, py, bounds, 0.0) and point_clear(px, py, boxes, r2)
     return x, y, th, 1.0 if free else 0.0
 
@@ -258,8 +252,8 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     z = np.zeros((a.size, 5))
     ok = np.empty(a.size, dtype=np.bool_)
     for i in range(a.size):
-        x, y, th, free = place_candidate(i, v, r_min, a, heading, k, u, w, lead, along,
-                                         reach, obj_x, obj_y, mount_x, mount_y,
+        x, y, th, free = place_candidate(v, r_min, a[i], heading[i], k[i], u[i], w, lead,
+                                         along, reach, obj_x, obj_y, mount_x, mount_y,
                                          trigger_reach, lead_time, fastest, bounds, boxes,
                                          radius)
         z[i, X], z[i, Y], z[i, THETA], z[i, V] = x, y, th, v
@@ -267,68 +261,82 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     return z, ok
 
 
-@njit("Tuple((float64[:, :], int64))(int64, int64, float64, float64, float64[:], float64[:],"
-      " float64[:], float64[:], float64, float64, float64[:], float64, float64, float64,"
-      " float64, float64, float64, float64, float64, float64[:], float64[:, :], float64)",
-      cache=True)
-def surviving_candidates(start: int, count: int, v: float, r_min: float, a: np.ndarray,
-                         heading: np.ndarray, k: np.ndarray, u: np.ndarray, w: float,
-                         lead: float, along: np.ndarray, reach: float, obj_x: float,
-                         obj_y: float, mount_x: float, mount_y: float, trigger_reach: float,
-                         lead_time: float, fastest: float, bounds: np.ndarray,
-                         boxes: np.ndarray, radius: float) -> tuple[np.ndarray, int]:
-    """The next `count` candidates from candidate `start` on that survive
-    (`place_candidate`), in order, (<= count, 5), and the candidate after the last
-    of them (or the end): `place` tests only as many as it checks in full."""
+@njit("Tuple((float64[:, :], int64, float64[:]))(int64, int64, float64, float64, float64[:],"
+      " int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64, float64,"
+      " float64, float64, float64[:], float64, float64, float64, float64, float64, float64,"
+      " float64, float64, float64[:], float64[:, :], float64)", cache=True)
+def surviving_candidates(start: int, count: int, v: float, r_min: float, a_draws: np.ndarray,
+                         side: np.ndarray, flip: np.ndarray, bend: np.ndarray,
+                         k_draws: np.ndarray, u: np.ndarray, gx: float, gy: float,
+                         k_max: float, w: float, lead: float, along: np.ndarray,
+                         reach: float, obj_x: float, obj_y: float, mount_x: float,
+                         mount_y: float, trigger_reach: float, lead_time: float,
+                         fastest: float, bounds: np.ndarray, boxes: np.ndarray,
+                         radius: float) -> tuple[np.ndarray, int, np.ndarray]:
+    """`EntryPlacement.place`'s candidates from their draws (`entry_pass`, then
+    `place_candidate`; an empty `flip` or `k_draws`: none drawn), in order from candidate
+    `start` on: the next `count` that survive (<= count, 5), the candidate after the
+    last of them (or the end), and the last candidate tested (5,). `place` tests only
+    as many as it checks in full."""
     z = np.zeros((count, 5))
+    last = np.zeros(5)
     found, i = 0, start
-    while i < a.size and found < count:
-        x, y, th, free = place_candidate(i, v, r_min, a, heading, k, u, w, lead, along,
+    while i < a_draws.size and found < count:
+        a, heading, k = entry_pass(a_draws[i], side[i], flip[i] if flip.size > 0 else math.nan,
+                                   bend[i], k_draws[i] if k_draws.size > 0 else 0.0, gx, gy,
+                                   k_max)
+        x, y, th, free = place_candidate(v, r_min, a, heading, k, u[i], w, lead, along,
                                          reach, obj_x, obj_y, mount_x, mount_y,
                                          trigger_reach, lead_time, fastest, bounds, boxes,
                                          radius)
+        last[X], last[Y], last[THETA], last[V] = x, y, th, v
         if free > 0.0:
-            z[found, X], z[found, Y], z[found, THETA], z[found, V] = x, y, th, v
+            z[found] = last
             found += 1
         i += 1
-    return z[:found], i
+    return z[:found], i, last
 
 
-@njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:], float64[:], float64[:],"
-      " float64[:], float64)", cache=True)
-def completion_samples(entries: np.ndarray, v: np.ndarray, k: np.ndarray,
-                       duration: np.ndarray, rate: np.ndarray, check_step: float
+@njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:, ::1], float64)", cache=True)
+def completion_samples(entries: np.ndarray, arcs: np.ndarray, check_step: float
                        ) -> tuple[np.ndarray, np.ndarray]:
-    """The states (`arc_samples`) along each entry's (M, 5) completion arc (speed v,
-    curvature k, duration and tau's rate, (M,) each) at the sample times Unfeasible
-    checks an edge at, linspace(0, duration, n), end to end, and the arc each belongs
-    to (a stopped base holds one pose: its start and end decide as all samples would)."""
-    n = np.empty(entries.shape[0], dtype=np.int64)
+    """The states (`arc_samples`) along each entry's (M, 5) completion arc (rows (M, 4)
+    of speed, curvature, duration and tau's rate; NaN where none exists: no samples)
+    at the sample times Unfeasible checks an edge at, linspace(0, duration, n), end to
+    end, and the entry each belongs to (a stopped base holds one pose: its start and
+    end decide as all samples would)."""
+    n = np.zeros(entries.shape[0], dtype=np.int64)
     for e in range(entries.shape[0]):
-        n[e] = 2 if v[e] == 0.0 else max(2, int(math.ceil(duration[e] / check_step)) + 1)
+        v, duration = arcs[e, 0], arcs[e, 2]
+        if not math.isnan(duration):
+            n[e] = 2 if v == 0.0 else max(2, int(math.ceil(duration / check_step)) + 1)
     out = np.empty((n.sum(), 5))
     edge = np.empty(n.sum(), dtype=np.int64)
     row = 0
     for e in range(entries.shape[0]):
-        out[row:row + n[e]] = arc_samples(entries[e], v[e], k[e], rate[e], duration[e], n[e])
-        edge[row:row + n[e]] = e
-        row += n[e]
+        if n[e]:
+            out[row:row + n[e]] = arc_samples(entries[e], arcs[e, 0], arcs[e, 1], arcs[e, 3],
+                                              arcs[e, 2], n[e])
+            edge[row:row + n[e]] = e
+            row += n[e]
     return out, edge
 
 
-@njit("int64(float64[:, :], float64[:], float64[:], float64[:], boolean[::1], float64,"
-      " float64[:], float64[:, :], float64)", cache=True)
-def first_free_arc(starts: np.ndarray, v: np.ndarray, k: np.ndarray, duration: np.ndarray,
-                   candidates: np.ndarray, max_sagitta: float, bounds: np.ndarray,
-                   boxes: np.ndarray, radius: float) -> int:
-    """The first of the `candidates` (M,) whose arc from starts (M, 5) (speed v, curvature
-    k for duration, (M,) each) the disc (the world's arrays) sweeps free, checked as
-    Unfeasible checks an edge (`ArcEdge.geometry`'s chords, `DiscWorld.polyline_free`
-    with their sagitta as the margin), else -1. (Compiled: `first_completing` asks for
-    a whole chunk of entries.)"""
+@njit("int64(float64[:, :], float64[:, ::1], boolean[::1], float64, float64[:],"
+      " float64[:, :], float64)", cache=True)
+def first_free_arc(starts: np.ndarray, arcs: np.ndarray, candidates: np.ndarray,
+                   max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray,
+                   radius: float) -> int:
+    """The first of the `candidates` (M,) with an arc from starts (M, 5) (rows (M, 4)
+    of speed, curvature, duration and tau's rate; NaN where none exists) that the disc
+    (the world's arrays) sweeps free, checked as Unfeasible checks an edge
+    (`ArcEdge.geometry`'s chords, `DiscWorld.polyline_free` with their sagitta as the
+    margin), else -1. (Compiled: `first_completing` asks for a whole chunk of
+    entries.)"""
     for i in range(starts.shape[0]):
-        if candidates[i]:
-            chords, sagitta = arc_chords(starts[i], v[i], k[i], duration[i], max_sagitta)
+        if candidates[i] and not math.isnan(arcs[i, 2]):
+            chords, sagitta = arc_chords(starts[i], arcs[i, 0], arcs[i, 1], arcs[i, 2],
+                                         max_sagitta)
             if polyline_free(chords, bounds, boxes, radius + sagitta, sagitta):
                 return i
     return -1

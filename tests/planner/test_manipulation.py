@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from planner.planar import to_world
+from planner.primitives.manipulation_entries import EntryPlacement
 from planner.state import TAU
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -336,10 +337,71 @@ def test_completion_samples_are_the_edges_own_samples(problems):
                               rng.uniform(0, 0.5, 50)])
     k = np.where(np.arange(50) % 3, rng.uniform(-2, 2, 50), 0.0)
     duration, rate = rng.uniform(0.01, 3.0, 50), rng.uniform(0.1, 0.4, 50)
-    samples, edge = completion_samples(starts, starts[:, 3], k, duration, rate,
-                                       manip.check_step)
-    for e in range(50):
+    arcs = np.column_stack([starts[:, 3], k, duration, rate])
+    arcs[7] = np.nan  # an entry without an arc has no samples
+    samples, edge = completion_samples(starts, arcs, manip.check_step)
+    assert not np.any(edge == 7)
+    for e in set(range(50)) - {7}:
         arc = manip._edge(starts[e], starts[e, 3], k[e], duration[e], rate[e])
         n = 2 if starts[e, 3] == 0.0 else max(2, int(np.ceil(duration[e] / manip.check_step)) + 1)
         np.testing.assert_array_equal(samples[edge == e],
                                       arc.sample(np.linspace(0.0, duration[e], n)))
+
+
+def _reference_place(placement, rng, v, r_min, tries):
+    """`EntryPlacement.place` as plain numpy draws it, one array per call, and checks
+    every candidate: the first that survives and completes, else the last."""
+    m = placement.primitive
+    a = rng.uniform(-np.pi, np.pi, tries)
+    side = rng.integers(0, 2, tries) - 0.5
+    heading = a + np.pi + side * np.pi
+    if placement.toward is not None:
+        gx, gy = placement.toward[0] - m._obj[0], placement.toward[1] - m._obj[1]
+        flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
+        heading = heading + np.where(flip, np.pi, 0.0)
+    if v == 0.0:
+        k = np.zeros(tries)
+        heading = heading + rng.normal(0.0, 0.3, tries)
+    else:
+        k_max = m._max_curvature(v)
+        k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
+    u = rng.random(tries)
+    z, ok = placement.candidates(v, r_min, a, heading, k, u)
+    for i in np.flatnonzero(ok):
+        if placement.first_completing(z[i:i + 1]) == 0:
+            return z[i], True
+    return z[-1], False
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_lazy_placement_is_the_plain_placement(problems, mode):
+    """`place` draws in fewer calls and tests candidates lazily: the same entry, the
+    same verdict and the generator where the plain placement leaves it, at any speed,
+    with or without a heading to carry on toward, whether or not one completes."""
+    manip = problems[mode].primitives[1]
+    placement = manip.entries
+    r_min = manip.task.reach * np.sqrt(0.3)
+    speeds = (0.0,) if mode == "sequential" else (0.0, 0.03, manip.task.max_base_speed)
+    outcomes = set()
+    for toward in (placement.toward, None):
+        for v in speeds:
+            for seed in range(6):
+                for tries in (3, 40, 400):
+                    ours = EntryPlacement(manip, toward, placement.stop_share)
+                    rng, plain = np.random.default_rng(seed), np.random.default_rng(seed)
+                    z, completes = ours.place(rng, v, r_min, tries)
+                    want_z, want = _reference_place(ours, plain, v, r_min, tries)
+                    np.testing.assert_array_equal(z, want_z)
+                    assert completes == want
+                    assert rng.bit_generator.state == plain.bit_generator.state
+                    outcomes.add(completes)
+    assert outcomes == {True, False}
+
+
+def test_pass_radii_are_the_pass_radius(problems):
+    from planner.primitives.manipulation_entries import pass_radius
+
+    manip = problems["parallel"].primitives[1]
+    k = np.random.default_rng(2).uniform(-3.0, 3.0, 40)
+    w, radii = manip.entries.widest_pass(manip.task.max_base_speed, k)
+    assert radii.tolist() == [pass_radius(manip.task.reach, w, c) for c in k.tolist()]
