@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -186,8 +186,11 @@ class PSearch:
         pruned = self.informed.prune(self.tree, self.goal_nodes, self._best_goal_node())
         if pruned is not None:
             self.tree, self.goal_nodes = pruned
-            for node in range(len(self.tree)):
-                self._index_new(node)
+            tree, n = self.tree, len(self.tree)
+            # each primitive's members at once, as `_index_new` finds them node by node
+            member = [p.members(tree.states[:n], tree.origin[:n]).tolist() for p in self.prims]
+            for node, inside in enumerate(zip(*member, strict=True)):
+                self._register(node, inside)
         return self.tree
 
     def _best_goal_node(self) -> int:
@@ -371,10 +374,15 @@ class PSearch:
         state = tree.states[node]
         origin = tree.origin[node:node + 1]
         member = [bool(p.members(state, origin)[0]) for p in self.prims]
+        self._register(node, member)
+        return member
+
+    def _register(self, node: int, member: Sequence[bool]) -> None:
+        """Register the node in the image spaces it is a member of."""
+        tree = self.tree
         for qi, inside in enumerate(member):
             if inside:
                 tree.index(qi, node, self.prims[qi].space.weighted(tree.states[node]))
-        return member
 
 
 def _k_smallest_in_order(dist: np.ndarray, k: int) -> np.ndarray:
