@@ -4,13 +4,23 @@ draws only where a cheaper plan could pass, and the search stays deterministic."
 
 import copy
 import dataclasses
+import math
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.informed import PATH_STEP, InformedSearch, time_bounds
+from planner.informed import (
+    ENTRY_ANGLE_STEP,
+    ENTRY_CURVATURE_STEP,
+    ENTRY_SPEED_STEP,
+    ENTRY_STEP,
+    ENTRY_TRIES,
+    PATH_STEP,
+    InformedSearch,
+    time_bounds,
+)
 from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
 from planner.primitives.speed_profile import least_run_time
@@ -245,6 +255,52 @@ def test_a_step_near_the_best_plan_is_a_clipped_gaussian_step_bit_for_bit(inform
                 want[2] = wrap_angle(want[2])
             assert not exact and np.array_equal(z, want)
     assert ours.bit_generator.state == plain.bit_generator.state
+
+
+def _plain_faster_entry(informed, entry, rng):
+    """`InformedSearch._faster_entry` with each step drawn by its own numpy call."""
+    m = informed._manipulation
+    task, trim = m.task, informed.bounds.task.trim_speed
+    mid, k = informed._best_pass()
+    v = min(entry[3] + abs(rng.normal(0.0, ENTRY_SPEED_STEP)), trim)
+    (ox, oy, _), (mx, my) = m.object_in_base(mid[None])[0], task.arm.mount_xy
+    r = math.hypot(ox - mx, oy - my)
+    a = mid[2] + math.atan2(my - oy, mx - ox)
+    n = ENTRY_TRIES
+    curvature = k + rng.normal(0.0, ENTRY_CURVATURE_STEP, n)
+    reach = task.reach
+    w = m.entries.half_window(v)
+    widest = np.maximum([np.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(c) * w * w / 2.0
+                         for c in curvature], 1e-9)
+    near = max(r + rng.normal(0.0, ENTRY_STEP), 0.0)
+    z, ok = m.entries.candidates(v, 0.0, a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
+                                 mid[2] + rng.normal(0.0, ENTRY_ANGLE_STEP, n), curvature,
+                                 np.minimum(near / widest, 1.0) ** 2)
+    for i in np.flatnonzero(ok):
+        if m.entries.first_completing(z[i:i + 1]) == 0:
+            return z[i]
+    return None
+
+
+def test_a_faster_entry_is_the_one_its_steps_drawn_one_call_each_give(scenario):
+    """`_faster_entry` draws all its Gaussian steps in one call: the same entries as
+    drawing each by its own numpy call, and the generator left where that leaves it."""
+    planner, result = search(scenario, "parallel", informed=True, seed=3, iterations=400)
+    assert result.found
+    informed = planner.informed
+    entries = informed._entries[0]
+    ours, plain = np.random.default_rng(5), np.random.default_rng(5)
+    found = 0
+    for i in range(60):
+        entry = entries[i % len(entries)]
+        z, want = informed._faster_entry(entry, ours), _plain_faster_entry(informed, entry,
+                                                                           plain)
+        assert (z is None) == (want is None)
+        if z is not None:
+            np.testing.assert_array_equal(z, want)
+            found += 1
+        assert ours.bit_generator.state == plain.bit_generator.state
+    assert 0 < found < 60
 
 
 def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenario):
