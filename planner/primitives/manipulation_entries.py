@@ -26,6 +26,8 @@ if TYPE_CHECKING:
 #: shares of a moving candidate's task run at which its arc must be free (a stop: none)
 RUN_SHARES = np.linspace(0.0, 1.0, 7)
 NO_RUN = np.zeros(0)
+#: the draws `place` makes none of (an empty array)
+NO_DRAWS = np.zeros(0)
 
 
 class EntryPlacement:
@@ -110,11 +112,11 @@ class EntryPlacement:
         side = rng.integers(0, 2, tries)
         flips = int(self.toward is not None)
         if v == 0.0:
-            flip = rng.random(tries) if flips else NO_RUN
+            flip = rng.random(tries) if flips else NO_DRAWS
             bend = rng.normal(0.0, 0.3, tries)
-            return a, side, flip, bend, NO_RUN, rng.random(tries)
+            return a, side, flip, bend, NO_DRAWS, rng.random(tries)
         draws = rng.random((flips + 3) * tries).reshape(flips + 3, tries)
-        flip = draws[0] if flips else NO_RUN
+        flip = draws[0] if flips else NO_DRAWS
         return a, side, flip, draws[flips], draws[flips + 1], draws[flips + 2]
 
     def candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
