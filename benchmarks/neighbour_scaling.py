@@ -73,7 +73,7 @@ def query_time(search: PSearch, size: int, queries: int = 300, seed: int = 0) ->
     members of the reference problem's one image space."""
     ids, coords = search.tree.members(0)
     space, s = search.prims[0].space, search.settings
-    index = NeighbourIndex(coords.shape[1], space.periods, space.weighted_distance)
+    index = NeighbourIndex(coords.shape[1], space.periods)
     for node, coord in zip(ids[:size], coords[:size], strict=True):
         index.add(int(node), coord, search.tree.states[node])
     rng = np.random.default_rng(seed)

@@ -90,25 +90,31 @@ def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
     return dims
 
 
+@njit("float64(float64[:], float64[:], float64[:])", cache=True)
+def weighted_row_distance(a: np.ndarray, q: np.ndarray, periods: np.ndarray) -> float:
+    """The metric of `ImageSpace.weighted_distance` between weighted coordinates a and q:
+    Euclidean, each coordinate with a period (> 0) wrapped to the shorter way round,
+    within +-period / 2; the squares of the even and the odd coordinates summed apart,
+    then together (numpy's order for short rows). Compiled kernels (the neighbour
+    index's queries) measure members with it, so they agree with it to the last bit."""
+    even = odd = 0.0
+    for k in range(q.shape[0]):
+        d = a[k] - q[k]
+        p = periods[k]
+        if p > 0.0:
+            d = (d + p / 2) % p - p / 2
+        if k % 2:
+            odd += d * d
+        else:
+            even += d * d
+    return math.sqrt(even + odd)
+
+
 @njit("float64[:](float64[:, :], float64[:], float64[:])", cache=True)
 def weighted_distances(coords: np.ndarray, coord: np.ndarray, periods: np.ndarray
                        ) -> np.ndarray:
-    """`ImageSpace.weighted_distance`: the Euclidean distance per row, each coordinate
-    with a period (> 0) wrapped to the shorter way round, within +-period / 2; the squares
-    of the even and the odd coordinates summed apart, then together (numpy's order for
-    short rows). Compiled: Nearest and Near ask it for a handful of rows thousands of
-    times."""
+    """`ImageSpace.weighted_distance`: `weighted_row_distance` per row."""
     out = np.empty(coords.shape[0])
     for i in range(coords.shape[0]):
-        even = odd = 0.0
-        for k in range(coords.shape[1]):
-            d = coords[i, k] - coord[k]
-            p = periods[k]
-            if p > 0.0:
-                d = (d + p / 2) % p - p / 2
-            if k % 2:
-                odd += d * d
-            else:
-                even += d * d
-        out[i] = math.sqrt(even + odd)
+        out[i] = weighted_row_distance(coords[i], coord, periods)
     return out

@@ -1,17 +1,20 @@
 """The members of one image space, with a grid over their weighted coordinates so that
 Nearest and Near stay cheap on large trees.
 
-The index only narrows the search: it returns every member that can be in the answer
-(a superset, with a margin for round-off), in insertion order, and the caller picks the
-neighbours from that subset with the space's own metric, exactly as it would from all
-members. So neighbours, and plans, are the same as a brute-force scan's.
+A query answers exactly, in one compiled call: the k nearest members within a range
+(ties at the k-th taken in insertion order), or every member within a radius, in
+insertion order, with their distances in the space's metric (`weighted_row_distance`,
+to the last bit). So neighbours, and plans, are the same as a brute-force scan's.
 
 The grid's cells hold a few members each (circular coordinates wrap around); its
 members are stored cell by cell, so that a ball query scans the cells the ball's box
-touches, contiguously. The newest members, not yet in the grid, are scanned whole. The
-grid is rebuilt, in linear time, whenever they outgrow a fixed share of it.
+touches, contiguously. The newest members, not yet in the grid, are scanned whole; below
+MIN_INDEXED members there is no grid and every member is. The grid is rebuilt, in
+linear time, whenever the tail outgrows a fixed share of it.
 A query with k nearest guesses its ball from the last k-th distance and widens it until
-it holds k members (or reaches the range): one compiled scan, however large k is.
+it holds k members (or reaches the range), inside the same compiled call.
+A filter of candidates (`admit`, a function of the members' states) is asked once per
+query, about every member, since it is plain numpy.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
+from planner.image_space import weighted_row_distance
 from planner.state import STATE_SIZE
 
 #: below this many members a brute-force scan is as fast as any query
@@ -29,31 +33,31 @@ MIN_INDEXED = 2048
 TAIL_SHARE = 1 / 16
 #: members per grid cell, on average
 OCCUPANCY = 8.0
-MARGIN = 1e-9
 #: a ball that holds too few members is widened by this factor
 WIDEN = 1.5
 #: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
 
+Admit = Callable[[np.ndarray], np.ndarray]
+
 
 class NeighbourIndex:
     """`periods`: per coordinate, the period of a circular (weighted) coordinate, 0 for
-    a plain one; `distance(coords (N, d), coord (d,))`: the space's metric. Each member
+    a plain one; distances are the image space's (`weighted_row_distance`). Each member
     keeps its full state (`state_size` values) beside its coordinates, so that a filter
     of candidates reads the members' states as they lie, not gathered from the tree."""
 
-    def __init__(self, dimension: int, periods: np.ndarray,
-                 distance: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                 capacity: int = 1024, state_size: int = STATE_SIZE):
+    def __init__(self, dimension: int, periods: np.ndarray, capacity: int = 1024,
+                 state_size: int = STATE_SIZE):
         self.ids = np.zeros(capacity, dtype=np.int64)
         self.coords = np.zeros((capacity, dimension))
         self.states = np.zeros((capacity, state_size))
         self.n = 0
-        self._periods = np.asarray(periods, dtype=float)
-        self._distance = distance
+        self._periods = np.asarray(periods, dtype=np.float64)
         #: the last k-th distance, by (k = 1, filtered)
         self._guess: dict[tuple[bool, bool], float] = {}
-        self._grid: _Grid | None = None
+        self._grid = _Grid(self.coords[:0], self._periods)
+        self._everyone = np.zeros(0, dtype=np.bool_)  # (no filter)
         self._scratch = (np.zeros(0, dtype=np.int64), np.zeros(0))  # the query's buffers
 
     def add(self, node: int, coord: np.ndarray, state: np.ndarray) -> None:
@@ -69,93 +73,45 @@ class NeighbourIndex:
     def members(self) -> tuple[np.ndarray, np.ndarray]:
         return self.ids[: self.n], self.coords[: self.n]
 
-    def within(self, coord: np.ndarray, radius: float,
-               admit: Callable[[np.ndarray], np.ndarray] | None = None
+    def within(self, coord: np.ndarray, radius: float, admit: Admit | None = None
                ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids of every member within `radius` of `coord` (and perhaps a few just beyond
-        it), in insertion order, and their distances in the space's metric;
-        `admit(states)` -> bool mask of the members' full states, if given, keeps only
-        the members it admits."""
-        if self.n < MIN_INDEXED:
-            return self._all(coord, admit)
-        pos, _, _ = self._ball(coord, radius * (1 + MARGIN) + MARGIN, 0)
-        return self._measured(self._admitted(pos, admit), coord)
+        """Ids of every member within `radius` of `coord`, in insertion order, and their
+        distances in the space's metric; `admit(states)` -> bool mask of the members'
+        full states, if given, keeps only the members it admits."""
+        return self._query(coord, self.n, radius, radius, admit)[:2]
 
     def nearest(self, coord: np.ndarray, k: int, radius: float = np.inf,
-                admit: Callable[[np.ndarray], np.ndarray] | None = None
-                ) -> tuple[np.ndarray, np.ndarray]:
-        """Ids, in insertion order, of a few members among which lie the k nearest to
-        `coord` that are within `radius` (ties at the k-th included), among those
-        `admit(states)` admits if given; and their distances in the space's metric."""
-        limit = radius * (1 + MARGIN) + MARGIN
-        if self.n < MIN_INDEXED:
-            return self._all(coord, admit)
+                admit: Admit | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Ids, in insertion order, of the k members nearest to `coord` among those within
+        `radius` (fewer if fewer are; ties at the k-th broken by insertion order: a
+        stable sort's first k), among those `admit(states)` admits if given; and their
+        distances in the space's metric."""
         kind = (k == 1, admit is not None)
-        guess = self._guess.get(kind, 0.0)  # (0: a query on a member, which cannot widen)
-        r = min(limit, guess * BALL_SLACK if guess > 0.0 else self._grid_width())
-        while True:
-            pos, n_inside, kth = self._ball(coord, r, 0 if admit is not None else k)
-            pos = self._admitted(pos, admit)
-            if pos.size >= k or r >= limit or n_inside == self.n:
-                break
-            # wider by what the missing members need if spread evenly (at least WIDEN)
-            grow = (k / pos.size) ** (1 / self.coords.shape[1]) * BALL_SLACK if pos.size \
-                else WIDEN ** 2
-            r = min(limit, r * min(max(grow, WIDEN), WIDEN ** 4))
-        ids, dist = self._measured(pos, coord)
-        if admit is not None and ids.size >= k:
-            kth = float(np.partition(dist, k - 1)[k - 1])
+        guess = self._guess.get(kind, -1.0) * BALL_SLACK  # (none, or 0: one grid cell)
+        ids, dist, kth = self._query(coord, k, min(radius, guess), radius, admit)
         if kth >= 0:
             self._guess[kind] = kth
         return ids, dist
 
-    def _all(self, coord: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
-             ) -> tuple[np.ndarray, np.ndarray]:
-        """Every member (that `admit` admits), measured: below MIN_INDEXED a scan of
-        them all is the cheapest query."""
-        ids, dist = self.ids[: self.n], self._distance(self.coords[: self.n], coord)
-        if admit is None:
-            return ids, dist
-        keep = admit(self.states[: self.n])
-        return ids[keep], dist[keep]
-
-    def _admitted(self, pos: np.ndarray, admit: Callable[[np.ndarray], np.ndarray] | None
-                  ) -> np.ndarray:
-        return pos[admit(self.states[pos])] if admit is not None else pos
-
-    def _measured(self, pos: np.ndarray, coord: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Ids of the members at positions `pos` and their distances to coord."""
-        return self.ids[pos], self._distance(self.coords[pos], coord)
-
-    def _ball(self, coord: np.ndarray, r: float, k: int) -> tuple[np.ndarray, int, float]:
-        """Positions of the members within r of coord (k > 0: only those as near as the
-        k-th nearest of them, with a margin), sorted; how many lie within r; the k-th
-        distance (-1 if k = 0 or fewer lie within r)."""
+    def _query(self, coord: np.ndarray, k: int, r: float, limit: float,
+               admit: Admit | None) -> tuple[np.ndarray, np.ndarray, float]:
+        """`_nearest` over the members: (ids, distances, the k-th distance or -1)."""
         self._refresh()
-        g = self._grid
         if self._scratch[0].shape[0] < self.n:
             size = self.ids.shape[0]
             self._scratch = (np.empty(size, dtype=np.int64), np.empty(size))
-        found = _query(np.asarray(coord, dtype=np.float64), float(r), self.coords, self.n,
-                       g.order, g.sorted_coords, g.start, g.lo, g.width, g.cells,
-                       self._periods, *self._scratch)
-        pos, dist2 = self._scratch[0][:found], self._scratch[1][:found]
-        kth = -1.0
-        if 0 < k <= found:
-            kth2 = np.partition(dist2, k - 1)[k - 1]
-            kth = float(np.sqrt(kth2))
-            bar = kth * (1 + 4 * MARGIN) + 4 * MARGIN
-            pos = pos[dist2 <= bar * bar]
-        return np.sort(pos), found, kth
-
-    def _grid_width(self) -> float:
-        self._refresh()
-        return float(self._grid.width.min())
+        keep = self._everyone if admit is None \
+            else np.asarray(admit(self.states[: self.n]), dtype=np.bool_)
+        g = self._grid
+        return _nearest(np.asarray(coord, dtype=np.float64), k, float(r), float(limit),
+                        self.ids, self.coords, self.n, keep, self._periods, g.order,
+                        g.sorted_coords, g.start, g.lo, g.width, g.cells, *self._scratch)
 
     def _refresh(self) -> None:
-        """Rebuild the grid once the tail outgrows its share."""
+        """No grid below MIN_INDEXED members; above, rebuild it once the tail outgrows
+        its share."""
         g = self._grid
-        if g is not None and self.n - g.size <= TAIL_SHARE * g.size:
+        if self.n < MIN_INDEXED or self.n - g.size <= TAIL_SHARE * g.size:
             return
         self._grid = _Grid(self.coords[: self.n], self._periods)
 
@@ -230,31 +186,20 @@ def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.nda
     return order, start
 
 
-@njit("float64(float64[:], float64[:], float64[:])", cache=True)
-def _squared_distance(a: np.ndarray, q: np.ndarray, periods: np.ndarray) -> float:
-    """Squared distance between weighted coordinates a and q, the shorter way round on
-    axes with a period (> 0)."""
-    acc = 0.0
-    for j in range(q.shape[0]):
-        diff = a[j] - q[j]
-        if periods[j] > 0.0:
-            diff = (diff + periods[j] / 2) % periods[j] - periods[j] / 2
-        acc += diff * diff
-    return acc
-
-
-@njit("int64(float64[:], float64, float64[:, :], int64, int64[:], float64[:, :], int64[:], "
-      "float64[:], float64[:], int64[:], float64[:], int64[:], float64[:])", cache=True)
-def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarray,
-           sorted_coords: np.ndarray, start: np.ndarray, lo: np.ndarray, width: np.ndarray,
-           cells: np.ndarray, periods: np.ndarray, pos: np.ndarray, dist2: np.ndarray) -> int:
-    """How many members lie within r of q; their positions and squared distances go to
-    the front of `pos` and `dist2` (buffers of at least n entries), unordered. The
-    grid's cells that the ball's bounding box touches are scanned, then the tail (the
-    members from len(order) on)."""
+@njit("Tuple((int64, int64))(float64[:], float64, float64[:, :], int64, boolean[:], "
+      "float64[:], int64[:], float64[:, :], int64[:], float64[:], float64[:], int64[:], "
+      "int64[:], float64[:])", cache=True)
+def _ball(q: np.ndarray, r: float, coords: np.ndarray, n: int, keep: np.ndarray,
+          periods: np.ndarray, order: np.ndarray, sorted_coords: np.ndarray,
+          start: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.ndarray,
+          pos: np.ndarray, dist: np.ndarray) -> tuple[int, int]:
+    """The members within r of q that `keep` admits (an empty `keep`: all): their
+    positions and distances go to the front of `pos` and `dist` (buffers of at least n
+    entries), unordered; returns how many, and how many members lie within r in all.
+    The grid's cells that the ball's bounding box touches are scanned, then the tail
+    (the members from len(order) on)."""
     d = q.shape[0]
-    r2 = r * r
-    found = 0
+    found = inside = 0
     first = np.empty(d, dtype=np.int64)  # per axis: first cell of the box, its span
     span = np.empty(d, dtype=np.int64)
     for j in range(d):
@@ -281,11 +226,13 @@ def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarra
                 i = i % cells[j]
             flat = flat * cells[j] + i
         for s in range(start[flat], start[flat + 1]):
-            acc = _squared_distance(sorted_coords[s], q, periods)
-            if acc <= r2:
-                pos[found] = order[s]
-                dist2[found] = acc
-                found += 1
+            at = weighted_row_distance(sorted_coords[s], q, periods)
+            if at <= r:
+                inside += 1
+                if keep.shape[0] == 0 or keep[order[s]]:
+                    pos[found] = order[s]
+                    dist[found] = at
+                    found += 1
         j = d - 1  # the next cell of the box, odometer-wise
         while j >= 0:
             offset[j] += 1
@@ -296,9 +243,64 @@ def _query(q: np.ndarray, r: float, coords: np.ndarray, n: int, order: np.ndarra
         if j < 0:
             break
     for s in range(order.shape[0], n):
-        acc = _squared_distance(coords[s], q, periods)
-        if acc <= r2:
-            pos[found] = s
-            dist2[found] = acc
-            found += 1
-    return found
+        at = weighted_row_distance(coords[s], q, periods)
+        if at <= r:
+            inside += 1
+            if keep.shape[0] == 0 or keep[s]:
+                pos[found] = s
+                dist[found] = at
+                found += 1
+    return found, inside
+
+
+@njit("Tuple((int64[:], float64[:], float64))(int64[:], int64[:], float64[:], int64, int64)",
+      cache=True)
+def _first_k_in_order(ids: np.ndarray, pos: np.ndarray, dist: np.ndarray, found: int,
+                      k: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Of the `found` members at positions `pos` (unordered, distinct) and distances
+    `dist`: the ids and distances of the k nearest, ties at the k-th taken in position
+    order (a stable sort's first k), in position order; and the k-th distance (-1 if
+    fewer than k)."""
+    kth = -1.0
+    if k <= 0:
+        found = 0
+    elif found >= k:
+        kth = np.partition(dist[:found], k - 1)[k - 1]
+        ties = np.sort(pos[:found][dist[:found] == kth])
+        last_tie = ties[k - 1 - np.count_nonzero(dist[:found] < kth)]
+        m = 0
+        for i in range(found):
+            if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
+                pos[m] = pos[i]
+                dist[m] = dist[i]
+                m += 1
+        found = m
+    by_position = np.argsort(pos[:found])
+    return ids[pos[:found][by_position]], dist[:found][by_position], kth
+
+
+@njit("Tuple((int64[:], float64[:], float64))(float64[:], int64, float64, float64, "
+      "int64[:], float64[:, :], int64, boolean[:], float64[:], int64[:], float64[:, :], "
+      "int64[:], float64[:], float64[:], int64[:], int64[:], float64[:])", cache=True)
+def _nearest(q: np.ndarray, k: int, r: float, limit: float, ids: np.ndarray,
+             coords: np.ndarray, n: int, keep: np.ndarray, periods: np.ndarray,
+             order: np.ndarray, sorted_coords: np.ndarray, start: np.ndarray,
+             lo: np.ndarray, width: np.ndarray, cells: np.ndarray, pos: np.ndarray,
+             dist: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """The query of `NeighbourIndex`: the k nearest members to q within `limit` that
+    `keep` admits, by `_first_k_in_order`. The ball starts at radius r and widens
+    until it holds k of them, reaches `limit` or holds every member (r <= 0: one grid
+    cell); with no grid (empty `order`) it is `limit` at once."""
+    if order.shape[0] == 0:
+        r = limit
+    elif r <= 0.0:
+        r = min(limit, width.min())
+    while True:
+        found, inside = _ball(q, r, coords, n, keep, periods, order, sorted_coords, start,
+                              lo, width, cells, pos, dist)
+        if found >= k or r >= limit or inside == n:
+            break
+        # wider by what the missing members need if spread evenly (at least WIDEN)
+        grow = (k / found) ** (1 / q.shape[0]) * BALL_SLACK if found else WIDEN ** 2
+        r = min(limit, r * min(max(grow, WIDEN), WIDEN ** 4))
+    return _first_k_in_order(ids, pos, dist, found, k)

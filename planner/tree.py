@@ -60,8 +60,7 @@ class Tree:
         if index is None:
             metric = self._metrics[space] if self._metrics is not None else None
             periods = metric.periods if metric is not None else np.zeros(coord.shape[0])
-            distance = metric.weighted_distance if metric is not None else _euclidean
-            index = self._spaces[space] = NeighbourIndex(coord.shape[0], periods, distance)
+            index = self._spaces[space] = NeighbourIndex(coord.shape[0], periods)
         index.add(node, coord, self.states[node])
 
     def members(self, space: int) -> tuple[np.ndarray, np.ndarray | None]:
@@ -139,7 +138,3 @@ class Tree:
             new = np.full(cap, ROOT if old.dtype == np.int64 else 0.0, dtype=old.dtype)
             new[: old.shape[0]] = old
             setattr(self, name, new)
-
-
-def _euclidean(coords: np.ndarray, coord: np.ndarray) -> np.ndarray:
-    return np.linalg.norm(coords - coord, axis=1)
