@@ -1,79 +1,116 @@
-"""The neighbour index narrows Nearest and Near without changing their answers."""
+"""The neighbour index answers Nearest and Near exactly as a brute-force scan would."""
+
+import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import planner.neighbour_index as neighbour_index
 from planner.image_space import ImageSpace
 from planner.neighbour_index import NeighbourIndex
 from planner.psearch import PSearch, SearchSettings
 
-
-@pytest.fixture
-def angled_space(open_world) -> ImageSpace:
-    return ImageSpace("xyt", (0, 1, 2), np.array([[-2, 2], [-2, 2], [-np.pi, np.pi]]),
-                      open_world, weights=np.array([1.0, 1.0, 0.4]))
+#: per weighted coordinate: x, y plain; an angle (weight 0.4); a plain speed
+PERIODS = np.array([0.0, 0.0, 2 * math.pi * 0.4, 0.0])
 
 
-def test_within_holds_every_member_in_the_ball_in_insertion_order(angled_space, monkeypatch):
-    monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 1)
-    rng = np.random.default_rng(3)
-    index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
-    for node in range(3000):
-        z = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, node]
-        if node % 7 == 6:  # exact duplicates make ties at the k-th nearest
-            z = np.r_[index.members()[1][node // 2] / angled_space.weights, 0.0, node]
-        index.add(node, angled_space.weighted(z), z)  # (the state's last entry: its id)
-        if node % 250 != 249:
+def plain_distances(coords: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The image space's metric in plain numpy: angles the shorter way round, the
+    squares of the even and the odd coordinates summed apart."""
+    diff = coords - q
+    wraps = PERIODS > 0
+    diff[:, wraps] = (diff[:, wraps] + PERIODS[wraps] / 2) % PERIODS[wraps] - PERIODS[wraps] / 2
+    return np.sqrt((diff[:, ::2] ** 2).sum(axis=1) + (diff[:, 1::2] ** 2).sum(axis=1))
+
+
+def grown(rng: np.random.Generator, n: int, lattice: bool) -> NeighbourIndex:
+    """n members in [-1, 1]^2 x angles x [0, 1]; on a coarse lattice (many equal
+    distances: ties) or not. Member i has id 3 i + 7 and state [coords, i]."""
+    index = NeighbourIndex(4, PERIODS, capacity=4)
+    for i in range(n):
+        c = rng.uniform([-1, -1, -PERIODS[2] / 2, 0], [1, 1, PERIODS[2] / 2, 1])
+        if lattice:
+            c = np.round(c * 4) / 4
+        index.add(3 * i + 7, c, np.r_[c, i])
+    return index
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(0, 700), st.sampled_from([1, 50, 10**9]),
+       st.booleans(), st.integers(1, 800), st.sampled_from([0.0, 0.1, 0.4, math.inf]),
+       st.sampled_from([None, 0, 2, 5]))
+@settings(max_examples=60, deadline=None)
+def test_queries_equal_a_brute_force_scan(seed, n, min_indexed, lattice, k, radius, every):
+    """Over random trees, on and off the grid (MIN_INDEXED 1, 50 or never), with ties,
+    k beyond the members, a range cut or none, and a filter (ids of every `every`-th
+    member; 0: none admitted): Nearest holds the k nearest within the range, ties at
+    the k-th taken in insertion order, in insertion order; Near (within) every member
+    within the radius; distances are the plain formula's, to the last bit."""
+    rng = np.random.default_rng(seed)
+    index = grown(rng, n, lattice)
+    ids, coords = index.members()
+    positions = np.arange(n)
+    keep = np.ones(n, dtype=bool) if every is None else \
+        (positions % every == 0 if every else np.zeros(n, dtype=bool))
+    admit = None if every is None else (lambda states: states[:, -1] % max(every, 1) == 0
+                                        if every else np.zeros(len(states), dtype=bool))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(neighbour_index, "MIN_INDEXED", min_indexed)
+        for _ in range(4):
+            q = coords[rng.integers(n)] if n and rng.random() < 0.3 \
+                else rng.uniform([-1.3, -1.3, -2, -0.2], [1.3, 1.3, 2, 1.2])
+            d = plain_distances(coords, q)
+            order = np.flatnonzero(keep)[np.argsort(d[keep], kind="stable")][:k]
+            want = np.sort(order[d[order] <= radius])
+            got, dist = index.nearest(q, k, radius, admit)
+            np.testing.assert_array_equal(got, ids[want])
+            np.testing.assert_array_equal(dist, d[want])
+            want = np.flatnonzero(keep & (d <= radius))
+            got, dist = index.within(q, radius, admit)
+            np.testing.assert_array_equal(got, ids[want])
+            np.testing.assert_array_equal(dist, d[want])
+
+
+def test_an_empty_index_answers_nothing():
+    index = NeighbourIndex(4, PERIODS)
+    for got, dist in (index.nearest(np.zeros(4), 3), index.within(np.zeros(4), 1.0)):
+        assert got.size == 0 and dist.size == 0 and got.dtype == np.int64
+
+
+def test_far_queries_wrap_around_and_the_grid_grows_with_the_tree(monkeypatch):
+    """Queries beyond the grid's edges or across the angle's wrap, and members added
+    after the grid was built (the tail, then a rebuild), are found as by a scan."""
+    monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 64)
+    rng = np.random.default_rng(5)
+    index = grown(rng, 64, lattice=False)
+    for n in range(64, 1500):
+        c = rng.uniform([-1, -1, -PERIODS[2] / 2, 0], [1, 1, PERIODS[2] / 2, 1]) * 1.2
+        index.add(3 * n + 7, c, np.r_[c, n])
+        if n % 97:
             continue
         ids, coords = index.members()
-        for _ in range(5):
-            q = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, 0.0]
-            w = angled_space.weighted(q)
-            d = angled_space.weighted_distance(coords, w)
-            r = rng.uniform(0.05, 1.0)
-            got, dist = index.within(w, r)
-            assert np.all(np.diff(got) > 0)
-            np.testing.assert_array_equal(dist, d[got])  # the space's own metric
-            assert set(ids[d <= r]) <= set(got)
-            assert np.all(d[got] <= r * (1 + 1e-6) + 1e-6)
-            k = int(rng.integers(1, 60))
-            got, dist = index.nearest(w, k, r)
-            assert np.all(np.diff(got) > 0)
-            np.testing.assert_array_equal(dist, d[got])
-            order = np.argsort(d, kind="stable")[:k]
-            assert set(order[d[order] <= r]) <= set(got)
-            odd = ids % 2 == 1  # a filter (of the members' states): only odd ids
-
-            def admit(states: np.ndarray) -> np.ndarray:
-                return states[:, -1] % 2 == 1
-
-            got, _ = index.within(w, r, admit=admit)
-            assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
-            assert set(ids[odd & (d <= r)]) <= set(got)
-            got, _ = index.nearest(w, k, admit=admit)
-            assert np.all(np.diff(got) > 0) and np.all(got % 2 == 1)
-            order = np.flatnonzero(odd)[np.argsort(d[odd], kind="stable")[:k]]
-            assert set(order) <= set(got)
+        for q in ([5.0, -7.0, 1.25, 0.5], [0.0, 0.0, -1.2566, 0.0], [0.3, 0.2, 3.6, 9.0],
+                  [-9.0, 9.0, 0.0, -3.0]):
+            q = np.array(q)
+            d = plain_distances(coords, q)
+            for k in (1, 9, 200):
+                want = np.sort(np.argsort(d, kind="stable")[:k])
+                got, dist = index.nearest(q, k)
+                np.testing.assert_array_equal(got, ids[want])
+                np.testing.assert_array_equal(dist, d[want])
 
 
-def test_far_queries_wrap_around_and_small_sets_are_found_whole(angled_space, monkeypatch):
-    """A query beyond the grid's edges, or across the angle's wrap, still finds its
-    nearest; a filter that admits fewer than k members gets all of them."""
-    monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 1)
-    rng = np.random.default_rng(5)
-    index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
-    for node in range(600):
-        z = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-np.pi, np.pi), 0.0, node]
-        index.add(node, angled_space.weighted(z), z)  # (the state's last entry: its id)
-    ids, coords = index.members()
-    for q in ([5.0, -7.0, 3.1], [0.0, 0.0, -3.14159], [0.3, 0.2, 9.0], [-9.0, 9.0, 0.0]):
-        w = angled_space.weighted(np.r_[q, 0.0, 0.0])
-        d = angled_space.weighted_distance(coords, w)
-        got, _ = index.nearest(w, 1)
-        assert ids[np.argmin(d)] in got
-        got, _ = index.nearest(w, 50, admit=lambda states: states[:, -1] < 20)
-        np.testing.assert_array_equal(got, np.arange(20))
+def test_the_planner_metric_is_the_plain_formula(open_world):
+    """The image space's distances (what the index's kernel measures with) are the
+    plain formula's, to the last bit."""
+    space = ImageSpace("x y theta v", (0, 1, 2, 3), np.array([[-2, 2], [-2, 2],
+                                                              [-np.pi, np.pi], [0, 1]]),
+                       open_world, weights=np.array([1.0, 1.0, 0.4, 1.0]))
+    rng = np.random.default_rng(1)
+    coords, q = rng.uniform(-3, 3, (200, 4)), rng.uniform(-3, 3, 4)
+    np.testing.assert_array_equal(space.weighted_distance(coords, q),
+                                  plain_distances(coords, q))
 
 
 def test_a_query_on_a_member_leaves_the_next_query_a_ball_that_can_widen(angled_space,
