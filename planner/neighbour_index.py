@@ -257,17 +257,25 @@ def _ball(q: np.ndarray, r: float, coords: np.ndarray, n: int, keep: np.ndarray,
       cache=True)
 def _first_k_in_order(ids: np.ndarray, pos: np.ndarray, dist: np.ndarray, found: int,
                       k: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """Of the `found` members at positions `pos` (unordered, distinct) and distances
-    `dist`: the ids and distances of the k nearest, ties at the k-th taken in position
-    order (a stable sort's first k), in position order; and the k-th distance (-1 if
-    fewer than k)."""
+    """Of the `found` members at positions `pos` (distinct; ascending unless they come
+    from the grid's cells) and distances `dist`: the ids and distances of the k nearest,
+    ties at the k-th taken in position order (a stable sort's first k), in position
+    order; and the k-th distance (-1 if fewer than k)."""
     kth = -1.0
     if k <= 0:
         found = 0
     elif found >= k:
-        kth = np.partition(dist[:found], k - 1)[k - 1]
-        ties = np.sort(pos[:found][dist[:found] == kth])
-        last_tie = ties[k - 1 - np.count_nonzero(dist[:found] < kth)]
+        kth = dist[:found].min() if k == 1 else np.partition(dist[:found], k - 1)[k - 1]
+        less = ties = 0
+        for i in range(found):
+            if dist[i] < kth:
+                less += 1
+            elif dist[i] == kth:
+                ties += 1
+        last_tie = pos[:found].max()  # the last tie position taken
+        if ties > k - less:
+            tie_pos = np.sort(pos[:found][dist[:found] == kth])
+            last_tie = tie_pos[k - less - 1]
         m = 0
         for i in range(found):
             if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
@@ -275,8 +283,17 @@ def _first_k_in_order(ids: np.ndarray, pos: np.ndarray, dist: np.ndarray, found:
                 dist[m] = dist[i]
                 m += 1
         found = m
-    by_position = np.argsort(pos[:found])
-    return ids[pos[:found][by_position]], dist[:found][by_position], kth
+    ascending = True
+    for i in range(1, found):
+        if pos[i] < pos[i - 1]:
+            ascending = False
+            break
+    by_position = np.arange(found) if ascending else np.argsort(pos[:found])
+    out_ids, out_dist = np.empty(found, dtype=np.int64), np.empty(found)
+    for i in range(found):
+        out_ids[i] = ids[pos[by_position[i]]]
+        out_dist[i] = dist[by_position[i]]
+    return out_ids, out_dist, kth
 
 
 @njit("Tuple((int64[:], float64[:], float64))(float64[:], int64, float64, float64, "
