@@ -90,13 +90,14 @@ def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
     return dims
 
 
-@njit("float64(float64[:], float64[:], float64[:])", cache=True)
+@njit("float64(float64[:], float64[:], float64[:])", cache=True, inline="always")
 def weighted_row_distance(a: np.ndarray, q: np.ndarray, periods: np.ndarray) -> float:
     """The metric of `ImageSpace.weighted_distance` between weighted coordinates a and q:
     Euclidean, each coordinate with a period (> 0) wrapped to the shorter way round,
     within +-period / 2; the squares of the even and the odd coordinates summed apart,
     then together (numpy's order for short rows). Compiled kernels (the neighbour
-    index's queries) measure members with it, so they agree with it to the last bit."""
+    index's queries) measure members with it, so they agree with it to the last bit;
+    inlined into them (a call per row would cost a third of a scan)."""
     even = odd = 0.0
     for k in range(q.shape[0]):
         d = a[k] - q[k]

@@ -37,6 +37,8 @@ OCCUPANCY = 8.0
 WIDEN = 1.5
 #: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
+#: beyond every member's position
+NO_POSITION = 2**62
 
 Admit = Callable[[np.ndarray], np.ndarray]
 
@@ -272,7 +274,7 @@ def _first_k_in_order(ids: np.ndarray, pos: np.ndarray, dist: np.ndarray, found:
                 less += 1
             elif dist[i] == kth:
                 ties += 1
-        last_tie = pos[:found].max()  # the last tie position taken
+        last_tie = NO_POSITION  # the last tie taken (all, unless more tie than are taken)
         if ties > k - less:
             tie_pos = np.sort(pos[:found][dist[:found] == kth])
             last_tie = tie_pos[k - less - 1]
