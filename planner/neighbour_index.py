@@ -266,8 +266,16 @@ def _first_k_in_order(ids: np.ndarray, pos: np.ndarray, dist: np.ndarray, found:
     kth = -1.0
     if k <= 0:
         found = 0
+    elif k == 1 and found:  # (Nearest: one pass)
+        best = 0
+        for i in range(1, found):
+            if dist[i] < dist[best] or (dist[i] == dist[best] and pos[i] < pos[best]):
+                best = i
+        kth = dist[best]
+        pos[0], dist[0] = pos[best], kth
+        found = 1
     elif found >= k:
-        kth = dist[:found].min() if k == 1 else np.partition(dist[:found], k - 1)[k - 1]
+        kth = np.partition(dist[:found], k - 1)[k - 1]
         less = ties = 0
         for i in range(found):
             if dist[i] < kth:
