@@ -113,22 +113,18 @@ def test_the_planner_metric_is_the_plain_formula(open_world):
                                   plain_distances(coords, q))
 
 
-def test_a_query_on_a_member_leaves_the_next_query_a_ball_that_can_widen(angled_space,
-                                                                         monkeypatch):
+def test_a_query_on_a_member_leaves_the_next_query_a_ball_that_can_widen(monkeypatch):
     """A Nearest query exactly on a member has a k-th distance of 0; the next query's
     first ball, guessed from it, must still widen (a ball of radius 0 never did)."""
     monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 1)
-    rng = np.random.default_rng(7)
-    index = NeighbourIndex(3, angled_space.periods, angled_space.weighted_distance)
-    for node in range(500):
-        z = np.r_[rng.uniform(-2, 2, 2), rng.uniform(-np.pi, np.pi), 0.0, node]
-        index.add(node, angled_space.weighted(z), z)
+    index = grown(np.random.default_rng(7), 500, lattice=False)
     ids, coords = index.members()
     got, dist = index.nearest(coords[42], 1)
-    assert 42 in got and dist.min() == 0.0
-    w = angled_space.weighted(np.r_[0.5, -0.5, 1.0, 0.0, 0.0])
-    got, _ = index.nearest(w, 1)
-    assert ids[np.argmin(angled_space.weighted_distance(coords, w))] in got
+    assert got.tolist() == [ids[42]] and dist.tolist() == [0.0]
+    q = np.array([0.5, -0.5, 0.4, 0.3])
+    got, _ = index.nearest(q, 1)
+    assert got.tolist() == [ids[np.argmin(plain_distances(coords, q))]]
+
 
 def test_indexed_search_grows_the_same_tree_as_brute_force(monkeypatch):
     """The reference RRT* problem, k-nearest Near with a range, as benchmarked against
