@@ -90,32 +90,65 @@ def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
     return dims
 
 
-@njit("float64(float64[:], float64[:], float64[:])", cache=True, inline="always")
-def weighted_row_distance(a: np.ndarray, q: np.ndarray, periods: np.ndarray) -> float:
-    """The metric of `ImageSpace.weighted_distance` between weighted coordinates a and q:
-    Euclidean, each coordinate with a period (> 0) wrapped to the shorter way round,
-    within +-period / 2; the squares of the even and the odd coordinates summed apart,
-    then together (numpy's order for short rows). Compiled kernels (the neighbour
-    index's queries) measure members with it, so they agree with it to the last bit;
-    inlined into them (a call per row would cost a third of a scan)."""
-    even = odd = 0.0
+@njit("void(float64[::1], int64, int64, float64, float64, float64[::1])", cache=True)
+def _wrapped_differences(column: np.ndarray, first: int, stop: int, qk: float,
+                         period: float, out: np.ndarray) -> None:
+    """out[i] = (column[i] - qk + period / 2) % period - period / 2 for i in first..stop-1:
+    the difference the shorter way round, within +-period / 2, to the last bit of
+    Python's %. Where the sum lies in [-period, 2 period) (coordinates within a turn of
+    each other), % is one subtraction or addition of the period, which the loop does
+    without a division; else (far or NaN coordinates) % itself."""
+    half = period / 2
+    near = True
+    for i in range(first, stop):
+        y = column[i] - qk + half
+        near &= (-period <= y) & (y < period + period)
+        y = y - period if y >= period else y
+        out[i] = (y + period if y < 0.0 else y) - half
+    if not near:
+        for i in range(first, stop):
+            out[i] = (column[i] - qk + half) % period - half
+
+
+@njit("void(float64[::1], int64, int64, float64, float64[::1], boolean)", cache=True)
+def _add_squares(values: np.ndarray, first: int, stop: int, offset: float,
+                 total: np.ndarray, first_term: bool) -> None:
+    """total[i] += (values[i] - offset)^2 for i in first..stop-1 (first term: =)."""
+    for i in range(first, stop):
+        d = values[i] - offset
+        total[i] = d * d if first_term else total[i] + d * d
+
+
+@njit("void(float64[:, ::1], int64, int64, float64[:], float64[:], float64[:, ::1])",
+      cache=True)
+def column_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
+                     periods: np.ndarray, work: np.ndarray) -> None:
+    """The metric of `ImageSpace.weighted_distance`, from the points first..stop-1 of
+    `columns` (one row per weighted coordinate) to q, into work[0, first:stop]
+    (work[1] and work[2]: scratch): Euclidean, each coordinate with a period (> 0)
+    wrapped to the shorter way round; the squares of the even and the odd coordinates
+    summed apart, then together (numpy's order for short rows). Column by column, so
+    that each pass is one simple loop the compiler vectorises: Nearest and Near measure
+    hundreds of members thousands of times."""
+    even, odd, wrapped = work[0], work[1], work[2]
     for k in range(q.shape[0]):
-        d = a[k] - q[k]
-        p = periods[k]
-        if p > 0.0:
-            d = (d + p / 2) % p - p / 2
-        if k % 2:
-            odd += d * d
+        total = even if k % 2 == 0 else odd
+        if periods[k] > 0.0:
+            _wrapped_differences(columns[k], first, stop, q[k], periods[k], wrapped)
+            _add_squares(wrapped, first, stop, 0.0, total, k < 2)
         else:
-            even += d * d
-    return math.sqrt(even + odd)
+            _add_squares(columns[k], first, stop, q[k], total, k < 2)
+    if q.shape[0] < 2:
+        odd[first:stop] = 0.0
+    for i in range(first, stop):
+        even[i] = math.sqrt(even[i] + odd[i])
 
 
-@njit("float64[:](float64[:, :], float64[:], float64[:])", cache=True)
+@njit("float64[::1](float64[:, :], float64[:], float64[:])", cache=True)
 def weighted_distances(coords: np.ndarray, coord: np.ndarray, periods: np.ndarray
                        ) -> np.ndarray:
-    """`ImageSpace.weighted_distance`: `weighted_row_distance` per row."""
-    out = np.empty(coords.shape[0])
-    for i in range(coords.shape[0]):
-        out[i] = weighted_row_distance(coords[i], coord, periods)
-    return out
+    """`ImageSpace.weighted_distance`: `column_distances` of the rows of coords."""
+    n = coords.shape[0]
+    work = np.empty((3, n))
+    column_distances(np.ascontiguousarray(coords.T), 0, n, coord, periods, work)
+    return work[0]

@@ -258,42 +258,28 @@ class PSearch:
     def _nearest(self, pi: int, z: np.ndarray) -> int | None:
         """The member of image space pi nearest to z (among those that may start an edge
         to z), or None."""
-        tree, p = self.tree, self.prims[pi]
-        index = tree.neighbour_index(pi)
+        p = self.prims[pi]
+        index = self.tree.neighbour_index(pi)
         if index is None:
             return None
-        admit = self._admit(p.filters_candidates, p.candidate_mask, z)
-        ids, dist = index.nearest(p.space.weighted(z), 1, admit=admit)  # (a few)
-        if ids.size == 0:
-            return None
-        return int(ids[np.argmin(dist)])
+        return index.closest(p.space.weighted(z),
+                             self._admit(p.filters_candidates, p.candidate_mask, z))
 
     def _near_set(self, qi: int, z: np.ndarray,
                   mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
         """Near in image space qi around z, among the members `mask` admits (if the
-        primitive filters its candidates). The neighbour index hands over the few
-        members that can be in the Near set, with the same result as a scan of them
-        all: the k nearest are taken in the candidates' order, ties broken by it, so
-        that any candidate subset holding them gives the same set in the same order."""
-        tree, q = self.tree, self.prims[qi]
-        index = tree.neighbour_index(qi)
+        primitive filters its candidates): the k nearest within the range, or those
+        within the radius (at most max_neighbours, the nearest), in the candidates'
+        order; ties at the k-th broken by it, as a scan of them all would."""
+        q, s = self.prims[qi], self.settings
+        index = self.tree.neighbour_index(qi)
         if index is None:
             return np.zeros(0, dtype=np.int64)
         admit = self._admit(q.filters_candidates, mask, z)
-        w, s = q.space.weighted(z), self.settings
+        w = q.space.weighted(z)
         if s.neighbours == "k_nearest":
-            k = self._k()
-            ids, dist = index.nearest(w, min(k, index.n), s.neighbour_range, admit)
-            if k < ids.size:
-                keep = _k_smallest_in_order(dist, k)
-                ids, dist = ids[keep], dist[keep]
-            return ids[dist <= s.neighbour_range]
-        radius = self._radius(qi)
-        ids, dist = index.within(w, radius, admit)
-        sel = np.flatnonzero(dist <= radius)
-        if sel.size > s.max_neighbours:
-            sel = sel[_k_smallest_in_order(dist[sel], s.max_neighbours)]
-        return ids[sel]
+            return index.nearest(w, self._k(), s.neighbour_range, admit)
+        return index.within(w, self._radius(qi), admit, s.max_neighbours)
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
@@ -373,15 +359,6 @@ class PSearch:
         member = [bool(p.members(state, origin)[0]) for p in self.prims]
         for qi, inside in enumerate(member):
             if inside:
-                tree.index(qi, node, self.prims[qi].space.weighted(tree.states[node]))
+                tree.index(qi, node, self.prims[qi].space.weighted(state))
         return member
 
-
-def _k_smallest_in_order(dist: np.ndarray, k: int) -> np.ndarray:
-    """Positions of the k smallest distances, ties at the k-th taken in position order,
-    sorted: what a stable argsort's first k are, in linear time."""
-    kth = np.partition(dist, k - 1)[k - 1]
-    keep = dist < kth
-    ties = np.flatnonzero(dist == kth)
-    keep[ties[: k - np.count_nonzero(keep)]] = True
-    return np.flatnonzero(keep)

@@ -39,43 +39,45 @@ def grown(rng: np.random.Generator, n: int, lattice: bool) -> NeighbourIndex:
 
 @given(st.integers(0, 2**32 - 1), st.integers(0, 700), st.sampled_from([1, 50, 10**9]),
        st.booleans(), st.integers(1, 800), st.sampled_from([0.0, 0.1, 0.4, math.inf]),
-       st.sampled_from([None, 0, 2, 5]))
+       st.sampled_from([None, 0, 2, 5]), st.sampled_from([None, 1, 7, 100]))
 @settings(max_examples=60, deadline=None)
-def test_queries_equal_a_brute_force_scan(seed, n, min_indexed, lattice, k, radius, every):
+def test_queries_equal_a_brute_force_scan(seed, n, min_indexed, lattice, k, radius, every,
+                                          at_most):
     """Over random trees, on and off the grid (MIN_INDEXED 1, 50 or never), with ties,
     k beyond the members, a range cut or none, and a filter (ids of every `every`-th
     member; 0: none admitted): Nearest holds the k nearest within the range, ties at
-    the k-th taken in insertion order, in insertion order; Near (within) every member
-    within the radius; distances are the plain formula's, to the last bit."""
+    the k-th taken in insertion order, in insertion order; closest the first nearest;
+    Near (within) every member within the radius (or the `at_most` nearest of them)."""
     rng = np.random.default_rng(seed)
-    index = grown(rng, n, lattice)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(neighbour_index, "MIN_INDEXED", min_indexed)
+        index = grown(rng, n, lattice)
     ids, coords = index.members()
     positions = np.arange(n)
     keep = np.ones(n, dtype=bool) if every is None else \
         (positions % every == 0 if every else np.zeros(n, dtype=bool))
     admit = None if every is None else (lambda states: states[:, -1] % max(every, 1) == 0
                                         if every else np.zeros(len(states), dtype=bool))
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(neighbour_index, "MIN_INDEXED", min_indexed)
-        for _ in range(4):
-            q = coords[rng.integers(n)] if n and rng.random() < 0.3 \
-                else rng.uniform([-1.3, -1.3, -2, -0.2], [1.3, 1.3, 2, 1.2])
-            d = plain_distances(coords, q)
-            order = np.flatnonzero(keep)[np.argsort(d[keep], kind="stable")][:k]
-            want = np.sort(order[d[order] <= radius])
-            got, dist = index.nearest(q, k, radius, admit)
-            np.testing.assert_array_equal(got, ids[want])
-            np.testing.assert_array_equal(dist, d[want])
-            want = np.flatnonzero(keep & (d <= radius))
-            got, dist = index.within(q, radius, admit)
-            np.testing.assert_array_equal(got, ids[want])
-            np.testing.assert_array_equal(dist, d[want])
+    for _ in range(4):
+        q = coords[rng.integers(n)] if n and rng.random() < 0.3 \
+            else rng.uniform([-1.3, -1.3, -2, -0.2], [1.3, 1.3, 2, 1.2])
+        d = plain_distances(coords, q)
+        by_distance = np.flatnonzero(keep)[np.argsort(d[keep], kind="stable")]
+        order = by_distance[:k]
+        np.testing.assert_array_equal(index.nearest(q, k, radius, admit),
+                                      ids[np.sort(order[d[order] <= radius])])
+        closest = index.closest(q, admit)
+        assert closest == (ids[by_distance[0]] if by_distance.size else None)
+        within = by_distance[d[by_distance] <= radius][:at_most]
+        np.testing.assert_array_equal(index.within(q, radius, admit, at_most),
+                                      ids[np.sort(within)])
 
 
 def test_an_empty_index_answers_nothing():
     index = NeighbourIndex(4, PERIODS)
-    for got, dist in (index.nearest(np.zeros(4), 3), index.within(np.zeros(4), 1.0)):
-        assert got.size == 0 and dist.size == 0 and got.dtype == np.int64
+    for got in (index.nearest(np.zeros(4), 3), index.within(np.zeros(4), 1.0)):
+        assert got.size == 0 and got.dtype == np.int64
+    assert index.closest(np.zeros(4)) is None
 
 
 def test_far_queries_wrap_around_and_the_grid_grows_with_the_tree(monkeypatch):
@@ -96,9 +98,8 @@ def test_far_queries_wrap_around_and_the_grid_grows_with_the_tree(monkeypatch):
             d = plain_distances(coords, q)
             for k in (1, 9, 200):
                 want = np.sort(np.argsort(d, kind="stable")[:k])
-                got, dist = index.nearest(q, k)
-                np.testing.assert_array_equal(got, ids[want])
-                np.testing.assert_array_equal(dist, d[want])
+                np.testing.assert_array_equal(index.nearest(q, k), ids[want])
+            assert index.closest(q) == ids[np.argmin(d)]
 
 
 def test_the_planner_metric_is_the_plain_formula(open_world):
@@ -111,6 +112,16 @@ def test_the_planner_metric_is_the_plain_formula(open_world):
     coords, q = rng.uniform(-3, 3, (200, 4)), rng.uniform(-3, 3, 4)
     np.testing.assert_array_equal(space.weighted_distance(coords, q),
                                   plain_distances(coords, q))
+    # angles many turns apart, at half a turn, on the wrap and off the numbers
+    period = PERIODS[2]
+    angles = np.r_[rng.uniform(-40, 40, 50), q[2] + period * np.array([-1, -0.5, 0, 0.5, 1]),
+                   q[2] - period / 2 + np.array([-1e-17, 0.0, 1e-17]), -0.0, np.inf, np.nan]
+    far = np.repeat(coords[:1], angles.size, axis=0)
+    far[:, 2] = angles
+    with np.errstate(invalid="ignore"):  # (an infinite angle has no remainder)
+        for coords in (far[:54], far):
+            np.testing.assert_array_equal(space.weighted_distance(coords, q),
+                                          plain_distances(coords, q))
 
 
 def test_a_query_on_a_member_leaves_the_next_query_a_ball_that_can_widen(monkeypatch):
@@ -119,11 +130,9 @@ def test_a_query_on_a_member_leaves_the_next_query_a_ball_that_can_widen(monkeyp
     monkeypatch.setattr(neighbour_index, "MIN_INDEXED", 1)
     index = grown(np.random.default_rng(7), 500, lattice=False)
     ids, coords = index.members()
-    got, dist = index.nearest(coords[42], 1)
-    assert got.tolist() == [ids[42]] and dist.tolist() == [0.0]
+    assert index.closest(coords[42]) == ids[42]
     q = np.array([0.5, -0.5, 0.4, 0.3])
-    got, _ = index.nearest(q, 1)
-    assert got.tolist() == [ids[np.argmin(plain_distances(coords, q))]]
+    assert index.closest(q) == ids[np.argmin(plain_distances(coords, q))]
 
 
 def test_indexed_search_grows_the_same_tree_as_brute_force(monkeypatch):
