@@ -121,15 +121,15 @@ def _add_squares(values: np.ndarray, first: int, stop: int, offset: float,
 
 @njit("void(float64[:, ::1], int64, int64, float64[:], float64[:], float64[:, ::1])",
       cache=True)
-def column_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
-                     periods: np.ndarray, work: np.ndarray) -> None:
-    """The metric of `ImageSpace.weighted_distance`, from the points first..stop-1 of
-    `columns` (one row per weighted coordinate) to q, into work[0, first:stop]
-    (work[1] and work[2]: scratch): Euclidean, each coordinate with a period (> 0)
-    wrapped to the shorter way round; the squares of the even and the odd coordinates
-    summed apart, then together (numpy's order for short rows). Column by column, so
-    that each pass is one simple loop the compiler vectorises: Nearest and Near measure
-    hundreds of members thousands of times."""
+def squared_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
+                      periods: np.ndarray, work: np.ndarray) -> None:
+    """The metric of `ImageSpace.weighted_distance` squared (the distance is its square
+    root), from the points first..stop-1 of `columns` (one row per weighted coordinate)
+    to q, into work[0, first:stop] (work[1] and work[2]: scratch): each coordinate with
+    a period (> 0) wrapped to the shorter way round; the squares of the even and the odd
+    coordinates summed apart, then together (numpy's order for short rows). Column by
+    column, so that each pass is one simple loop the compiler vectorises: Nearest and
+    Near measure hundreds of members thousands of times (and take the root of few)."""
     even, odd, wrapped = work[0], work[1], work[2]
     for k in range(q.shape[0]):
         total = even if k % 2 == 0 else odd
@@ -138,17 +138,16 @@ def column_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
             _add_squares(wrapped, first, stop, 0.0, total, k < 2)
         else:
             _add_squares(columns[k], first, stop, q[k], total, k < 2)
-    if q.shape[0] < 2:
-        odd[first:stop] = 0.0
-    for i in range(first, stop):
-        even[i] = math.sqrt(even[i] + odd[i])
+    if q.shape[0] > 1:
+        for i in range(first, stop):
+            even[i] += odd[i]
 
 
 @njit("float64[::1](float64[:, :], float64[:], float64[:])", cache=True)
 def weighted_distances(coords: np.ndarray, coord: np.ndarray, periods: np.ndarray
                        ) -> np.ndarray:
-    """`ImageSpace.weighted_distance`: `column_distances` of the rows of coords."""
+    """`ImageSpace.weighted_distance`: the roots of `squared_distances` of the rows."""
     n = coords.shape[0]
     work = np.empty((3, n))
-    column_distances(np.ascontiguousarray(coords.T), 0, n, coord, periods, work)
-    return work[0]
+    squared_distances(np.ascontiguousarray(coords.T), 0, n, coord, periods, work)
+    return np.sqrt(work[0])

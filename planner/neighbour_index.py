@@ -3,7 +3,7 @@ Nearest and Near stay cheap on large trees.
 
 A query answers exactly, in one compiled call: the k nearest members within a range
 (ties at the k-th taken in insertion order), in insertion order; or the nearest one.
-Members are measured in the space's metric (`column_distances`, to the last bit), so
+Members are measured in the space's metric (`squared_distances`, to the last bit), so
 neighbours, and plans, are the same as a brute-force scan's.
 
 Coordinates are stored one row per axis, so that a scan measures a run of members with
@@ -20,12 +20,13 @@ query, about every member, since it is plain numpy.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
-from planner.image_space import column_distances
+from planner.image_space import squared_distances
 from planner.state import STATE_SIZE
 
 #: below this many members a brute-force scan is as fast as any query
@@ -46,7 +47,7 @@ Admit = Callable[[np.ndarray], np.ndarray]
 
 class NeighbourIndex:
     """`periods`: per coordinate, the period of a circular (weighted) coordinate, 0 for
-    a plain one; distances are the image space's (`column_distances`). Each member
+    a plain one; distances are the image space's (`squared_distances`). Each member
     keeps its full state (`state_size` values) beside its coordinates, so that a filter
     of candidates reads the members' states as they lie, not gathered from the tree."""
 
@@ -183,6 +184,12 @@ def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.nda
     return order, start
 
 
+@njit("float64(float64)", cache=True)
+def _square_bound(r: float) -> float:
+    """A bound above every square whose root is r or less (round-off, tiny r)."""
+    return r * r * (1 + 1e-12) + 1e-300
+
+
 @njit("Tuple((int64, int64))(float64[:, ::1], int64, int64, int64[::1], boolean, "
       "float64[:], float64, boolean[::1], float64[::1], float64[:, ::1], int64[::1], int64, "
       "int64)", cache=True)
@@ -192,18 +199,20 @@ def _collect(columns: np.ndarray, first: int, stop: int, order: np.ndarray,
              inside: int) -> tuple[int, int]:
     """Measure the run first..stop-1 of `columns` (the grid's, `in_cells`: positions
     by `order`; else the members' own) and append those within r that `keep` admits
-    (an empty `keep`: all) to the candidates: positions to pos, distances to work[3],
-    from `found` on. Returns found and inside (members within r, admitted or not)."""
-    column_distances(columns, first, stop, q, periods, work)
-    dist, chosen = work[0], work[3]
+    (an empty `keep`: all) to the candidates: positions to pos, squared distances to
+    work[3], from `found` on. Returns found and inside (members within r, admitted or
+    not). Only a square near r^2 or below takes its root."""
+    squared_distances(columns, first, stop, q, periods, work)
+    squares, chosen = work[0], work[3]
+    bound = _square_bound(r)
     everyone = keep.shape[0] == 0
     for s in range(first, stop):
-        if dist[s] <= r:
+        if squares[s] <= bound and (r == np.inf or math.sqrt(squares[s]) <= r):
             inside += 1
             p = order[s] if in_cells else s
             if everyone or keep[p]:
                 pos[found] = p
-                chosen[found] = dist[s]
+                chosen[found] = squares[s]
                 found += 1
     return found, inside
 
@@ -277,39 +286,45 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
 def _first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
                       ) -> tuple[int, float]:
     """Of the `found` candidates at positions `pos` (distinct; ascending unless they come
-    from the grid's cells) and distances `dist`: the k nearest, ties at the k-th taken
-    in position order (a stable sort's first k), moved to the front in position order.
-    Returns how many, and the k-th distance (-1 if fewer than k)."""
+    from the grid's cells) and squared distances `dist`: the k nearest, ties at the k-th
+    distance taken in position order (a stable sort's first k), moved to the front in
+    position order, `dist` by then their distances. Returns how many, and the k-th
+    distance (-1 if fewer than k)."""
     kth = -1.0
     if k <= 0:
         found = 0
-    elif k == 1 and found:  # (Nearest: one pass)
-        best = 0
-        for i in range(1, found):
-            if dist[i] < dist[best] or (dist[i] == dist[best] and pos[i] < pos[best]):
-                best = i
-        kth = dist[best]
-        pos[0], dist[0] = pos[best], kth
+    elif k == 1 and found:  # (Nearest: one pass, then the roots of the least squares)
+        least = dist[:found].min()
+        kth = math.sqrt(least)
+        bound = _square_bound(kth)
+        best = NO_POSITION
+        for i in range(found):
+            if dist[i] <= bound and pos[i] < best and math.sqrt(dist[i]) == kth:
+                best = pos[i]
+        pos[0], dist[0] = best, kth
         found = 1
-    elif found >= k:
-        kth = np.partition(dist[:found], k - 1)[k - 1]
-        less = ties = 0
+    else:
         for i in range(found):
-            if dist[i] < kth:
-                less += 1
-            elif dist[i] == kth:
-                ties += 1
-        last_tie = NO_POSITION  # the last tie taken (all, unless more tie than are taken)
-        if ties > k - less:
-            tie_pos = np.sort(pos[:found][dist[:found] == kth])
-            last_tie = tie_pos[k - less - 1]
-        m = 0
-        for i in range(found):
-            if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
-                pos[m] = pos[i]
-                dist[m] = dist[i]
-                m += 1
-        found = m
+            dist[i] = math.sqrt(dist[i])
+        if found >= k:
+            kth = np.partition(dist[:found], k - 1)[k - 1]
+            less = ties = 0
+            for i in range(found):
+                if dist[i] < kth:
+                    less += 1
+                elif dist[i] == kth:
+                    ties += 1
+            last_tie = NO_POSITION  # the last tie taken (all, unless more tie than taken)
+            if ties > k - less:
+                tie_pos = np.sort(pos[:found][dist[:found] == kth])
+                last_tie = tie_pos[k - less - 1]
+            m = 0
+            for i in range(found):
+                if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
+                    pos[m] = pos[i]
+                    dist[m] = dist[i]
+                    m += 1
+            found = m
     for i in range(1, found):
         if pos[i] < pos[i - 1]:  # (from the grid's cells)
             by_position = np.argsort(pos[:found])
