@@ -7,7 +7,6 @@ space looks only at its own dimensions, so Nearest and Near compare like with li
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
