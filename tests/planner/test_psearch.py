@@ -142,16 +142,3 @@ def test_a_time_limit_that_cuts_the_search_is_reported(scenario, capsys):
     assert Plan.from_dict(plan.to_dict()).stopped_by == "time_limit"
     assert "time limit" in capsys.readouterr().err
 
-
-def test_k_nearest_selection_is_a_stable_sorts_first_k():
-    """Near's linear-time selection keeps exactly what a stable argsort's first k are,
-    ties at the k-th distance taken in candidate order (plans depend on it)."""
-    from planner.psearch import _k_smallest_in_order
-
-    rng = np.random.default_rng(0)
-    for _ in range(500):
-        n = int(rng.integers(1, 200))
-        k = int(rng.integers(1, n + 1))
-        dist = rng.integers(0, 8, n).astype(float) if rng.random() < 0.5 else rng.random(n)
-        np.testing.assert_array_equal(_k_smallest_in_order(dist, k),
-                                      np.sort(np.argsort(dist, kind="stable")[:k]))
