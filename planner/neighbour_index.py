@@ -250,26 +250,33 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
                 b = min(max(b, 0), cells[j] - 1)
             first[j] = a
             span[j] = b - a + 1
-        last = d - 1
-        a, b = first[last], first[last] + span[last] - 1
+        # a run: along the run axis, with every cell of the axes after it (all in the box)
+        axis, inner = d - 1, 1
+        while axis > 0 and span[axis] == cells[axis]:
+            inner *= cells[axis]
+            axis -= 1
+        a, b = first[axis], first[axis] + span[axis] - 1
         offset = np.zeros(d, dtype=np.int64)
         while True:
-            flat = 0  # the first cell of the run, less its last axis
-            for j in range(last):
+            flat = 0  # the first cell of the run, less the run axis
+            for j in range(axis):
                 i = first[j] + offset[j]
                 if i >= cells[j]:  # (around a circular axis)
                     i -= cells[j]
                 flat = flat * cells[j] + i
-            flat *= cells[last]
-            b_here = min(b, cells[last] - 1)
-            found, inside = _collect(grid_coords, start[flat + a], start[flat + b_here + 1],
-                                     order, True, q, r, keep, periods, work, pos, found,
-                                     inside)
-            if b > b_here:  # the run wraps around the last axis
-                found, inside = _collect(grid_coords, start[flat],
-                                         start[flat + b - cells[last] + 1], order, True, q,
-                                         r, keep, periods, work, pos, found, inside)
-            j = last - 1  # the next run of the box, odometer-wise
+            flat *= cells[axis]
+            b_here = min(b, cells[axis] - 1)
+            s0, s1 = start[(flat + a) * inner], start[(flat + b_here + 1) * inner]
+            if s1 > s0:
+                found, inside = _collect(grid_coords, s0, s1, order, True, q, r, keep,
+                                         periods, work, pos, found, inside)
+            if b > b_here:  # the run wraps around the run axis
+                s0 = start[flat * inner]
+                s1 = start[(flat + b - cells[axis] + 1) * inner]
+                if s1 > s0:
+                    found, inside = _collect(grid_coords, s0, s1, order, True, q, r, keep,
+                                             periods, work, pos, found, inside)
+            j = axis - 1  # the next run of the box, odometer-wise
             while j >= 0:
                 offset[j] += 1
                 if offset[j] < span[j]:
@@ -282,14 +289,32 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
                     pos, found, inside)
 
 
+@njit("void(int64[::1], int64)", cache=True)
+def _sort_positions(pos: np.ndarray, found: int) -> None:
+    """Sort pos[:found] (distinct positions): by marks over the positions up to the
+    largest where that is cheaper than a sort."""
+    top = pos[:found].max() + 1
+    if top > 8 * found * max(1, int(np.log2(found + 1))):
+        pos[:found] = np.sort(pos[:found])
+        return
+    marked = np.zeros(top, dtype=np.bool_)
+    for i in range(found):
+        marked[pos[i]] = True
+    m = 0
+    for p in range(top):
+        if marked[p]:
+            pos[m] = p
+            m += 1
+
+
 @njit("Tuple((int64, float64))(int64[::1], float64[::1], int64, int64)", cache=True)
 def _first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
                       ) -> tuple[int, float]:
     """Of the `found` candidates at positions `pos` (distinct; ascending unless they come
     from the grid's cells) and squared distances `dist`: the k nearest, ties at the k-th
-    distance taken in position order (a stable sort's first k), moved to the front in
-    position order, `dist` by then their distances. Returns how many, and the k-th
-    distance (-1 if fewer than k)."""
+    distance taken in position order (a stable sort's first k), their positions moved
+    to the front in position order. Returns how many, and the k-th distance (-1 if
+    fewer than k)."""
     kth = -1.0
     if k <= 0:
         found = 0
@@ -327,9 +352,7 @@ def _first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
             found = m
     for i in range(1, found):
         if pos[i] < pos[i - 1]:  # (from the grid's cells)
-            by_position = np.argsort(pos[:found])
-            pos[:found] = pos[:found][by_position]
-            dist[:found] = dist[:found][by_position]
+            _sort_positions(pos, found)
             break
     return found, kth
 
