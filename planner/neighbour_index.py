@@ -32,7 +32,7 @@ from planner.state import STATE_SIZE
 #: below this many members a brute-force scan is as fast as any query
 MIN_INDEXED = 2048
 #: the unindexed tail may grow to this share of the indexed members before a rebuild
-TAIL_SHARE = 1 / 16
+TAIL_SHARE = 1 / 64
 #: members per grid cell, on average
 OCCUPANCY = 8.0
 #: a ball that holds too few members is widened by this factor
@@ -294,7 +294,7 @@ def _sort_positions(pos: np.ndarray, found: int) -> None:
     """Sort pos[:found] (distinct positions): by marks over the positions up to the
     largest where that is cheaper than a sort."""
     top = pos[:found].max() + 1
-    if top > 8 * found * max(1, int(np.log2(found + 1))):
+    if top > 2 * found * np.log2(found + 1):
         pos[:found] = np.sort(pos[:found])
         return
     marked = np.zeros(top, dtype=np.bool_)
