@@ -7,7 +7,6 @@ space looks only at its own dimensions, so Nearest and Near compare like with li
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,25 +89,64 @@ def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
     return dims
 
 
-@njit("float64[:](float64[:, :], float64[:], float64[:])", cache=True)
+@njit("void(float64[::1], int64, int64, float64, float64, float64[::1])", cache=True)
+def _wrapped_differences(column: np.ndarray, first: int, stop: int, qk: float,
+                         period: float, out: np.ndarray) -> None:
+    """out[i] = (column[i] - qk + period / 2) % period - period / 2 for i in first..stop-1:
+    the difference the shorter way round, within +-period / 2, to the last bit of
+    Python's %. Where the sum lies in [-period, 2 period) (coordinates within a turn of
+    each other), % is one subtraction or addition of the period, which the loop does
+    without a division; else (far or NaN coordinates) % itself."""
+    half = period / 2
+    near = True
+    for i in range(first, stop):
+        y = column[i] - qk + half
+        near &= (-period <= y) & (y < period + period)
+        y = y - period if y >= period else y
+        out[i] = (y + period if y < 0.0 else y) - half
+    if not near:
+        for i in range(first, stop):
+            out[i] = (column[i] - qk + half) % period - half
+
+
+@njit("void(float64[::1], int64, int64, float64, float64[::1], boolean)", cache=True)
+def _add_squares(values: np.ndarray, first: int, stop: int, offset: float,
+                 total: np.ndarray, first_term: bool) -> None:
+    """total[i] += (values[i] - offset)^2 for i in first..stop-1 (first term: =)."""
+    for i in range(first, stop):
+        d = values[i] - offset
+        total[i] = d * d if first_term else total[i] + d * d
+
+
+@njit("void(float64[:, ::1], int64, int64, float64[:], float64[:], float64[:, ::1])",
+      cache=True)
+def squared_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
+                      periods: np.ndarray, work: np.ndarray) -> None:
+    """The metric of `ImageSpace.weighted_distance` squared (the distance is its square
+    root), from the points first..stop-1 of `columns` (one row per weighted coordinate)
+    to q, into work[0, first:stop] (work[1] and work[2]: scratch): each coordinate with
+    a period (> 0) wrapped to the shorter way round; the squares of the even and the odd
+    coordinates summed apart, then together (numpy's order for short rows). Column by
+    column, so that each pass is one simple loop the compiler vectorises: Nearest and
+    Near measure hundreds of members thousands of times (and take the root of few)."""
+    even, odd, wrapped = work[0], work[1], work[2]
+    for k in range(q.shape[0]):
+        total = even if k % 2 == 0 else odd
+        if periods[k] > 0.0:
+            _wrapped_differences(columns[k], first, stop, q[k], periods[k], wrapped)
+            _add_squares(wrapped, first, stop, 0.0, total, k < 2)
+        else:
+            _add_squares(columns[k], first, stop, q[k], total, k < 2)
+    if q.shape[0] > 1:
+        for i in range(first, stop):
+            even[i] += odd[i]
+
+
+@njit("float64[::1](float64[:, :], float64[:], float64[:])", cache=True)
 def weighted_distances(coords: np.ndarray, coord: np.ndarray, periods: np.ndarray
                        ) -> np.ndarray:
-    """`ImageSpace.weighted_distance`: the Euclidean distance per row, each coordinate
-    with a period (> 0) wrapped to the shorter way round, within +-period / 2; the squares
-    of the even and the odd coordinates summed apart, then together (numpy's order for
-    short rows). Compiled: Nearest and Near ask it for a handful of rows thousands of
-    times."""
-    out = np.empty(coords.shape[0])
-    for i in range(coords.shape[0]):
-        even = odd = 0.0
-        for k in range(coords.shape[1]):
-            d = coords[i, k] - coord[k]
-            p = periods[k]
-            if p > 0.0:
-                d = (d + p / 2) % p - p / 2
-            if k % 2:
-                odd += d * d
-            else:
-                even += d * d
-        out[i] = math.sqrt(even + odd)
-    return out
+    """`ImageSpace.weighted_distance`: the roots of `squared_distances` of the rows."""
+    n = coords.shape[0]
+    work = np.empty((3, n))
+    squared_distances(np.ascontiguousarray(coords.T), 0, n, coord, periods, work)
+    return np.sqrt(work[0])
