@@ -14,7 +14,7 @@ result after it (tau = 1), never in the middle of one.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -25,6 +25,7 @@ from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath
 from planner.primitives.speed_profile import SpeedProfile
 from planner.primitives.unicycle_build import built_connection, built_options
+from planner.primitives.unicycle_near_set import cheapest_valid_parent, improving_valid_children
 from planner.primitives.unicycle_options import NONE, TURN, fastest_words
 from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
 from planner.primitives.unicycle_valid import valid_options, word_free
@@ -250,6 +251,31 @@ class UnicycleLocomotion(Primitive):
         path = edge.path
         return word_free(np.array(path.start), path.radius, WORDS.index(path.word),
                          np.array(path.lengths), edge.max_sagitta, *self.space.world.arrays())
+
+    def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                      candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
+                      bar: float) -> tuple[int, Edge] | None:
+        """The whole Near set in one compiled call (`cheapest_valid_parent`), which
+        solves each candidate's words once for the ranking and the sweep; one edge is
+        built, the one taken."""
+        k, r, w, phases, meta = cheapest_valid_parent(
+            z_to, states, costs, np.asarray(candidates, dtype=np.int64), bar,
+            *self._kernel_args())
+        if k < 0:
+            return None
+        return k, self._edge(states[candidates[k]], z_to, r, w, phases, meta, True)
+
+    def rewiring(self, z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                 costs: np.ndarray, candidates: np.ndarray, after: str | None
+                 ) -> tuple[np.ndarray, list[Edge | None]]:
+        """The whole Near set in one compiled call (`improving_valid_children`)."""
+        improving, rs, ws, phases, meta = improving_valid_children(
+            z_from, cost_from, states, costs, np.asarray(candidates, dtype=np.int64),
+            *self._kernel_args())
+        ends = states[candidates[improving]]
+        return improving, [None if w == NONE else
+                           self._edge(z_from, ends[i], r, w, phases[i], meta[i], True)
+                           for i, (r, w) in enumerate(zip(rs.tolist(), ws.tolist(), strict=True))]
 
     def first_valid_connection(self, starts: np.ndarray, z_to: np.ndarray,
                                budgets: np.ndarray, after: Sequence[str | None]

@@ -18,7 +18,12 @@ from planner.compiled_planar import compiled_wrap_angle
 from planner.primitives.dubins import cut_lengths, path_end, word_lengths_into
 from planner.primitives.speed_profile import TOL, phases_into, truncation
 from planner.primitives.unicycle_options import TURN, option_table
-from planner.primitives.unicycle_timing import WORK_SHAPE, point_turn_plan, word_profile
+from planner.primitives.unicycle_timing import (
+    WORK_SHAPE,
+    compiled_turn_drive_turn_time,
+    point_turn_plan,
+    word_profile,
+)
 from planner.state import THETA, V, X, Y
 
 #: a built option's profile phases: rows s0, t0, v0, acc (speed_profile.SpeedProfile)
@@ -91,6 +96,15 @@ def build_into(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, 
     x, y, theta = path_end(z_from[X], z_from[Y], z_from[THETA], radius, w, seg[0], seg[1],
                            seg[2])
     meta[7], meta[8], meta[9] = x, y, compiled_wrap_angle(theta)
+
+
+@njit(cache=True)
+def built_cost(w: int, meta: np.ndarray, turn_rate: float) -> float:
+    """The cost of the edge of option w that `build_into`'s meta describe, as the
+    primitive's edge has it: its duration, for a turn on the spot the turns' as well."""
+    if w == TURN:
+        return compiled_turn_drive_turn_time(meta[5], meta[6], meta[2], turn_rate)
+    return meta[2]
 
 
 @njit("Tuple((float64[:, :], float64[:, :, :], float64[:, :]))(float64[:], float64[:],"

@@ -121,61 +121,137 @@ def solve_radius(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int
         m[0], m[1], m[2] = radius * unit[r, w, 0], radius * unit[r, w, 1], radius * unit[r, w, 2]
         bound[r, w] = word_time_bound(m, w, arc_speed, max_speed, z_from[V], z_to[V], accel)
 
+
+@njit(cache=True)
+def solutions(n: int, n_r: int) -> tuple:
+    """What is known of the words of n pairs, nothing yet: per pair `solve_radius`'s
+    unit, metres and bound (R, 6, 3), (R, 6, 3), (R, 6) with `solved` (R,) saying which
+    radii they hold, `landing` (R, 6) (-1: not checked yet) and `timing` (R, 6, 2)
+    (NaN: not timed yet). A pair's words are solved, checked and timed once, whether the
+    cost ranking or the collision check asks first (`pair_solutions`)."""
+    return (np.empty((n, n_r, N_WORDS, 3)), np.empty((n, n_r, N_WORDS, 3)),
+            np.empty((n, n_r, N_WORDS)), np.zeros((n, n_r), dtype=np.bool_),
+            np.full((n, n_r, N_WORDS), -1, dtype=np.int64), np.full((n, n_r, N_WORDS, 2), np.nan))
+
+
+@njit(cache=True)
+def pair_solutions(known: tuple, i: int) -> tuple:
+    """Pair i's part of `solutions`."""
+    unit, metres, bound, solved, landing, timing = known
+    return unit[i], metres[i], bound[i], solved[i], landing[i], timing[i]
+
+
+@njit(cache=True)
+def forget(known: tuple) -> None:
+    """A pair's `solutions` back to nothing known, for the next pair."""
+    known[3][:] = False
+    known[4][:] = -1
+    known[5][:] = math.nan
+
+
+@njit(cache=True)
+def solve_once(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, max_speed: float,
+           turn_rate: float, accel: float, known: tuple) -> None:
+    """`solve_radius` of radius r into the pair's `solutions`, unless they hold it."""
+    unit, metres, bound, done = known[0], known[1], known[2], known[3]
+    if not done[r]:
+        solve_radius(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound)
+        done[r] = True
+
+
+@njit(cache=True)
+def lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
+          known: tuple) -> bool:
+    """`word_lands` of word (r, w) of a solved radius, remembered in the pair's `solutions`."""
+    unit, landing = known[0], known[4]
+    if landing[r, w] < 0:
+        landing[r, w] = word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
+                                   z_to[THETA], radii[r], w, unit[r, w])
+    return landing[r, w] == 1
+
+
+@njit(cache=True)
+def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
+          max_speed: float, turn_rate: float, accel: float, known: tuple,
+          work: np.ndarray) -> float:
+    """The exact `word_timing` of word (r, w) of a solved radius onto z_to's speed,
+    remembered in the pair's `solutions` (its duration, and the profile's length)."""
+    metres, timing = known[1], known[5]
+    if math.isnan(timing[r, w, 0]):
+        timing[r, w, 0], timing[r, w, 1] = word_timing(
+            metres[r, w], w, min(max_speed, turn_rate * radii[r]), max_speed, z_from[V],
+            z_to[V], accel, False, work)
+    return timing[r, w, 0]
+
+
+@njit(cache=True)
+def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: float,
+                 max_turn_rate: float, accel: float, budget: float, turn_in_place: bool,
+                 known: tuple, work: np.ndarray, radius_bound: np.ndarray,
+                 radius_order: np.ndarray, order: np.ndarray) -> float:
+    """The least duration over every word and radius of `word_table` from a exactly
+    onto b (inf where none lands with a feasible profile), with what it solves kept in
+    the pair's `solutions` `known`. `turn_in_place`: from a standstill a turn on the
+    spot competes, by its `time_lower_bound`. Where that least duration is at least
+    `budget` it may stop early with inf: the radii go in the order of their
+    `radius_time_bound`, each radius's words in the order of their `word_time_bound`,
+    and none is solved or timed whose bound reaches the budget or the fastest found.
+    `work`, `radius_bound`, `radius_order` (R,) and `order` (6,) are scratch."""
+    n_r = radii.size
+    bound = known[2]
+    out = math.inf
+    if turn_in_place and a[V] <= 1e-12:
+        out = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
+    for r in range(n_r):  # the radii, least bound first
+        radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
+        k = r
+        while k > 0 and radius_bound[radius_order[k - 1]] > radius_bound[r]:
+            radius_order[k] = radius_order[k - 1]
+            k -= 1
+        radius_order[k] = r
+    for q in range(n_r):
+        r = radius_order[q]
+        if not radius_bound[r] < min(out, budget):
+            break
+        solve_once(a, b, radii, r, max_speed, max_turn_rate, accel, known)
+        n_words = 0
+        for w in range(N_WORDS):  # the words with a solution, least bound first
+            if not math.isfinite(bound[r, w]):
+                continue
+            k = n_words
+            while k > 0 and bound[r, order[k - 1]] > bound[r, w]:
+                order[k] = order[k - 1]
+                k -= 1
+            order[k] = w
+            n_words += 1
+        for k in range(n_words):
+            w = order[k]
+            if not bound[r, w] < min(out, budget):
+                break  # no later word can be faster
+            if not lands(a, b, radii, r, w, known):
+                continue  # checked only for the words worth timing
+            out = min(out, timed(a, b, radii, r, w, max_speed, max_turn_rate, accel, known,
+                                 work))
+    return out
+
+
 @njit("float64[:](float64[:, :], float64[:, :], float64[:], float64, float64, float64,"
       " float64[:], boolean)", cache=True)
 def fastest_words(starts: np.ndarray, ends: np.ndarray, radii: np.ndarray, max_speed: float,
                   max_turn_rate: float, accel: float, budgets: np.ndarray,
                   turn_in_place: bool) -> np.ndarray:
-    """(N,) least duration over every word and radius of `word_table` from starts[i]
-    exactly onto ends[i] (inf where none lands with a feasible profile); either array
-    may be one row, for every pair (and budgets (N,)). `turn_in_place`: from a
-    standstill a turn on the spot competes, by its `time_lower_bound`. Where that
-    least duration is at least budgets[i], the pair may stop early with inf: the radii
-    go in the order of their `radius_time_bound`, each radius's words in the order of
-    their `word_time_bound`, and none is solved or timed whose bound reaches the budget
-    or the fastest found."""
+    """(N,) `fastest_word` from starts[i] onto ends[i] under budgets[i]; either array
+    may be one row, for every pair (and budgets (N,))."""
     n_r = radii.size
     n = max(starts.shape[0], ends.shape[0])
-    out = np.full(n, np.inf)
+    out = np.empty(n)
+    known = pair_solutions(solutions(1, n_r), 0)
     work = np.empty(WORK_SHAPE)
-    unit, metres, bound = np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), \
-        np.empty((n_r, N_WORDS))
     radius_bound, radius_order = np.empty(n_r), np.empty(n_r, dtype=np.int64)
     order = np.empty(N_WORDS, dtype=np.int64)
     for i in range(n):
-        a, b = starts[i if starts.shape[0] > 1 else 0], ends[i if ends.shape[0] > 1 else 0]
-        if turn_in_place and a[V] <= 1e-12:
-            out[i] = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
-        for r in range(n_r):  # the radii, least bound first
-            radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
-            k = r
-            while k > 0 and radius_bound[radius_order[k - 1]] > radius_bound[r]:
-                radius_order[k] = radius_order[k - 1]
-                k -= 1
-            radius_order[k] = r
-        for q in range(n_r):
-            r = radius_order[q]
-            if not radius_bound[r] < min(out[i], budgets[i]):
-                break
-            solve_radius(a, b, radii, r, max_speed, max_turn_rate, accel, unit, metres, bound)
-            n_words = 0
-            for w in range(N_WORDS):  # the words with a solution, least bound first
-                if not math.isfinite(bound[r, w]):
-                    continue
-                k = n_words
-                while k > 0 and bound[r, order[k - 1]] > bound[r, w]:
-                    order[k] = order[k - 1]
-                    k -= 1
-                order[k] = w
-                n_words += 1
-            for k in range(n_words):
-                w = order[k]
-                if not bound[r, w] < min(out[i], budgets[i]):
-                    break  # no later word can be faster
-                if not word_lands(a[X], a[Y], a[THETA], b[X], b[Y], b[THETA], radii[r], w,
-                                  unit[r, w]):
-                    continue  # checked only for the words worth timing
-                out[i] = min(out[i], word_timing(metres[r, w], w,
-                                                 min(max_speed, max_turn_rate * radii[r]),
-                                                 max_speed, a[V], b[V], accel, False, work)[0])
+        forget(known)
+        out[i] = fastest_word(starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)],
+                              radii, max_speed, max_turn_rate, accel, budgets[i], turn_in_place,
+                              known, work, radius_bound, radius_order, order)
     return out

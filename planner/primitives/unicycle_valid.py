@@ -16,55 +16,42 @@ import numpy as np
 from numba import njit
 
 from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
-from planner.primitives.dubins import cut_lengths, polyline_frames, vertex_at, word_lands
-from planner.primitives.unicycle_options import NONE, TURN, solve_radius
+from planner.primitives.dubins import cut_lengths, polyline_frames, vertex_at
+from planner.primitives.unicycle_options import (
+    NONE,
+    TURN,
+    forget,
+    lands,
+    pair_solutions,
+    solutions,
+    solve_once,
+    timed,
+)
 from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
     compiled_turn_drive_turn_time,
     point_turn_plan,
     radius_time_bound,
-    word_timing,
 )
-from planner.state import TAU, THETA, V, X, Y
-
-
-@njit(cache=True)
-def _lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
-           unit: np.ndarray, landing: np.ndarray) -> bool:
-    """`word_lands` of word (r, w), remembered in `landing` (-1: not checked yet)."""
-    if landing[r, w] < 0:
-        landing[r, w] = word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
-                                   z_to[THETA], radii[r], w, unit[r, w])
-    return landing[r, w] == 1
+from planner.state import TAU, THETA, X, Y
 
 
 @njit(cache=True)
 def _shortest_landing(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int,
-                      unit: np.ndarray, metres: np.ndarray, landing: np.ndarray) -> int:
-    """The word of radius r that lands with the least total length (the first of equal
-    ones; -1: none lands): the words are checked shortest first, so that few are."""
+                      known: tuple) -> int:
+    """The word of solved radius r that lands with the least total length (the first of
+    equal ones; -1: none lands): the words are checked shortest first, so that few are
+    (`known`: the pair's `solutions`)."""
+    metres, landing = known[1], known[4]
     while True:
         w_short, short = -1, math.inf
         for w in range(N_WORDS):
             total = metres[r, w, 0] + metres[r, w, 1] + metres[r, w, 2]
             if total < short and landing[r, w] != 0:  # (NaN: no word, never shorter)
                 w_short, short = w, total
-        if w_short < 0 or _lands(z_from, z_to, radii, r, w_short, unit, landing):
+        if w_short < 0 or lands(z_from, z_to, radii, r, w_short, known):
             return w_short
-
-
-@njit(cache=True)
-def _timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
-           max_speed: float, turn_rate: float, accel: float, metres: np.ndarray,
-           timing: np.ndarray, work: np.ndarray) -> float:
-    """The exact `word_timing` of word (r, w) onto z_to's speed, remembered in `timing`
-    (R, 6, 2): duration (NaN: not timed yet) and the profile's length."""
-    if math.isnan(timing[r, w, 0]):
-        timing[r, w, 0], timing[r, w, 1] = word_timing(
-            metres[r, w], w, min(max_speed, turn_rate * radii[r]), max_speed, z_from[V],
-            z_to[V], accel, False, work)
-    return timing[r, w, 0]
 
 
 @njit(cache=True)
@@ -153,39 +140,35 @@ def _insert_option(rows: np.ndarray, n: int, rank: float, key: int, r: int, w: i
 
 @njit(cache=True)
 def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
-                        radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
-                        turn_in_place: bool, alternatives: int, max_sagitta: float,
-                        bounds: np.ndarray, boxes: np.ndarray, radius: float,
-                        unit: np.ndarray, metres: np.ndarray, bound: np.ndarray,
-                        landing: np.ndarray, timing: np.ndarray, shortest: np.ndarray,
-                        rows: np.ndarray, pending: np.ndarray, work: np.ndarray,
-                        vertices: np.ndarray, marks: np.ndarray, frames: np.ndarray
-                        ) -> tuple[int, int]:
+                       radii: np.ndarray, max_speed: float, turn_rate: float, accel: float,
+                       turn_in_place: bool, alternatives: int, max_sagitta: float,
+                       bounds: np.ndarray, boxes: np.ndarray, radius: float, known: tuple,
+                       scratch: tuple) -> tuple[int, int]:
     """(radius index, word index) of the first exact option, in `option_table`'s order,
     that is cheaper than `budget` and collision-free; word NONE when the options run out
     or one that is not cheaper comes first. No word is solved, timed or checked for
     landing that cannot beat `budget` (its radius's or its own bound reaches it): such
-    a word would end the search wherever it ranked. The arrays after `radius` are
-    `option_scratch`."""
+    a word would end the search wherever it ranked. `known`: the pair's `solutions`
+    (what is solved stays there); `scratch`: `option_scratch`."""
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
+    live, shortest, rows, pending, work, vertices, marks, frames = scratch
+    metres, bound, timing = known[1], known[2], known[5]
     n_r = radii.size
-    landing[:] = -1
-    timing[:] = math.nan
     # the first option: the fastest of each radius's shortest word (and the turn)
     best, best_r, best_w = math.inf, -1, NONE
     for r in range(n_r):
-        if not radius_time_bound(z_from, z_to, radii[r], max_speed, turn_rate, accel) < budget:
-            bound[r] = math.inf  # no word of this radius can beat the budget
+        live[r] = radius_time_bound(z_from, z_to, radii[r], max_speed, turn_rate, accel) < budget
+        if not live[r]:  # no word of this radius can beat the budget
             shortest[r] = -1
             continue
-        solve_radius(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound)
-        w_short = _shortest_landing(z_from, z_to, radii, r, unit, metres, landing)
+        solve_once(z_from, z_to, radii, r, max_speed, turn_rate, accel, known)
+        w_short = _shortest_landing(z_from, z_to, radii, r, known)
         shortest[r] = w_short
         if w_short < 0 or not bound[r, w_short] < min(budget, best):
             continue  # it cannot beat the budget (first or not, it ends the search) or best
-        duration = _timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, metres,
-                          timing, work)
+        duration = timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, known,
+                         work)
         if math.isfinite(duration) and duration < best:
             best, best_r, best_w = duration, r, w_short
     turn_rank = math.inf
@@ -210,6 +193,8 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     # least its bound, so the options tried are those timing every word would give.
     n_pending = 0
     for r in range(n_r):
+        if not live[r]:
+            continue
         for w in range(N_WORDS):
             if not (r == best_r and w == best_w) and bound[r, w] < budget:
                 n_pending = _insert_option(pending, n_pending, bound[r, w], 0, r, w)
@@ -221,10 +206,9 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
         while p < n_pending and (k == n or not rows[k, 0] < pending[p, 0]):
             r, w = int(pending[p, 2]), int(pending[p, 3])
             p += 1
-            if not _lands(z_from, z_to, radii, r, w, unit, landing):
+            if not lands(z_from, z_to, radii, r, w, known):
                 continue
-            duration = _timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, metres,
-                              timing, work)
+            duration = timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, known, work)
             if duration < budget:  # at least rows[k]'s rank: it goes after rows[:k]
                 key = r if w == shortest[r] else n_r + 1 + r * N_WORDS + w
                 n = _insert_option(rows, n, duration, key, r, w)
@@ -243,14 +227,11 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
 
 @njit(cache=True)
 def option_scratch(n_r: int) -> tuple:
-    """unit, metres, bound, landing, timing, shortest, rows, pending, work, vertices,
-    marks, frames: the scratch of `first_valid_option`, for a kernel to reuse across
-    calls."""
-    return (np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS, 3)), np.empty((n_r, N_WORDS)),
-            np.empty((n_r, N_WORDS), dtype=np.int64), np.empty((n_r, N_WORDS, 2)),
-            np.empty(n_r, dtype=np.int64), np.empty((n_r * N_WORDS + 1, 4)),
-            np.empty((n_r * N_WORDS, 4)), np.empty(WORK_SHAPE), np.empty((256, 2)),
-            np.empty(256), np.empty((4, 5)))
+    """live, shortest, rows, pending, work, vertices, marks, frames: the scratch of
+    `first_valid_option`, for a kernel to reuse across calls."""
+    return (np.empty(n_r, dtype=np.bool_), np.empty(n_r, dtype=np.int64),
+            np.empty((n_r * N_WORDS + 1, 4)), np.empty((n_r * N_WORDS, 4)), np.empty(WORK_SHAPE),
+            np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
 
 
 @njit("Tuple((int64[:], int64[:]))(float64[:, :], float64[:, :], float64[:], float64[:],"
@@ -268,13 +249,15 @@ def valid_options(starts: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
     n = max(starts.shape[0], ends.shape[0])
     rs = np.full(n, -1, dtype=np.int64)
     ws = np.full(n, NONE, dtype=np.int64)
+    known = pair_solutions(solutions(1, radii.size), 0)
     scratch = option_scratch(radii.size)
     for i in range(n):
+        forget(known)
         rs[i], ws[i] = first_valid_option(starts[min(i, starts.shape[0] - 1)],
-                                           ends[min(i, ends.shape[0] - 1)], budgets[i], radii,
-                                           max_speed, turn_rate, accel, turn_in_place,
-                                           alternatives, max_sagitta, bounds, boxes, radius,
-                                           *scratch)
+                                          ends[min(i, ends.shape[0] - 1)], budgets[i], radii,
+                                          max_speed, turn_rate, accel, turn_in_place,
+                                          alternatives, max_sagitta, bounds, boxes, radius,
+                                          known, scratch)
         if first_only and ws[i] != NONE:
             break
     return rs, ws

@@ -1,0 +1,120 @@
+"""ChooseParent and Rewire of the unicycle over a whole Near set, each in one compiled
+call (numba, cached on disk): the cost ranking, the order it gives and each candidate's
+options swept against the obstacles, as `Primitive.choose_parent` and
+`Primitive.rewiring` do it pair by pair with `fastest_words` and `valid_options`.
+
+Within a call every candidate's words are solved, checked for landing and timed at
+most once (`solutions`): the ranking's least duration and the sweep of the options
+share them. Only the taken options' edges are computed (`built_connection`), as
+numbers the primitive wraps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from planner.primitive import EPS
+from planner.primitives.unicycle_build import META, PHASES_SHAPE, built_connection, built_cost
+from planner.primitives.unicycle_options import (
+    NONE,
+    fastest_word,
+    forget,
+    pair_solutions,
+    solutions,
+)
+from planner.primitives.unicycle_timing import N_WORDS
+from planner.primitives.unicycle_valid import first_valid_option, option_scratch
+
+
+@njit(cache=True)
+def _ranking_scratch(n_r: int) -> tuple:
+    """radius_bound, radius_order, order: the scratch of `fastest_word` besides `work`."""
+    return np.empty(n_r), np.empty(n_r, dtype=np.int64), np.empty(N_WORDS, dtype=np.int64)
+
+
+@njit("Tuple((int64, int64, int64, float64[:, :], float64[:]))(float64[:], float64[:, :],"
+      " float64[:], int64[:], float64, float64[:], float64, float64, float64, boolean, int64,"
+      " float64, float64[:], float64[:, :], float64)", cache=True)
+def cheapest_valid_parent(z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
+                          candidates: np.ndarray, bar: float, radii: np.ndarray,
+                          max_speed: float, turn_rate: float, accel: float,
+                          turn_in_place: bool, alternatives: int, max_sagitta: float,
+                          bounds: np.ndarray, boxes: np.ndarray, radius: float
+                          ) -> tuple[int, int, int, np.ndarray, np.ndarray]:
+    """`Primitive.choose_parent` for the unicycle: of the candidates (rows of states and
+    costs-to-come), those whose cost bound (cost-to-come + `fastest_word` under
+    bar - cost-to-come) is below `bar` by EPS are tried in the order of that bound (ties
+    in position order) for a `first_valid_option` under bar - cost-to-come - EPS; each
+    found lowers the bar to its cost through it, for the rest. Returns the position of
+    the last found (-1: none), its option (r, w) and `built_connection`'s numbers."""
+    n_r = radii.size
+    known = solutions(candidates.shape[0], n_r)
+    scratch = option_scratch(n_r)
+    radius_bound, radius_order, order = _ranking_scratch(n_r)
+    bound = np.empty(candidates.shape[0])
+    for k in range(candidates.shape[0]):
+        cost = costs[candidates[k]]
+        bound[k] = cost + fastest_word(states[candidates[k]], z_to, radii, max_speed, turn_rate,
+                                       accel, bar - cost, turn_in_place,
+                                       pair_solutions(known, k), scratch[4], radius_bound,
+                                       radius_order, order)
+    below = np.flatnonzero(bound < bar - EPS)
+    best_k, best_r, best_w = -1, -1, NONE
+    phases, meta = np.empty(PHASES_SHAPE), np.empty(META)
+    for k in below[np.argsort(bound[below], kind="mergesort")]:
+        if not bound[k] < bar - EPS:
+            continue  # it cannot beat the parent found
+        start, cost = states[candidates[k]], costs[candidates[k]]
+        r, w = first_valid_option(start, z_to, bar - cost - EPS, radii, max_speed, turn_rate,
+                                  accel, turn_in_place, alternatives, max_sagitta, bounds,
+                                  boxes, radius, pair_solutions(known, k), scratch)
+        if w == NONE:
+            continue
+        phases, meta = built_connection(start, z_to, radii, r, w, max_speed, turn_rate, accel)
+        best_k, best_r, best_w = k, r, w
+        bar = cost + built_cost(w, meta, turn_rate)
+    return best_k, best_r, best_w, phases, meta
+
+
+@njit("Tuple((int64[:], int64[:], int64[:], float64[:, :, :], float64[:, :]))(float64[:],"
+      " float64, float64[:, :], float64[:], int64[:], float64[:], float64, float64, float64,"
+      " boolean, int64, float64, float64[:], float64[:, :], float64)", cache=True)
+def improving_valid_children(z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                             costs: np.ndarray, candidates: np.ndarray, radii: np.ndarray,
+                             max_speed: float, turn_rate: float, accel: float,
+                             turn_in_place: bool, alternatives: int, max_sagitta: float,
+                             bounds: np.ndarray, boxes: np.ndarray, radius: float
+                             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                        np.ndarray]:
+    """`Primitive.rewiring` for the unicycle: the positions of the candidates (rows of
+    states and costs-to-come) whose cost bound through z_from (cost_from +
+    `fastest_word` under cost - cost_from) is below their cost by EPS, and per such
+    node its `first_valid_option` under cost - cost_from - EPS (word NONE: none) with
+    `built_connection`'s numbers of those found."""
+    n_r = radii.size
+    known = pair_solutions(solutions(1, n_r), 0)
+    scratch = option_scratch(n_r)
+    radius_bound, radius_order, order = _ranking_scratch(n_r)
+    improving = np.empty(candidates.shape[0], dtype=np.int64)
+    rs = np.full(candidates.shape[0], -1, dtype=np.int64)
+    ws = np.full(candidates.shape[0], NONE, dtype=np.int64)
+    phases = np.empty((candidates.shape[0], PHASES_SHAPE[0], PHASES_SHAPE[1]))
+    meta = np.empty((candidates.shape[0], META))
+    n = 0
+    for k in range(candidates.shape[0]):
+        end, cost = states[candidates[k]], costs[candidates[k]]
+        forget(known)
+        if not cost_from + fastest_word(z_from, end, radii, max_speed, turn_rate, accel,
+                                        cost - cost_from, turn_in_place, known, scratch[4],
+                                        radius_bound, radius_order, order) < cost - EPS:
+            continue
+        improving[n] = k
+        rs[n], ws[n] = first_valid_option(z_from, end, cost - cost_from - EPS, radii, max_speed,
+                                          turn_rate, accel, turn_in_place, alternatives,
+                                          max_sagitta, bounds, boxes, radius, known, scratch)
+        if ws[n] != NONE:
+            phases[n], meta[n] = built_connection(z_from, end, radii, rs[n], ws[n], max_speed,
+                                                  turn_rate, accel)
+        n += 1
+    return improving[:n], rs[:n], ws[:n], phases[:n], meta[:n]
