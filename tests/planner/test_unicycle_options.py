@@ -9,7 +9,13 @@ from numba import njit
 
 from planner.collision import DiscWorld, polyline_free
 from planner.primitives.dubins import polyline_of, word_lengths
-from planner.primitives.unicycle_options import fastest_words, solve_radius
+from planner.primitives.unicycle_options import (
+    fastest_words,
+    forget,
+    pair_solutions,
+    solutions,
+    solve_once,
+)
 from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
@@ -19,7 +25,7 @@ from planner.primitives.unicycle_timing import (
     word_time_bound,
     word_timing,
 )
-from planner.primitives.unicycle_valid import _shortest_landing, _word_free, option_scratch
+from planner.primitives.unicycle_valid import _shortest_landing, _word_free
 
 LIMITS = dict(max_speed=0.3, turn_rate=1.0, accel=0.4)
 RADII = np.array([0.12, 0.3])
@@ -126,15 +132,15 @@ def test_shortest_landing_word_is_the_shortest_of_word_lengths():
     rng = np.random.default_rng(4)
     starts, ends = random_states(rng, 400), random_states(rng, 400)
     ends[:50, :3] = starts[:50, :3] + rng.normal(0, 1e-3, (50, 3))  # near-degenerate pairs
-    unit, metres, bound, landing = option_scratch(RADII.size)[:4]
+    known = pair_solutions(solutions(1, RADII.size), 0)
     found = 0
     for a, b in zip(starts, ends, strict=True):
-        landing[:] = -1
+        forget(known)
         for r, radius in enumerate(RADII):
-            solve_radius(a, b, RADII, r, LIMITS["max_speed"], LIMITS["turn_rate"],
-                         LIMITS["accel"], unit, metres, bound)
+            solve_once(a, b, RADII, r, LIMITS["max_speed"], LIMITS["turn_rate"],
+                       LIMITS["accel"], known)
             totals = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radius).sum(axis=1)
             want = int(np.nanargmin(totals)) if np.isfinite(totals).any() else -1
-            assert _shortest_landing(a, b, RADII, r, unit, metres, landing) == want
+            assert _shortest_landing(a, b, RADII, r, known) == want
             found += want >= 0
     assert found > 700
