@@ -1,6 +1,8 @@
 """CPU time of the locomotion primitive's calls, replayed from a plan, against a baseline
 checkout: Steer (the first valid option, as the search takes it), connect, the Near-set
-bounds (connect_costs), ChooseParent's and Rewire's connections.
+bounds (connect_costs), ChooseParent's and Rewire's connections, and ChooseParent and
+Rewire over a whole Near set (choose_parent, rewiring; recorded with only the
+candidates' rows of the tree).
 
     python benchmarks/locomotion_speed.py --baseline /work/main
     python benchmarks/locomotion_speed.py --baseline ../main --repeats 5 --iterations 1500
@@ -24,7 +26,8 @@ import time
 from pathlib import Path
 
 SCENARIOS = ("mm_table_grasp", "humanoid_remove_object")
-CALLS = ("steer", "connect", "connect_costs", "first_valid_connection", "valid_connections")
+CALLS = ("steer", "connect", "connect_costs", "first_valid_connection", "valid_connections",
+         "choose_parent", "rewiring")
 HERE = Path(__file__).resolve().parent.parent
 
 
@@ -42,9 +45,9 @@ def record(iterations: int, out: str) -> None:
         real = getattr(UnicycleLocomotion, name)
 
         def wrapped(self, *args, _real=real, _name=name):
-            recording.append((_name.replace("_options", ""),
-                              tuple(a.copy() if isinstance(a, np.ndarray) else a
-                                    for a in args)))
+            kept = _near_set_rows(_name, args) if _name in CALLS[-2:] else \
+                tuple(a.copy() if isinstance(a, np.ndarray) else a for a in args)
+            recording.append((_name.replace("_options", ""), kept))
             return _real(self, *args)
         setattr(UnicycleLocomotion, name, wrapped)
     for scenario in SCENARIOS:
@@ -54,6 +57,19 @@ def record(iterations: int, out: str) -> None:
         calls[scenario] = list(recording)
     with open(out, "wb") as f:
         pickle.dump(calls, f)
+
+
+def _near_set_rows(name: str, args: tuple) -> tuple:
+    """A Near-set call's arguments with the tree cut to the candidates' rows (and the
+    origins' names in the place of ChooseParent's `after`)."""
+    import numpy as np
+
+    if name == "choose_parent":
+        z, states, costs, candidates, after, bar = args
+        return (z.copy(), states[candidates], costs[candidates],
+                np.arange(len(candidates)), after(candidates), bar)
+    z, cost, states, costs, candidates, after = args
+    return z.copy(), cost, states[candidates], costs[candidates], np.arange(len(candidates)), after
 
 
 def replay(path: str) -> None:
@@ -74,6 +90,9 @@ def replay(path: str) -> None:
             "connect_costs": p.connect_costs,
             "first_valid_connection": p.first_valid_connection,
             "valid_connections": p.valid_connections,
+            "choose_parent": lambda z, states, costs, candidates, names, bar, p=p:
+                p.choose_parent(z, states, costs, candidates, names.__getitem__, bar),
+            "rewiring": p.rewiring,
         }
         for kind in CALLS:
             args = [a for k, a in rows if k == kind]
@@ -90,12 +109,12 @@ def _summary(result) -> object:
     """What a result says, comparable between trees: costs, ends, chosen indices."""
     import numpy as np
 
-    if result is None:
-        return None
+    if result is None or isinstance(result, int):
+        return result
     if isinstance(result, np.ndarray):
         return result.tolist()
     if isinstance(result, tuple):
-        return result[0], _summary(result[1])
+        return _summary(result[0]), _summary(result[1])
     if isinstance(result, list):
         return [_summary(r) for r in result]
     return result.cost, result.end.tolist()

@@ -125,58 +125,62 @@ def solve_radius(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int
 @njit(cache=True)
 def solutions(n: int, n_r: int) -> tuple:
     """What is known of the words of n pairs, nothing yet: per pair `solve_radius`'s
-    unit, metres and bound (R, 6, 3), (R, 6, 3), (R, 6) with `solved` (R,) saying which
-    radii they hold, `landing` (R, 6) (-1: not checked yet) and `timing` (R, 6, 2)
-    (NaN: not timed yet). A pair's words are solved, checked and timed once, whether the
-    cost ranking or the collision check asks first (`pair_solutions`)."""
+    unit, metres and bound (R, 6, 3), (R, 6, 3), (R, 6), `solved` (R,) saying which
+    radii they hold, and for those `landing` (R, 6) (-1: not checked yet) and `timing`
+    (R, 6, 2) (NaN: not timed yet). A pair's words are solved, checked and timed once,
+    whether the cost ranking or the collision check asks first (`pair_solutions`)."""
     return (np.empty((n, n_r, N_WORDS, 3)), np.empty((n, n_r, N_WORDS, 3)),
             np.empty((n, n_r, N_WORDS)), np.zeros((n, n_r), dtype=np.bool_),
-            np.full((n, n_r, N_WORDS), -1, dtype=np.int64), np.full((n, n_r, N_WORDS, 2), np.nan))
+            np.empty((n, n_r, N_WORDS), dtype=np.int64), np.empty((n, n_r, N_WORDS, 2)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pair_solutions(known: tuple, i: int) -> tuple:
     """Pair i's part of `solutions`."""
     unit, metres, bound, solved, landing, timing = known
     return unit[i], metres[i], bound[i], solved[i], landing[i], timing[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def forget(known: tuple) -> None:
     """A pair's `solutions` back to nothing known, for the next pair."""
-    known[3][:] = False
-    known[4][:] = -1
-    known[5][:] = math.nan
+    solved = known[3]
+    for r in range(solved.size):
+        solved[r] = False
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def solve_once(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, max_speed: float,
-           turn_rate: float, accel: float, known: tuple) -> None:
-    """`solve_radius` of radius r into the pair's `solutions`, unless they hold it."""
-    unit, metres, bound, done = known[0], known[1], known[2], known[3]
-    if not done[r]:
-        solve_radius(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound)
-        done[r] = True
+               turn_rate: float, accel: float, unit: np.ndarray, metres: np.ndarray,
+               bound: np.ndarray, solved: np.ndarray, landing: np.ndarray,
+               timing: np.ndarray) -> None:
+    """`solve_radius` of radius r into a pair's `solutions` (none of its words checked
+    or timed yet), unless they hold it."""
+    if solved[r]:
+        return
+    solve_radius(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound)
+    solved[r] = True
+    for w in range(N_WORDS):
+        landing[r, w] = -1
+        timing[r, w, 0] = math.nan
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
-          known: tuple) -> bool:
-    """`word_lands` of word (r, w) of a solved radius, remembered in the pair's `solutions`."""
-    unit, landing = known[0], known[4]
+          unit: np.ndarray, landing: np.ndarray) -> bool:
+    """`word_lands` of word (r, w) of a solved radius, remembered in a pair's `landing`."""
     if landing[r, w] < 0:
         landing[r, w] = word_lands(z_from[X], z_from[Y], z_from[THETA], z_to[X], z_to[Y],
                                    z_to[THETA], radii[r], w, unit[r, w])
     return landing[r, w] == 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
-          max_speed: float, turn_rate: float, accel: float, known: tuple,
-          work: np.ndarray) -> float:
+          max_speed: float, turn_rate: float, accel: float, metres: np.ndarray,
+          timing: np.ndarray, work: np.ndarray) -> float:
     """The exact `word_timing` of word (r, w) of a solved radius onto z_to's speed,
-    remembered in the pair's `solutions` (its duration, and the profile's length)."""
-    metres, timing = known[1], known[5]
+    remembered in a pair's `timing` (its duration, and the profile's length)."""
     if math.isnan(timing[r, w, 0]):
         timing[r, w, 0], timing[r, w, 1] = word_timing(
             metres[r, w], w, min(max_speed, turn_rate * radii[r]), max_speed, z_from[V],
@@ -184,7 +188,7 @@ def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: in
     return timing[r, w, 0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: float,
                  max_turn_rate: float, accel: float, budget: float, turn_in_place: bool,
                  known: tuple, work: np.ndarray, radius_bound: np.ndarray,
@@ -198,7 +202,7 @@ def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: flo
     and none is solved or timed whose bound reaches the budget or the fastest found.
     `work`, `radius_bound`, `radius_order` (R,) and `order` (6,) are scratch."""
     n_r = radii.size
-    bound = known[2]
+    unit, metres, bound, held, landing, timing = known
     out = math.inf
     if turn_in_place and a[V] <= 1e-12:
         out = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
@@ -213,7 +217,8 @@ def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: flo
         r = radius_order[q]
         if not radius_bound[r] < min(out, budget):
             break
-        solve_once(a, b, radii, r, max_speed, max_turn_rate, accel, known)
+        solve_once(a, b, radii, r, max_speed, max_turn_rate, accel, unit, metres, bound, held,
+                   landing, timing)
         n_words = 0
         for w in range(N_WORDS):  # the words with a solution, least bound first
             if not math.isfinite(bound[r, w]):
@@ -228,10 +233,10 @@ def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: flo
             w = order[k]
             if not bound[r, w] < min(out, budget):
                 break  # no later word can be faster
-            if not lands(a, b, radii, r, w, known):
+            if not lands(a, b, radii, r, w, unit, landing):
                 continue  # checked only for the words worth timing
-            out = min(out, timed(a, b, radii, r, w, max_speed, max_turn_rate, accel, known,
-                                 work))
+            out = min(out, timed(a, b, radii, r, w, max_speed, max_turn_rate, accel, metres,
+                                 timing, work))
     return out
 
 

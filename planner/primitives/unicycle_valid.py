@@ -43,14 +43,14 @@ def _shortest_landing(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r
     """The word of solved radius r that lands with the least total length (the first of
     equal ones; -1: none lands): the words are checked shortest first, so that few are
     (`known`: the pair's `solutions`)."""
-    metres, landing = known[1], known[4]
+    unit, metres, landing = known[0], known[1], known[4]
     while True:
         w_short, short = -1, math.inf
         for w in range(N_WORDS):
             total = metres[r, w, 0] + metres[r, w, 1] + metres[r, w, 2]
             if total < short and landing[r, w] != 0:  # (NaN: no word, never shorter)
                 w_short, short = w, total
-        if w_short < 0 or lands(z_from, z_to, radii, r, w_short, known):
+        if w_short < 0 or lands(z_from, z_to, radii, r, w_short, unit, landing):
             return w_short
 
 
@@ -153,7 +153,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
     live, shortest, rows, pending, work, vertices, marks, frames = scratch
-    metres, bound, timing = known[1], known[2], known[5]
+    unit, metres, bound, held, landing, timing = known
     n_r = radii.size
     # the first option: the fastest of each radius's shortest word (and the turn)
     best, best_r, best_w = math.inf, -1, NONE
@@ -162,13 +162,14 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
         if not live[r]:  # no word of this radius can beat the budget
             shortest[r] = -1
             continue
-        solve_once(z_from, z_to, radii, r, max_speed, turn_rate, accel, known)
+        solve_once(z_from, z_to, radii, r, max_speed, turn_rate, accel, unit, metres, bound,
+                   held, landing, timing)
         w_short = _shortest_landing(z_from, z_to, radii, r, known)
         shortest[r] = w_short
         if w_short < 0 or not bound[r, w_short] < min(budget, best):
             continue  # it cannot beat the budget (first or not, it ends the search) or best
-        duration = timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, known,
-                         work)
+        duration = timed(z_from, z_to, radii, r, w_short, max_speed, turn_rate, accel, metres,
+                         timing, work)
         if math.isfinite(duration) and duration < best:
             best, best_r, best_w = duration, r, w_short
     turn_rank = math.inf
@@ -206,9 +207,10 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
         while p < n_pending and (k == n or not rows[k, 0] < pending[p, 0]):
             r, w = int(pending[p, 2]), int(pending[p, 3])
             p += 1
-            if not lands(z_from, z_to, radii, r, w, known):
+            if not lands(z_from, z_to, radii, r, w, unit, landing):
                 continue
-            duration = timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, known, work)
+            duration = timed(z_from, z_to, radii, r, w, max_speed, turn_rate, accel, metres,
+                             timing, work)
             if duration < budget:  # at least rows[k]'s rank: it goes after rows[:k]
                 key = r if w == shortest[r] else n_r + 1 + r * N_WORDS + w
                 n = _insert_option(rows, n, duration, key, r, w)

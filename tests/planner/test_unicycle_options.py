@@ -138,7 +138,7 @@ def test_shortest_landing_word_is_the_shortest_of_word_lengths():
         forget(known)
         for r, radius in enumerate(RADII):
             solve_once(a, b, RADII, r, LIMITS["max_speed"], LIMITS["turn_rate"],
-                       LIMITS["accel"], known)
+                       LIMITS["accel"], *known)
             totals = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radius).sum(axis=1)
             want = int(np.nanargmin(totals)) if np.isfinite(totals).any() else -1
             assert _shortest_landing(a, b, RADII, r, known) == want
