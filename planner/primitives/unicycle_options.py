@@ -134,14 +134,14 @@ def solutions(n: int, n_r: int) -> tuple:
             np.empty((n, n_r, N_WORDS), dtype=np.int64), np.empty((n, n_r, N_WORDS, 2)))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def pair_solutions(known: tuple, i: int) -> tuple:
     """Pair i's part of `solutions`."""
     unit, metres, bound, solved, landing, timing = known
     return unit[i], metres[i], bound[i], solved[i], landing[i], timing[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def forget(known: tuple) -> None:
     """A pair's `solutions` back to nothing known, for the next pair."""
     solved = known[3]
@@ -149,7 +149,7 @@ def forget(known: tuple) -> None:
         solved[r] = False
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def solve_once(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, max_speed: float,
                turn_rate: float, accel: float, unit: np.ndarray, metres: np.ndarray,
                bound: np.ndarray, solved: np.ndarray, landing: np.ndarray,
@@ -165,7 +165,7 @@ def solve_once(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, 
         timing[r, w, 0] = math.nan
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
           unit: np.ndarray, landing: np.ndarray) -> bool:
     """`word_lands` of word (r, w) of a solved radius, remembered in a pair's `landing`."""
@@ -175,7 +175,7 @@ def lands(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: in
     return landing[r, w] == 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: int,
           max_speed: float, turn_rate: float, accel: float, metres: np.ndarray,
           timing: np.ndarray, work: np.ndarray) -> float:
@@ -188,7 +188,7 @@ def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: in
     return timing[r, w, 0]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: float,
                  max_turn_rate: float, accel: float, budget: float, turn_in_place: bool,
                  known: tuple, work: np.ndarray, radius_bound: np.ndarray,
