@@ -39,6 +39,8 @@ OCCUPANCY = 8.0
 WIDEN = 1.5
 #: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
+#: at most this many bits of a position sorted per pass of a radix sort
+RADIX_BITS = 11
 #: beyond every member's position
 NO_POSITION = 2**62
 
@@ -289,13 +291,37 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
                     pos, found, inside)
 
 
+@njit("void(int64[::1], int64, int64, int64)", cache=True)
+def _radix_sort(pos: np.ndarray, found: int, passes: int, bits: int) -> None:
+    """Sort pos[:found] (values below 2^(passes bits)): least significant digit first,
+    `bits` bits a pass, each pass a stable counting sort."""
+    digits = 1 << bits
+    source, target = pos, np.empty(found, dtype=np.int64)
+    for shift in range(0, passes * bits, bits):
+        at = np.zeros(digits + 1, dtype=np.int64)
+        for i in range(found):
+            at[((source[i] >> shift) & (digits - 1)) + 1] += 1
+        for c in range(digits):
+            at[c + 1] += at[c]
+        for i in range(found):
+            digit = (source[i] >> shift) & (digits - 1)
+            target[at[digit]] = source[i]
+            at[digit] += 1
+        source, target = target, source
+    if passes % 2:
+        pos[:found] = source[:found]
+
+
 @njit("void(int64[::1], int64)", cache=True)
 def _sort_positions(pos: np.ndarray, found: int) -> None:
     """Sort pos[:found] (distinct positions): by marks over the positions up to the
-    largest where that is cheaper than a sort."""
+    largest where that is cheaper than a radix sort (both linear; the compiler's sort is
+    several times slower than either on a large tree's Near set)."""
     top = pos[:found].max() + 1
-    if top > 2 * found * np.log2(found + 1):
-        pos[:found] = np.sort(pos[:found])
+    bits = int(np.ceil(np.log2(top + 1)))
+    passes = -(-bits // RADIX_BITS)
+    if top > passes * (2 * found + 2 ** -(-bits // passes)):
+        _radix_sort(pos, found, passes, -(-bits // passes))
         return
     marked = np.zeros(top, dtype=np.bool_)
     for i in range(found):
