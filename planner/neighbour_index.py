@@ -35,8 +35,9 @@ MIN_INDEXED = 2048
 TAIL_SHARE = 1 / 64
 #: members per grid cell, on average
 OCCUPANCY = 8.0
-#: a ball that holds too few members is widened by this factor
-WIDEN = 1.5
+#: a ball that holds too few members is widened by at least this factor, by this one
+#: if it holds none, and by at most this one
+WIDEN, WIDEN_EMPTY, WIDEN_MOST = 1.15, 2.25, 5.0
 #: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
 #: at most this many bits of a position sorted per pass of a radix sort
@@ -219,6 +220,48 @@ def _collect(columns: np.ndarray, first: int, stop: int, order: np.ndarray,
     return found, inside
 
 
+@njit("UniTuple(int64, 2)(float64, float64, float64, float64, int64, float64)", cache=True)
+def _cell_span(q: float, r: float, lo: float, width: float, cells: int, period: float
+               ) -> tuple[int, int]:
+    """Along one axis of the grid: the first cell and how many cells the span q -+ r
+    touches (beyond a circular axis' last cell it goes on at its first)."""
+    if r >= width * cells:  # (an infinite r included)
+        a, b = 0, cells - 1
+    else:
+        pad = 1e-9 * (r + width)  # round-off at cell borders
+        a = int(np.floor((q - r - pad - lo) / width))
+        b = int(np.floor((q + r + pad - lo) / width))
+    if period > 0.0:
+        if b - a + 1 >= cells:
+            a, b = 0, cells - 1
+        b -= a - a % cells  # a in the grid; b past its last cell wraps around
+        a %= cells
+    else:
+        a = min(max(a, 0), cells - 1)
+        b = min(max(b, 0), cells - 1)
+    return a, b - a + 1
+
+
+@njit("float64(float64, float64, float64, int64, int64, float64, float64)", cache=True)
+def _cell_gap(q: float, lo: float, width: float, cell: int, cells: int, period: float,
+              r: float) -> float:
+    """Along one axis: a bound below the distance from q to any member of the cell (an
+    edge cell of a plain axis holds those beyond the grid too), less round-off."""
+    below, above = lo + cell * width, lo + (cell + 1) * width
+    if period > 0.0:
+        u = (q - lo - cell * width) % period  # q ahead of the cell's lower border
+        if u <= width:
+            return 0.0
+        gap = min(u - width, period - u)
+    elif q < below and cell > 0:
+        gap = below - q
+    elif q > above and cell < cells - 1:
+        gap = q - above
+    else:
+        return 0.0
+    return max(gap - 1e-9 * (r + width), 0.0)
+
+
 @njit("Tuple((int64, int64))(float64[:], float64, boolean[::1], float64[:, ::1], int64, "
       "float64[::1], int64[::1], float64[:, ::1], int64[::1], float64[::1], float64[::1], "
       "int64[::1], float64[:, ::1], int64[::1])", cache=True)
@@ -229,55 +272,49 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
     """The members within r of q that `keep` admits, as candidates (`_collect`):
     returns how many, and how many members lie within r in all. The grid's cells that
     the ball's bounding box touches are scanned, in runs of cells along the last axis
-    (contiguous), then the tail (the members from len(order) on)."""
+    (contiguous), then the tail (the members from len(order) on). A run's cells lie
+    apart from q by at least a gap across the axes before the run axis: a run whose gap
+    is beyond r is skipped, and the others are cut to the ball's chord along the run
+    axis."""
     d = q.shape[0]
     found = inside = 0
     if order.shape[0] > 0:
         first = np.empty(d, dtype=np.int64)  # per axis: first cell of the box, its span
         span = np.empty(d, dtype=np.int64)
         for j in range(d):
-            if r >= width[j] * cells[j]:  # (an infinite r included)
-                a, b = 0, cells[j] - 1
-            else:
-                pad = 1e-9 * (r + width[j])  # round-off at cell borders
-                a = int(np.floor((q[j] - r - pad - lo[j]) / width[j]))
-                b = int(np.floor((q[j] + r + pad - lo[j]) / width[j]))
-            if periods[j] > 0.0:
-                if b - a + 1 >= cells[j]:
-                    a, b = 0, cells[j] - 1
-                b -= a - a % cells[j]  # a in the grid; b past its last cell wraps around
-                a %= cells[j]
-            else:
-                a = min(max(a, 0), cells[j] - 1)
-                b = min(max(b, 0), cells[j] - 1)
-            first[j] = a
-            span[j] = b - a + 1
+            first[j], span[j] = _cell_span(q[j], r, lo[j], width[j], cells[j], periods[j])
         # a run: along the run axis, with every cell of the axes after it (all in the box)
         axis, inner = d - 1, 1
         while axis > 0 and span[axis] == cells[axis]:
             inner *= cells[axis]
             axis -= 1
-        a, b = first[axis], first[axis] + span[axis] - 1
+        r_square = r * r
         offset = np.zeros(d, dtype=np.int64)
         while True:
             flat = 0  # the first cell of the run, less the run axis
+            gap = 0.0  # (squared)
             for j in range(axis):
                 i = first[j] + offset[j]
                 if i >= cells[j]:  # (around a circular axis)
                     i -= cells[j]
                 flat = flat * cells[j] + i
-            flat *= cells[axis]
-            b_here = min(b, cells[axis] - 1)
-            s0, s1 = start[(flat + a) * inner], start[(flat + b_here + 1) * inner]
-            if s1 > s0:
-                found, inside = _collect(grid_coords, s0, s1, order, True, q, r, keep,
-                                         periods, work, pos, found, inside)
-            if b > b_here:  # the run wraps around the run axis
-                s0 = start[flat * inner]
-                s1 = start[(flat + b - cells[axis] + 1) * inner]
+                gap += _cell_gap(q[j], lo[j], width[j], i, cells[j], periods[j], r) ** 2
+            if gap <= r_square:
+                a, length = _cell_span(q[axis], math.sqrt(r_square - gap), lo[axis],
+                                       width[axis], cells[axis], periods[axis])
+                b = a + length - 1
+                flat *= cells[axis]
+                b_here = min(b, cells[axis] - 1)
+                s0, s1 = start[(flat + a) * inner], start[(flat + b_here + 1) * inner]
                 if s1 > s0:
                     found, inside = _collect(grid_coords, s0, s1, order, True, q, r, keep,
                                              periods, work, pos, found, inside)
+                if b > b_here:  # the run wraps around the run axis
+                    s0 = start[flat * inner]
+                    s1 = start[(flat + b - cells[axis] + 1) * inner]
+                    if s1 > s0:
+                        found, inside = _collect(grid_coords, s0, s1, order, True, q, r,
+                                                 keep, periods, work, pos, found, inside)
             j = axis - 1  # the next run of the box, odometer-wise
             while j >= 0:
                 offset[j] += 1
@@ -413,8 +450,8 @@ def _query(q: np.ndarray, k: int, r: float, limit: float, keep: np.ndarray,
         if found >= k or r >= limit or inside == n:
             break
         # wider by what the missing members need if spread evenly (at least WIDEN)
-        grow = (k / found) ** (1 / q.shape[0]) * BALL_SLACK if found else WIDEN ** 2
-        r = min(limit, r * min(max(grow, WIDEN), WIDEN ** 4))
+        grow = (k / found) ** (1 / q.shape[0]) * BALL_SLACK if found else WIDEN_EMPTY
+        r = min(limit, r * min(max(grow, WIDEN), WIDEN_MOST))
     found, kth = _first_k_in_order(pos, work[3], found, k)
     if kth >= 0.0:
         guess[slot] = kth
