@@ -175,3 +175,40 @@ def test_indexed_scenario_search_grows_the_same_tree_as_brute_force(monkeypatch)
     np.testing.assert_array_equal(brute.states[:n], indexed.states[:n])
     np.testing.assert_array_equal(brute.parent[:n], indexed.parent[:n])
     np.testing.assert_array_equal(brute.cost[:n], indexed.cost[:n])
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 3000), st.sampled_from([2, 10**3, 10**5, 10**7]))
+@settings(max_examples=60, deadline=None)
+def test_positions_are_sorted_as_by_a_sort(seed, found, top):
+    """A Near set's positions (distinct), few or many, dense or sparse among the
+    members: by marks or by a radix sort of one or more passes, as np.sort orders them."""
+    rng = np.random.default_rng(seed)
+    pos = rng.choice(max(top, found), found, replace=False).astype(np.int64)
+    want = np.sort(pos)
+    beyond = rng.integers(0, 9, 5)
+    buffer = np.r_[pos, beyond]  # (beyond `found`: untouched)
+    neighbour_index._sort_positions(buffer, found)
+    np.testing.assert_array_equal(buffer[:found], want)
+    np.testing.assert_array_equal(buffer[found:], beyond)
+
+
+def test_balls_cut_to_their_chords_miss_no_member():
+    """On a fine grid (6000 members), balls of every size, around the angle's wrap,
+    on cell borders and beyond the grid's edges (where its edge cells reach), hold the
+    members a scan finds: a run of cells is skipped or cut only where it lies beyond."""
+    rng = np.random.default_rng(11)
+    index = grown(rng, 6000, lattice=False)
+    ids, coords = index.members()
+    half = PERIODS[2] / 2
+    grid = index._grid
+    border = grid.lo + 3 * grid.width  # (a cell border on every axis)
+    for q in [*coords[rng.integers(0, 6000, 20)], [0.0, 0.0, half, 0.5], [0.1, -0.2, -half, 0.0],
+              border, [1.4, -1.3, half - 1e-13, 1.2], [-3.0, 0.5, 2.0, -1.0]]:
+        q = np.array(q, dtype=float)
+        d = plain_distances(coords, q)
+        for k, radius in ((1, np.inf), (40, np.inf), (600, 0.7), (5000, 0.3)):
+            want = np.sort(np.argsort(d, kind="stable")[:k])
+            want = want[d[want] <= radius]
+            np.testing.assert_array_equal(index.nearest(q, k, radius), ids[want])
+        for radius in (0.05, 0.25, 1.0):
+            np.testing.assert_array_equal(index.within(q, radius), ids[d <= radius])
