@@ -9,9 +9,10 @@ neighbours, and plans, are the same as a brute-force scan's.
 Coordinates are stored one row per axis, so that a scan measures a run of members with
 loops the compiler vectorises. The grid's cells hold a few members each (circular
 coordinates wrap around); its members are stored cell by cell, so that a ball query
-scans the cells the ball's box touches in runs. The newest members, not yet in the
-grid, are scanned whole; below MIN_INDEXED members there is no grid and every member
-is. The grid is rebuilt, in linear time, whenever the tail outgrows a fixed share of it.
+scans, in runs, the cells of the ball's box that the ball reaches. The newest members,
+not yet in the grid, are scanned whole; below MIN_INDEXED members there is no grid and
+every member is. The grid is rebuilt, in linear time, whenever the tail outgrows a
+fixed share of it.
 A query with k nearest guesses its ball from the last k-th distance and widens it until
 it holds k members (or reaches the range), inside the same compiled call.
 A filter of candidates (`admit`, a function of the members' states) is asked once per
