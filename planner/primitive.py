@@ -109,6 +109,14 @@ class Primitive(ABC):
         if edge is not None and edge.cost < budget:
             yield edge
 
+    def first_valid_steer(self, z_from: np.ndarray, z_to: np.ndarray,
+                          parent_primitive: str | None) -> Edge | None:
+        """Steer, Unfeasible and ObstacleFree: the first of `steer_options` that is
+        `valid` after a node made by `parent_primitive`, or None. A primitive that can
+        sweep all its options at once (compiled) overrides this."""
+        return next((e for e in self.steer_options(z_from, z_to)
+                     if self.valid(e, parent_primitive)), None)
+
     @abstractmethod
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """Costs (or lower bounds, see `exact_cost_bound`) of edges from starts to ends,

@@ -208,8 +208,8 @@ class PSearch:
         if exact:
             edge, z_new = None, z_rand
         else:
-            edge = next((e for e in p.steer_options(tree.states[i_near], z_rand)  # Steer
-                         if self._valid(i_near, p, e)), None)              # Unfeasible,
+            edge = p.first_valid_steer(tree.states[i_near], z_rand,        # Steer,
+                                       self._origin_names(i_near))         # Unfeasible,
             if edge is None or edge.duration <= EPS:                       # ObstacleFree
                 return  # (a zero-length edge would only duplicate its parent)
             z_new = edge.end

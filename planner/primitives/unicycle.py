@@ -20,11 +20,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.image_space import ImageSpace
-from planner.planar import wrap_angle, wrap_angles
+from planner.planar import wrap_angles
 from planner.primitive import Edge, Primitive
 from planner.primitives.dubins import WORDS, DubinsPath
 from planner.primitives.speed_profile import SpeedProfile
-from planner.primitives.unicycle_build import built_connection, built_options
+from planner.primitives.unicycle_build import built_connection, built_options, first_free_steer
 from planner.primitives.unicycle_near_set import cheapest_valid_parent, improving_valid_children
 from planner.primitives.unicycle_options import NONE, TURN, fastest_words
 from planner.primitives.unicycle_timing import time_lower_bounds, turn_drive_turn_time
@@ -90,15 +90,9 @@ class PointTurnEdge(Edge):
     @classmethod
     def build(cls, name: str, z_from: np.ndarray, bearing: float, turn1: float,
               profile: SpeedProfile, turn2: float, omega: float,
-              end: np.ndarray | None = None) -> PointTurnEdge:
-        """The edge from z_from; `end`: the state it reaches if known exactly (a node's),
-        else the one its motion reaches."""
-        if end is None:
-            end = z_from.copy()
-            end[X] += profile.length * math.cos(bearing)
-            end[Y] += profile.length * math.sin(bearing)
-            end[THETA] = wrap_angle(bearing + turn2)
-            end[V] = profile.end_speed
+              end: np.ndarray) -> PointTurnEdge:
+        """The edge from z_from to `end`: a node's state, or where its motion ends
+        (`unicycle_build.build_into`)."""
         duration = turn_drive_turn_time(turn1, turn2, profile.duration, omega)
         return cls(name, z_from.copy(), end, duration, duration, bearing, turn1, turn2,
                    profile, omega)
@@ -242,6 +236,19 @@ class UnicycleLocomotion(Primitive):
                 return
             yield self._edge(z_from, z_to, int(r), int(w), phases[k], meta[k], exact)
 
+    def first_valid_steer(self, z_from: np.ndarray, z_to: np.ndarray,
+                          parent_primitive: str | None) -> Edge | None:
+        """The options are built and swept in one compiled call (`first_free_steer`), as
+        `steer_options` and `valid` would; one edge is built, the one taken."""
+        lim = self.limits
+        k, r, w, phases, meta = first_free_steer(
+            z_from, z_to, self._radii, lim.max_speed, lim.max_turn_rate, lim.max_accel,
+            self.turn_in_place, self.alternatives, self.max_length, self.max_sagitta,
+            *self.space.world.arrays())
+        if k < 0:
+            return None
+        return self._edge(z_from, z_to, r, w, phases, meta, False)
+
     def valid(self, edge: Edge, parent_primitive: str | None) -> bool:
         """The swept disc (locomotion has no dynamic check beyond its limits); along a
         Dubins edge in one compiled call that stops at the first vertex in collision
@@ -321,16 +328,13 @@ class UnicycleLocomotion(Primitive):
         n = int(n)
         profile = SpeedProfile(phases[0, :n], phases[1, :n], phases[2, :n], phases[3, :n],
                                length, duration, end_speed)
-        end = z_to.copy() if exact else None
+        a, b, c, x, y, theta = rest
+        end = z_to.copy() if exact else state(x, y, theta, end_speed, z_from[TAU])
         if w == TURN:
-            bearing, turn1, turn2 = rest[:3]
-            return PointTurnEdge.build(self.name, z_from, bearing, turn1, profile, turn2,
+            return PointTurnEdge.build(self.name, z_from, a, b, profile, c,
                                        self.limits.max_turn_rate, end)
-        l0, l1, l2, x, y, theta = rest
         path = DubinsPath((float(z_from[X]), float(z_from[Y]), float(z_from[THETA])),
-                          float(self._radii[r]), WORDS[w], (l0, l1, l2))
-        if end is None:
-            end = state(x, y, theta, end_speed, z_from[TAU])
+                          float(self._radii[r]), WORDS[w], (a, b, c))
         return UnicycleEdge(self.name, z_from.copy(), end, duration, duration, path, profile,
                             self.max_sagitta)
 

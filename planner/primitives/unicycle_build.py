@@ -4,7 +4,9 @@ ends, and where the motion ends.
 
 The primitive wraps these numbers into its edge objects; computing them here, with the
 kernels that time and rank the options, spares Python a dozen small numpy calls per
-edge, and the same functions give the same numbers as the ranking used.
+edge, and the same functions give the same numbers as the ranking used. Steering toward
+a sample sweeps its options here too (`first_free_steer`), so that the search's
+Steer - ObstacleFree loop builds one edge, the one it takes.
 """
 
 from __future__ import annotations
@@ -14,23 +16,25 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.collision import polyline_free
 from planner.compiled_planar import compiled_wrap_angle
 from planner.primitives.dubins import cut_lengths, path_end, word_lengths_into
 from planner.primitives.speed_profile import TOL, phases_into, truncation
-from planner.primitives.unicycle_options import TURN, option_table
+from planner.primitives.unicycle_options import NONE, TURN, option_table
 from planner.primitives.unicycle_timing import (
     WORK_SHAPE,
     compiled_turn_drive_turn_time,
     point_turn_plan,
     word_profile,
 )
+from planner.primitives.unicycle_valid import word_free
 from planner.state import THETA, V, X, Y
 
 #: a built option's profile phases: rows s0, t0, v0, acc (speed_profile.SpeedProfile)
 PHASES_SHAPE = (4, WORK_SHAPE[1])
 #: a built option's numbers, META entries: the phases kept, the profile's length,
-#: duration and end speed, then for a word its cut segments and end pose (x, y, theta
-#: wrapped), for a turn on the spot its bearing, first and second turn
+#: duration and end speed, then for a word its cut segments, for a turn on the spot its
+#: bearing, first and second turn, and for both the end pose (x, y, theta wrapped)
 META = 10
 
 
@@ -81,6 +85,9 @@ def build_into(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, 
             _truncate(phases, meta, max_length)
             turn2 = 0.0
         meta[4], meta[5], meta[6] = bearing, turn1, turn2
+        meta[7] = z_from[X] + meta[1] * math.cos(bearing)
+        meta[8] = z_from[Y] + meta[1] * math.sin(bearing)
+        meta[9] = compiled_wrap_angle(bearing + turn2)
         return
     radius = radii[r]
     v_end = z_to[V] if exact else min(z_to[V], max_speed)
@@ -142,3 +149,37 @@ def built_connection(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r:
     build_into(z_from, z_to, radii, max(r, 0), w, words[max(w, 0)], max_speed, turn_rate,
                accel, True, math.inf, phases, meta, np.empty(WORK_SHAPE))
     return phases, meta
+
+
+@njit(cache=True)
+def built_free(z_from: np.ndarray, radii: np.ndarray, r: int, w: int, meta: np.ndarray,
+               max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float
+               ) -> bool:
+    """The swept-disc verdict of the edge of option (r, w) that `build_into`'s meta
+    describe, as `UnicycleLocomotion.valid` has it: a word's path (`word_free`), a
+    turn's straight drive (`polyline_free`, the turns on the spot sweep nothing new)."""
+    if w == TURN:
+        pts = np.empty((2, 2))
+        pts[0, 0], pts[0, 1], pts[1, 0], pts[1, 1] = z_from[X], z_from[Y], meta[7], meta[8]
+        return polyline_free(pts, bounds, boxes, radius, 0.0)
+    return word_free(z_from, radii[r], w, meta[4:7], max_sagitta, bounds, boxes, radius)
+
+
+@njit("Tuple((int64, int64, int64, float64[:, :], float64[:]))(float64[:], float64[:],"
+      " float64[:], float64, float64, float64, boolean, int64, float64, float64, float64[:],"
+      " float64[:, :], float64)", cache=True)
+def first_free_steer(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
+                     max_speed: float, turn_rate: float, accel: float, turn_in_place: bool,
+                     alternatives: int, max_length: float, max_sagitta: float,
+                     bounds: np.ndarray, boxes: np.ndarray, radius: float
+                     ) -> tuple[int, int, int, np.ndarray, np.ndarray]:
+    """The first of `built_options`' options toward z_to (not exact) that is free of the
+    obstacles (`built_free`): its position among them (-1: none), its (r, w) and
+    `build_into`'s numbers."""
+    rows, phases, meta = built_options(z_from, z_to, radii, max_speed, turn_rate, accel, False,
+                                       turn_in_place, alternatives, max_length)
+    for k in range(rows.shape[0]):
+        r, w = int(rows[k, 1]), int(rows[k, 2])
+        if built_free(z_from, radii, r, w, meta[k], max_sagitta, bounds, boxes, radius):
+            return k, r, w, phases[k], meta[k]
+    return -1, -1, NONE, np.empty(PHASES_SHAPE), np.empty(META)
