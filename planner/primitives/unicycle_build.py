@@ -114,6 +114,17 @@ def built_cost(w: int, meta: np.ndarray, turn_rate: float) -> float:
     return meta[2]
 
 
+@njit(cache=True)
+def _build_row(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, row: np.ndarray,
+               lengths: np.ndarray, max_speed: float, turn_rate: float, accel: float,
+               exact: bool, max_length: float, phases: np.ndarray, meta: np.ndarray,
+               work: np.ndarray) -> None:
+    """`build_into` of an `option_table` row, with its word's segment `lengths`."""
+    r, w = max(int(row[1]), 0), int(row[2])  # a turn's row has no radius, no word
+    build_into(z_from, z_to, radii, r, w, lengths[r, max(w, 0)], max_speed, turn_rate, accel,
+               exact, max_length, phases, meta, work)
+
+
 @njit("Tuple((float64[:, :], float64[:, :, :], float64[:, :]))(float64[:], float64[:],"
       " float64[:], float64, float64, float64, boolean, boolean, int64, float64)", cache=True)
 def built_options(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_speed: float,
@@ -128,9 +139,8 @@ def built_options(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, max_s
     phases, meta = np.empty((k, PHASES_SHAPE[0], PHASES_SHAPE[1])), np.empty((k, META))
     work = np.empty(WORK_SHAPE)
     for i in range(k):
-        r, w = max(int(rows[i, 1]), 0), int(rows[i, 2])  # a turn's row has no radius, no word
-        build_into(z_from, z_to, radii, r, w, lengths[r, max(w, 0)], max_speed, turn_rate,
-                   accel, exact, max_length, phases[i], meta[i], work)
+        _build_row(z_from, z_to, radii, rows[i], lengths, max_speed, turn_rate, accel, exact,
+                   max_length, phases[i], meta[i], work)
     return rows, phases, meta
 
 
@@ -175,11 +185,14 @@ def first_free_steer(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray,
                      ) -> tuple[int, int, int, np.ndarray, np.ndarray]:
     """The first of `built_options`' options toward z_to (not exact) that is free of the
     obstacles (`built_free`): its position among them (-1: none), its (r, w) and
-    `build_into`'s numbers."""
-    rows, phases, meta = built_options(z_from, z_to, radii, max_speed, turn_rate, accel, False,
-                                       turn_in_place, alternatives, max_length)
+    `build_into`'s numbers. Each option is built only when the ones before it collided."""
+    rows, lengths = option_table(z_from, z_to, radii, max_speed, turn_rate, accel, False,
+                                 turn_in_place, alternatives)
+    phases, meta, work = np.empty(PHASES_SHAPE), np.empty(META), np.empty(WORK_SHAPE)
     for k in range(rows.shape[0]):
+        _build_row(z_from, z_to, radii, rows[k], lengths, max_speed, turn_rate, accel, False,
+                   max_length, phases, meta, work)
         r, w = int(rows[k, 1]), int(rows[k, 2])
-        if built_free(z_from, radii, r, w, meta[k], max_sagitta, bounds, boxes, radius):
-            return k, r, w, phases[k], meta[k]
-    return -1, -1, NONE, np.empty(PHASES_SHAPE), np.empty(META)
+        if built_free(z_from, radii, r, w, meta, max_sagitta, bounds, boxes, radius):
+            return k, r, w, phases, meta
+    return -1, -1, NONE, phases, meta
