@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from planner.image_space import squared_distances
+from planner.neighbour_selection import first_k_in_order, square_bound
 from planner.state import STATE_SIZE
 
 #: below this many members a brute-force scan is as fast as any query
@@ -41,10 +42,6 @@ OCCUPANCY = 8.0
 WIDEN, WIDEN_EMPTY, WIDEN_MOST = 1.15, 2.25, 5.0
 #: the first guess of a k-nearest ball is the last k-th distance times this
 BALL_SLACK = 1.1
-#: at most this many bits of a position sorted per pass of a radix sort
-RADIX_BITS = 11
-#: beyond every member's position
-NO_POSITION = 2**62
 
 Admit = Callable[[np.ndarray], np.ndarray]
 
@@ -188,12 +185,6 @@ def _bucket(coords: np.ndarray, lo: np.ndarray, width: np.ndarray, cells: np.nda
     return order, start
 
 
-@njit("float64(float64)", cache=True)
-def _square_bound(r: float) -> float:
-    """A bound above every square whose root is r or less (round-off, tiny r)."""
-    return r * r * (1 + 1e-12) + 1e-300
-
-
 @njit("Tuple((int64, int64))(float64[:, ::1], int64, int64, int64[::1], boolean, "
       "float64[:], float64, boolean[::1], float64[::1], float64[:, ::1], int64[::1], int64, "
       "int64)", cache=True)
@@ -208,7 +199,7 @@ def _collect(columns: np.ndarray, first: int, stop: int, order: np.ndarray,
     not). Only a square near r^2 or below takes its root."""
     squared_distances(columns, first, stop, q, periods, work)
     squares, chosen = work[0], work[3]
-    bound = _square_bound(r)
+    bound = square_bound(r)
     everyone = keep.shape[0] == 0
     for s in range(first, stop):
         if squares[s] <= bound and (r == np.inf or math.sqrt(squares[s]) <= r):
@@ -329,98 +320,6 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
                     pos, found, inside)
 
 
-@njit("void(int64[::1], int64, int64, int64)", cache=True)
-def _radix_sort(pos: np.ndarray, found: int, passes: int, bits: int) -> None:
-    """Sort pos[:found] (values below 2^(passes bits)): least significant digit first,
-    `bits` bits a pass, each pass a stable counting sort."""
-    digits = 1 << bits
-    source, target = pos, np.empty(found, dtype=np.int64)
-    for shift in range(0, passes * bits, bits):
-        at = np.zeros(digits + 1, dtype=np.int64)
-        for i in range(found):
-            at[((source[i] >> shift) & (digits - 1)) + 1] += 1
-        for c in range(digits):
-            at[c + 1] += at[c]
-        for i in range(found):
-            digit = (source[i] >> shift) & (digits - 1)
-            target[at[digit]] = source[i]
-            at[digit] += 1
-        source, target = target, source
-    if passes % 2:
-        pos[:found] = source[:found]
-
-
-@njit("void(int64[::1], int64)", cache=True)
-def _sort_positions(pos: np.ndarray, found: int) -> None:
-    """Sort pos[:found] (distinct positions): by marks over the positions up to the
-    largest where that is cheaper than a radix sort (both linear; the compiler's sort is
-    several times slower than either on a large tree's Near set)."""
-    top = pos[:found].max() + 1
-    bits = int(np.ceil(np.log2(top + 1)))
-    passes = -(-bits // RADIX_BITS)
-    if top > passes * (2 * found + 2 ** -(-bits // passes)):
-        _radix_sort(pos, found, passes, -(-bits // passes))
-        return
-    marked = np.zeros(top, dtype=np.bool_)
-    for i in range(found):
-        marked[pos[i]] = True
-    m = 0
-    for p in range(top):
-        if marked[p]:
-            pos[m] = p
-            m += 1
-
-
-@njit("Tuple((int64, float64))(int64[::1], float64[::1], int64, int64)", cache=True)
-def _first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
-                      ) -> tuple[int, float]:
-    """Of the `found` candidates at positions `pos` (distinct; ascending unless they come
-    from the grid's cells) and squared distances `dist`: the k nearest, ties at the k-th
-    distance taken in position order (a stable sort's first k), their positions moved
-    to the front in position order. Returns how many, and the k-th distance (-1 if
-    fewer than k)."""
-    kth = -1.0
-    if k <= 0:
-        found = 0
-    elif k == 1 and found:  # (Nearest: one pass, then the roots of the least squares)
-        least = dist[:found].min()
-        kth = math.sqrt(least)
-        bound = _square_bound(kth)
-        best = NO_POSITION
-        for i in range(found):
-            if dist[i] <= bound and pos[i] < best and math.sqrt(dist[i]) == kth:
-                best = pos[i]
-        pos[0], dist[0] = best, kth
-        found = 1
-    else:
-        for i in range(found):
-            dist[i] = math.sqrt(dist[i])
-        if found >= k:
-            kth = np.partition(dist[:found], k - 1)[k - 1]
-            less = ties = 0
-            for i in range(found):
-                if dist[i] < kth:
-                    less += 1
-                elif dist[i] == kth:
-                    ties += 1
-            last_tie = NO_POSITION  # the last tie taken (all, unless more tie than taken)
-            if ties > k - less:
-                tie_pos = np.sort(pos[:found][dist[:found] == kth])
-                last_tie = tie_pos[k - less - 1]
-            m = 0
-            for i in range(found):
-                if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
-                    pos[m] = pos[i]
-                    dist[m] = dist[i]
-                    m += 1
-            found = m
-    for i in range(1, found):
-        if pos[i] < pos[i - 1]:  # (from the grid's cells)
-            _sort_positions(pos, found)
-            break
-    return found, kth
-
-
 @njit("int64(int64, boolean[::1])", cache=True)
 def _slot(k: int, keep: np.ndarray) -> int:
     """The kind of a query, for its guess of the ball: Nearest or not, filtered or not."""
@@ -435,7 +334,7 @@ def _query(q: np.ndarray, k: int, r: float, limit: float, keep: np.ndarray,
            order: np.ndarray, grid_coords: np.ndarray, start: np.ndarray, lo: np.ndarray,
            width: np.ndarray, cells: np.ndarray, work: np.ndarray, pos: np.ndarray) -> int:
     """The query of `NeighbourIndex`: the k nearest members to q within `limit` that
-    `keep` admits, by `_first_k_in_order`; returns how many (their positions at the
+    `keep` admits, by `first_k_in_order`; returns how many (their positions at the
     front of pos). The ball starts at radius r (r <= 0: the last k-th distance of this
     kind of query, `guess[_slot]`, or one grid cell) and widens until it holds k of
     them, reaches `limit` or holds every member; with no grid (empty `order`) it is
@@ -453,7 +352,7 @@ def _query(q: np.ndarray, k: int, r: float, limit: float, keep: np.ndarray,
         # wider by what the missing members need if spread evenly (at least WIDEN)
         grow = (k / found) ** (1 / q.shape[0]) * BALL_SLACK if found else WIDEN_EMPTY
         r = min(limit, r * min(max(grow, WIDEN), WIDEN_MOST))
-    found, kth = _first_k_in_order(pos, work[3], found, k)
+    found, kth = first_k_in_order(pos, work[3], found, k)
     if kth >= 0.0:
         guess[slot] = kth
     return found
