@@ -59,6 +59,8 @@ ENTRY_STEP = 0.02
 ENTRY_ANGLE_STEP = 0.1
 ENTRY_CURVATURE_STEP = 0.3
 ENTRY_TRIES = 16
+JOINT_SHARE = 0.3
+JOINT_STEP = np.array([0.03, 0.03, 0.1, 0.03, 0.0])
 
 
 def time_bounds(start: np.ndarray, primitives: list[Primitive],
@@ -138,6 +140,7 @@ class InformedSearch:
         self._along: list[np.ndarray] = [np.zeros((0, len(bounds.start)))
                                          for _ in primitives]
         self._entries = list(self._along)
+        self._joints = list(self._along)
         self._steps = [NearStep.of(p.space) for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
@@ -201,6 +204,15 @@ class InformedSearch:
         moving entry's construction rarely offers twice. Uniform informed samples keep
         the rest of the set covered: these only make the search refine the plan it
         has."""
+        joints = self._joints[pi]
+        if JOINT_SHARE > 0 and len(joints) and rng.random() < JOINT_SHARE:
+            step = self._steps[pi]
+            z = joints[rng.integers(len(joints))].copy()
+            moved = z[step.index] + JOINT_STEP[step.index] * rng.standard_normal(step.size)
+            z[step.index] = np.minimum(np.maximum(moved, step.low), step.high)
+            if step.wraps:
+                z[THETA] = wrap_angle(z[THETA])
+            return z, True
         entries = self._entries[pi]
         if len(entries) and rng.random() < ENTRY_SHARE:
             z = self._faster_entry(entries[rng.integers(len(entries))], rng)
@@ -265,7 +277,12 @@ class InformedSearch:
         that reached them."""
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
-        for k in tree.path_to(best_node)[1:]:
+        joints: list[list[np.ndarray]] = [[] for _ in self.prims]
+        path = tree.path_to(best_node)
+        for a, b in zip(path[1:-1], path[2:]):
+            if tree.origin[a] == tree.origin[b]:
+                joints[int(tree.origin[a])].append(tree.states[a].copy())
+        for k in path[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
                 continue
@@ -278,6 +295,7 @@ class InformedSearch:
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]
+        self._joints = [np.array(e) if e else empty for e in joints]
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:

@@ -36,6 +36,10 @@ from planner.state import XY
 from planner.tree import Tree
 
 
+REPARENT_EVERY = 10
+WIDE = False
+
+
 class PlanningError(ValueError):
     """The problem is ill-posed (start outside every image space, start in collision...)."""
 
@@ -141,6 +145,8 @@ class PSearch:
                 drawn = self._sample(pi, p)
                 if drawn is not None:  # (None: no informed sample was found)
                     self._local_rrt_star(pi, *drawn)
+            if self.goal_nodes and (it % REPARENT_EVERY == 0 or REPARENT_EVERY == 1):
+                self._reparent_best_path()
             if self.goal_nodes:
                 c = float(tree.cost[self.goal_nodes].min())
                 if c < best - EPS:
@@ -190,6 +196,38 @@ class PSearch:
                 self._index_new(node)
         return self.tree
 
+    def _wider_parent(self, pi, near, parent, edge, z_new):
+        tree, q = self.tree, self.prims[pi]
+        ids, _ = tree.members(pi)
+        if q.filters_candidates:
+            ids = ids[q.candidate_mask(tree.states[ids], z_new)]
+        ids = np.setdiff1d(ids, near, assume_unique=True)
+        bar = tree.cost[parent] + edge.cost if edge is not None else math.inf
+        if not math.isfinite(bar) or ids.size == 0:
+            return parent, edge
+        found = q.choose_parent(z_new, tree.states, tree.cost, ids, self._origin_names, bar)
+        if found is None:
+            return parent, edge
+        return int(ids[found[0]]), found[1]
+
+    def _reparent_best_path(self) -> None:
+        tree, gi = self.tree, self.problem.goal.primitive
+        q = self.prims[gi]
+        ids, _ = tree.members(gi)
+        for k in tree.path_to(self._best_goal_node())[1:]:
+            if tree.origin[k] != gi:
+                continue
+            z = tree.states[k]
+            cand = ids[q.candidate_mask(tree.states[ids], z)] if q.filters_candidates else ids
+            cand = cand[cand != tree.parent[k]]
+            if cand.size == 0:
+                continue
+            found = q.choose_parent(z, tree.states, tree.cost, cand, self._origin_names,
+                                    float(tree.cost[k]))
+            if found is not None:
+                j, edge = found
+                tree.rewire(k, int(cand[j]), edge, edge.cost)
+
     def _best_goal_node(self) -> int:
         ids = np.asarray(self.goal_nodes)
         return int(ids[np.argmin(self.tree.cost[ids])])
@@ -212,6 +250,8 @@ class PSearch:
             z_new = edge.end
         near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
+        if (WIDE or exact) and self.goal_nodes and pi == self.problem.goal.primitive:
+            parent, best_edge = self._wider_parent(pi, near, parent, best_edge, z_new)
         if best_edge is None or best_edge.duration <= EPS:
             return
         new = tree.add(best_edge.end, parent, pi, best_edge, best_edge.cost)
