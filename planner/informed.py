@@ -59,6 +59,9 @@ ENTRY_STEP = 0.02
 ENTRY_ANGLE_STEP = 0.1
 ENTRY_CURVATURE_STEP = 0.3
 ENTRY_TRIES = 16
+#: share of those that move one of the plan's locomotion joints instead (a node where
+#: an edge of the plan hands over to the next of the same primitive), and the
+#: standard deviations of that small step per state dimension (x, y, theta, v, tau)
 JOINT_SHARE = 0.3
 JOINT_STEP = np.array([0.03, 0.03, 0.1, 0.03, 0.0])
 
@@ -142,6 +145,7 @@ class InformedSearch:
         self._entries = list(self._along)
         self._joints = list(self._along)
         self._steps = [NearStep.of(p.space) for p in primitives]
+        self._joint_steps = [JOINT_STEP[list(p.space.dims)] for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
 
@@ -203,16 +207,16 @@ class InformedSearch:
         ran to), to be reached exactly: the grasp on the move gets faster, which the
         moving entry's construction rarely offers twice. Uniform informed samples keep
         the rest of the set covered: these only make the search refine the plan it
-        has."""
+        has. A share JOINT_SHARE is one of the plan's locomotion joints moved by a
+        small step (JOINT_STEP), to be reached exactly: the plan's time varies smoothly
+        with where its joints lie, so a small move of one often shortens both edges
+        through it, while a sample near the plan rarely lands that close to a better
+        joint (seeds whose first joints were poor stayed several percent above the
+        best)."""
         joints = self._joints[pi]
-        if JOINT_SHARE > 0 and len(joints) and rng.random() < JOINT_SHARE:
-            step = self._steps[pi]
+        if len(joints) and rng.random() < JOINT_SHARE:
             z = joints[rng.integers(len(joints))].copy()
-            moved = z[step.index] + JOINT_STEP[step.index] * rng.standard_normal(step.size)
-            z[step.index] = np.minimum(np.maximum(moved, step.low), step.high)
-            if step.wraps:
-                z[THETA] = wrap_angle(z[THETA])
-            return z, True
+            return self._moved(pi, z, self._joint_steps[pi], rng), True
         entries = self._entries[pi]
         if len(entries) and rng.random() < ENTRY_SHARE:
             z = self._faster_entry(entries[rng.integers(len(entries))], rng)
@@ -220,14 +224,20 @@ class InformedSearch:
         along = self._along[pi]
         if len(along) == 0:
             return None
-        step = self._steps[pi]
         z = along[rng.integers(len(along))].copy()
+        return self._moved(pi, z, self._steps[pi].deviations, rng), False
+
+    def _moved(self, pi: int, z: np.ndarray, deviations: np.ndarray,
+               rng: np.random.Generator) -> np.ndarray:
+        """z moved (in place) by a Gaussian step, `deviations` per dimension of
+        primitive pi's image space, and clipped into that space."""
+        step = self._steps[pi]
         # numpy's normal(0, deviations) as numpy draws it, less its per-call checks
-        moved = z[step.index] + (0.0 + step.deviations * rng.standard_normal(step.size))
+        moved = z[step.index] + (0.0 + deviations * rng.standard_normal(step.size))
         z[step.index] = np.minimum(np.maximum(moved, step.low), step.high)
         if step.wraps:
             z[THETA] = wrap_angle(z[THETA])
-        return z, False
+        return z
 
     def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
         """An entry for a grasp like the best plan's but faster, or None: candidates placed
@@ -274,14 +284,15 @@ class InformedSearch:
     def _record_best(self, tree: Tree, best_node: int) -> None:
         """The best plan's states every PATH_DT seconds along each edge, by the
         primitive that made the edge; and its manipulation entries, by the primitive
-        that reached them."""
+        that reached them; and its locomotion joints, by their primitive."""
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
         joints: list[list[np.ndarray]] = [[] for _ in self.prims]
         path = tree.path_to(best_node)
-        for a, b in zip(path[1:-1], path[2:]):
-            if tree.origin[a] == tree.origin[b]:
-                joints[int(tree.origin[a])].append(tree.states[a].copy())
+        for k, child in zip(path[1:-1], path[2:], strict=True):
+            origin = int(tree.origin[k])
+            if origin == int(tree.origin[child]) and self.prims[origin] is not self._manipulation:
+                joints[origin].append(tree.states[k].copy())
         for k in path[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
@@ -295,7 +306,7 @@ class InformedSearch:
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]
-        self._joints = [np.array(e) if e else empty for e in joints]
+        self._joints = [np.array(j) if j else empty for j in joints]
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:

@@ -36,10 +36,6 @@ from planner.state import XY
 from planner.tree import Tree
 
 
-REPARENT_EVERY = 10
-WIDE = False
-
-
 class PlanningError(ValueError):
     """The problem is ill-posed (start outside every image space, start in collision...)."""
 
@@ -123,6 +119,8 @@ class PSearch:
             raise PlanningError("the start lies in no primitive's image space")
         goal, s = self.problem.goal, self.settings
         self.goal_nodes: list[int] = []
+        #: the best plan's nodes (Near candidates of exact samples, `_with_plan_nodes`)
+        self.plan_nodes = np.zeros(0, dtype=np.int64)
         if goal.satisfied(start[None])[0]:
             self.goal_nodes.append(0)
         history: list[tuple[float, int, float]] = []
@@ -145,8 +143,6 @@ class PSearch:
                 drawn = self._sample(pi, p)
                 if drawn is not None:  # (None: no informed sample was found)
                     self._local_rrt_star(pi, *drawn)
-            if self.goal_nodes and (it % REPARENT_EVERY == 0 or REPARENT_EVERY == 1):
-                self._reparent_best_path()
             if self.goal_nodes:
                 c = float(tree.cost[self.goal_nodes].min())
                 if c < best - EPS:
@@ -156,6 +152,8 @@ class PSearch:
                     best = self.best_cost = c
                     history.append((elapsed, it, c))
                     tree = self._prune()
+                    self.plan_nodes = np.array(tree.path_to(self._best_goal_node()),
+                                               dtype=np.int64)
         elapsed = time.perf_counter() - t0
         best_node = self._best_goal_node() if self.goal_nodes else None
         if best_node is not None:
@@ -196,38 +194,6 @@ class PSearch:
                 self._index_new(node)
         return self.tree
 
-    def _wider_parent(self, pi, near, parent, edge, z_new):
-        tree, q = self.tree, self.prims[pi]
-        ids, _ = tree.members(pi)
-        if q.filters_candidates:
-            ids = ids[q.candidate_mask(tree.states[ids], z_new)]
-        ids = np.setdiff1d(ids, near, assume_unique=True)
-        bar = tree.cost[parent] + edge.cost if edge is not None else math.inf
-        if not math.isfinite(bar) or ids.size == 0:
-            return parent, edge
-        found = q.choose_parent(z_new, tree.states, tree.cost, ids, self._origin_names, bar)
-        if found is None:
-            return parent, edge
-        return int(ids[found[0]]), found[1]
-
-    def _reparent_best_path(self) -> None:
-        tree, gi = self.tree, self.problem.goal.primitive
-        q = self.prims[gi]
-        ids, _ = tree.members(gi)
-        for k in tree.path_to(self._best_goal_node())[1:]:
-            if tree.origin[k] != gi:
-                continue
-            z = tree.states[k]
-            cand = ids[q.candidate_mask(tree.states[ids], z)] if q.filters_candidates else ids
-            cand = cand[cand != tree.parent[k]]
-            if cand.size == 0:
-                continue
-            found = q.choose_parent(z, tree.states, tree.cost, cand, self._origin_names,
-                                    float(tree.cost[k]))
-            if found is not None:
-                j, edge = found
-                tree.rewire(k, int(cand[j]), edge, edge.cost)
-
     def _best_goal_node(self) -> int:
         ids = np.asarray(self.goal_nodes)
         return int(ids[np.argmin(self.tree.cost[ids])])
@@ -249,9 +215,9 @@ class PSearch:
                 return  # (a zero-length edge would only duplicate its parent)
             z_new = edge.end
         near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
+        if exact and self.plan_nodes.size:
+            near = self._with_plan_nodes(p, near, z_new)
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
-        if (WIDE or exact) and self.goal_nodes and pi == self.problem.goal.primitive:
-            parent, best_edge = self._wider_parent(pi, near, parent, best_edge, z_new)
         if best_edge is None or best_edge.duration <= EPS:
             return
         new = tree.add(best_edge.end, parent, pi, best_edge, best_edge.cost)
@@ -334,6 +300,19 @@ class PSearch:
         if sel.size > s.max_neighbours:
             sel = sel[_k_smallest_in_order(dist[sel], s.max_neighbours)]
         return ids[sel]
+
+    def _with_plan_nodes(self, p: Primitive, near: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The Near set of an exact sample with the best plan's nodes that p's candidates
+        admit added (after it): such a sample (a manipulation entry, a plan's joint moved a
+        little, planner/informed.py) is drawn to reshape that plan, and a dense tree's
+        k nearest often leave out the plan's own nodes before and after it, which its
+        ChooseParent and Rewire need."""
+        tree, plan = self.tree, self.plan_nodes
+        plan = plan[p.members(tree.states[plan], tree.origin[plan])]
+        if p.filters_candidates:
+            plan = plan[p.candidate_mask(tree.states[plan], z)]
+        extra = plan[~np.isin(plan, near)]
+        return np.concatenate([near, extra]) if extra.size else near
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:
