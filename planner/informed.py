@@ -60,9 +60,11 @@ ENTRY_ANGLE_STEP = 0.1
 ENTRY_CURVATURE_STEP = 0.3
 ENTRY_TRIES = 16
 #: share of those that move one of the plan's locomotion joints instead (a node where
-#: an edge of the plan hands over to the next of the same primitive), and the
+#: an edge of the plan hands over to the next of the same primitive), the share of
+#: these that make a new joint (from a state along the plan's locomotion), and the
 #: standard deviations of that small step per state dimension (x, y, theta, v, tau)
 JOINT_SHARE = 0.3
+NEW_JOINT_SHARE = 0.5
 JOINT_STEP = np.array([0.03, 0.03, 0.1, 0.03, 0.0])
 
 
@@ -212,10 +214,13 @@ class InformedSearch:
         with where its joints lie, so a small move of one often shortens both edges
         through it, while a sample near the plan rarely lands that close to a better
         joint (seeds whose first joints were poor stayed several percent above the
-        best)."""
+        best). A share NEW_JOINT_SHARE of those moves a state along the plan's
+        locomotion instead: a new joint, where one edge of the plan is too stiff to
+        bend into the best path (a Dubins word and one speed profile)."""
         joints = self._joints[pi]
         if len(joints) and rng.random() < JOINT_SHARE:
-            z = joints[rng.integers(len(joints))].copy()
+            rows = self._along[pi] if rng.random() < NEW_JOINT_SHARE else joints
+            z = rows[rng.integers(len(rows))].copy()
             return self._moved(pi, z, self._joint_steps[pi], rng), True
         entries = self._entries[pi]
         if len(entries) and rng.random() < ENTRY_SHARE:
@@ -288,12 +293,7 @@ class InformedSearch:
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
         joints: list[list[np.ndarray]] = [[] for _ in self.prims]
-        path = tree.path_to(best_node)
-        for k, child in zip(path[1:-1], path[2:], strict=True):
-            origin = int(tree.origin[k])
-            if origin == int(tree.origin[child]) and self.prims[origin] is not self._manipulation:
-                joints[origin].append(tree.states[k].copy())
-        for k in path[1:]:
+        for k in tree.path_to(best_node)[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
                 continue
@@ -303,6 +303,9 @@ class InformedSearch:
             if self.prims[int(tree.origin[k])] is self._manipulation and parent != 0 \
                     and self.prims[int(tree.origin[parent])] is not self._manipulation:
                 entries[int(tree.origin[parent])].append(tree.states[parent].copy())
+            if self.prims[int(tree.origin[k])] is not self._manipulation and parent != 0 \
+                    and tree.origin[parent] == tree.origin[k]:
+                joints[int(tree.origin[k])].append(tree.states[parent].copy())
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]

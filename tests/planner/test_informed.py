@@ -10,7 +10,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner.informed import PATH_STEP, InformedSearch, time_bounds
+from planner.informed import (
+    JOINT_SHARE,
+    JOINT_STEP,
+    NEW_JOINT_SHARE,
+    PATH_STEP,
+    InformedSearch,
+    time_bounds,
+)
 from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
 from planner.primitives.speed_profile import least_run_time
@@ -233,6 +240,7 @@ def test_a_step_near_the_best_plan_is_a_clipped_gaussian_step_bit_for_bit(inform
     generators of the same seed."""
     search = copy.copy(informed.informed)
     search._entries = [e[:0] for e in search._entries]  # only steps along the plan
+    search._joints = [j[:0] for j in search._joints]
     ours, plain = np.random.default_rng(6), np.random.default_rng(6)
     for pi, p in enumerate(informed.prims):
         dims, (lo, hi) = list(p.space.dims), p.space.bounds.T
@@ -253,8 +261,10 @@ def test_samples_near_the_best_plan_lie_near_it_in_each_primitives_space(scenari
     plan = result.to_plan(dt=0.02)
     xy = np.column_stack([plan.x, plan.y])
     rng = np.random.default_rng(0)
+    sampler = copy.copy(planner.informed)
+    sampler._joints = [j[:0] for j in sampler._joints]  # (moved joints: their own test)
     for pi, p in enumerate(planner.prims):
-        draws = [d for d in (planner.informed.near_best(pi, rng) for _ in range(300))
+        draws = [d for d in (sampler.near_best(pi, rng) for _ in range(300))
                  if d is not None]
         drawn = np.array([z for z, exact in draws if not exact])
         entries = np.array([z for z, exact in draws if exact])
@@ -342,3 +352,34 @@ def test_the_compiled_bounds_are_the_formulas_bit_for_bit(trim):
         pinned = open_tau.copy()
         pinned[::2, 4] = tau
         np.testing.assert_array_equal(on_sheets[:, j], b.through(pinned))
+
+
+def test_a_moved_joint_is_a_locomotion_joint_of_the_plan_moved_a_small_step(informed):
+    """The plan's joints are its nodes between two edges of the same locomotion; a
+    share JOINT_SHARE of near_best's draws is one of them (or, a share NEW_JOINT_SHARE
+    of those, a state along the plan) moved by a clipped Gaussian step of JOINT_STEP,
+    to be reached exactly, bit for bit against numpy."""
+    tree, search = informed.tree, copy.copy(informed.informed)
+    path = tree.path_to(informed._best_goal_node())
+    search._record_best(tree, path[-1])
+    want_joints = [tree.states[k] for k, c in zip(path[1:-1], path[2:], strict=True)
+                   if tree.origin[k] == tree.origin[c] == 0]
+    assert len(want_joints) and np.array_equal(search._joints[0], np.array(want_joints))
+    assert len(search._joints[1]) == 0  # never the manipulation's
+    search._entries = [e[:0] for e in search._entries]
+    p, joints, along = informed.prims[0], search._joints[0], search._along[0]
+    dims, (lo, hi) = list(p.space.dims), p.space.bounds.T
+    ours, plain = np.random.default_rng(7), np.random.default_rng(7)
+    moved = 0
+    for _ in range(200):
+        z, exact = search.near_best(0, ours)
+        joint = plain.random() < JOINT_SHARE
+        rows, step = (joints, JOINT_STEP) if joint else (along, PATH_STEP)
+        if joint and plain.random() < NEW_JOINT_SHARE:
+            rows = along
+        want = rows[plain.integers(len(rows))].copy()
+        want[dims] = np.clip(want[dims] + plain.normal(0.0, step[dims]), lo, hi)
+        want[2] = wrap_angle(want[2])
+        assert exact == joint and np.array_equal(z, want)
+        moved += joint
+    assert 0 < moved < 200 and ours.bit_generator.state == plain.bit_generator.state

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from planner.plan import Plan
+from planner.psearch import PSearch
 from planner.state import TAU
 from scenarios.problem import CLEARANCE, build_problem, plan_scenario
 from scenarios.schema import load_scenario
@@ -155,3 +156,19 @@ def test_k_nearest_selection_is_a_stable_sorts_first_k():
         dist = rng.integers(0, 8, n).astype(float) if rng.random() < 0.5 else rng.random(n)
         np.testing.assert_array_equal(_k_smallest_in_order(dist, k),
                                       np.sort(np.argsort(dist, kind="stable")[:k]))
+
+
+def test_an_exact_sample_has_the_best_plans_nodes_among_its_near_candidates(scenario):
+    """The plan's nodes on the sample's sheet join its Near set, after it, once each."""
+    problem, settings = build_problem(scenario, seed=0, max_iterations=300, time_limit=NO_CLOCK)
+    planner = PSearch(problem, settings)
+    result = planner.solve()
+    tree, loco = result.tree, planner.prims[0]
+    assert result.found and planner.plan_nodes.tolist() == result.path_nodes()
+    for k in planner.plan_nodes[1:].tolist():
+        z = tree.states[k].copy()
+        near = np.array([0, k], dtype=np.int64)
+        got = planner._with_plan_nodes(loco, near, z)
+        admitted = [j for j in planner.plan_nodes.tolist() if tree.states[j, TAU] == z[TAU]]
+        assert got[:2].tolist() == near.tolist() and len(set(got.tolist())) == got.size
+        assert set(got.tolist()) == set(near.tolist()) | set(admitted)
