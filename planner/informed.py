@@ -59,6 +59,13 @@ ENTRY_STEP = 0.02
 ENTRY_ANGLE_STEP = 0.1
 ENTRY_CURVATURE_STEP = 0.3
 ENTRY_TRIES = 16
+#: share of those that move one of the plan's locomotion joints instead (a node where
+#: an edge of the plan hands over to the next of the same primitive), the share of
+#: these that make a new joint (from a state along the plan's locomotion), and the
+#: standard deviations of that small step per state dimension (x, y, theta, v, tau)
+JOINT_SHARE = 0.3
+NEW_JOINT_SHARE = 0.5
+JOINT_STEP = np.array([0.03, 0.03, 0.1, 0.03, 0.0])
 
 
 def time_bounds(start: np.ndarray, primitives: list[Primitive],
@@ -138,7 +145,9 @@ class InformedSearch:
         self._along: list[np.ndarray] = [np.zeros((0, len(bounds.start)))
                                          for _ in primitives]
         self._entries = list(self._along)
+        self._joints = list(self._along)
         self._steps = [NearStep.of(p.space) for p in primitives]
+        self._joint_steps = [JOINT_STEP[list(p.space.dims)] for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
 
@@ -200,7 +209,19 @@ class InformedSearch:
         ran to), to be reached exactly: the grasp on the move gets faster, which the
         moving entry's construction rarely offers twice. Uniform informed samples keep
         the rest of the set covered: these only make the search refine the plan it
-        has."""
+        has. A share JOINT_SHARE is one of the plan's locomotion joints moved by a
+        small step (JOINT_STEP), to be reached exactly: the plan's time varies smoothly
+        with where its joints lie, so a small move of one often shortens both edges
+        through it, while a sample near the plan rarely lands that close to a better
+        joint (seeds whose first joints were poor stayed several percent above the
+        best). A share NEW_JOINT_SHARE of those moves a state along the plan's
+        locomotion instead: a new joint, where one edge of the plan is too stiff to
+        bend into the best path (a Dubins word and one speed profile)."""
+        joints = self._joints[pi]
+        if len(joints) and rng.random() < JOINT_SHARE:
+            rows = self._along[pi] if rng.random() < NEW_JOINT_SHARE else joints
+            z = rows[rng.integers(len(rows))].copy()
+            return self._moved(pi, z, self._joint_steps[pi], rng), True
         entries = self._entries[pi]
         if len(entries) and rng.random() < ENTRY_SHARE:
             z = self._faster_entry(entries[rng.integers(len(entries))], rng)
@@ -208,14 +229,20 @@ class InformedSearch:
         along = self._along[pi]
         if len(along) == 0:
             return None
-        step = self._steps[pi]
         z = along[rng.integers(len(along))].copy()
+        return self._moved(pi, z, self._steps[pi].deviations, rng), False
+
+    def _moved(self, pi: int, z: np.ndarray, deviations: np.ndarray,
+               rng: np.random.Generator) -> np.ndarray:
+        """z moved (in place) by a Gaussian step, `deviations` per dimension of
+        primitive pi's image space, and clipped into that space."""
+        step = self._steps[pi]
         # numpy's normal(0, deviations) as numpy draws it, less its per-call checks
-        moved = z[step.index] + (0.0 + step.deviations * rng.standard_normal(step.size))
+        moved = z[step.index] + (0.0 + deviations * rng.standard_normal(step.size))
         z[step.index] = np.minimum(np.maximum(moved, step.low), step.high)
         if step.wraps:
             z[THETA] = wrap_angle(z[THETA])
-        return z, False
+        return z
 
     def _faster_entry(self, entry: np.ndarray, rng: np.random.Generator) -> np.ndarray | None:
         """An entry for a grasp like the best plan's but faster, or None: candidates placed
@@ -264,9 +291,10 @@ class InformedSearch:
     def _record_best(self, tree: Tree, best_node: int) -> None:
         """The best plan's states every PATH_DT seconds along each edge, by the
         primitive that made the edge; and its manipulation entries, by the primitive
-        that reached them."""
+        that reached them; and its locomotion joints, by their primitive."""
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
+        joints: list[list[np.ndarray]] = [[] for _ in self.prims]
         for k in tree.path_to(best_node)[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
@@ -277,9 +305,13 @@ class InformedSearch:
             if self.prims[int(tree.origin[k])] is self._manipulation and parent != 0 \
                     and self.prims[int(tree.origin[parent])] is not self._manipulation:
                 entries[int(tree.origin[parent])].append(tree.states[parent].copy())
+            if self.prims[int(tree.origin[k])] is not self._manipulation and parent != 0 \
+                    and tree.origin[parent] == tree.origin[k]:
+                joints[int(tree.origin[k])].append(tree.states[parent].copy())
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]
+        self._joints = [np.array(j) if j else empty for j in joints]
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:

@@ -119,6 +119,8 @@ class PSearch:
             raise PlanningError("the start lies in no primitive's image space")
         goal, s = self.problem.goal, self.settings
         self.goal_nodes: list[int] = []
+        #: the best plan's nodes (Near candidates of exact samples, `_with_plan_nodes`)
+        self.plan_nodes = np.zeros(0, dtype=np.int64)
         if goal.satisfied(start[None])[0]:
             self.goal_nodes.append(0)
         history: list[tuple[float, int, float]] = []
@@ -150,6 +152,8 @@ class PSearch:
                     best = self.best_cost = c
                     history.append((elapsed, it, c))
                     tree = self._prune()
+                    self.plan_nodes = np.array(tree.path_to(self._best_goal_node()),
+                                               dtype=np.int64)
         elapsed = time.perf_counter() - t0
         best_node = self._best_goal_node() if self.goal_nodes else None
         if best_node is not None:
@@ -214,6 +218,8 @@ class PSearch:
                 return  # (a zero-length edge would only duplicate its parent)
             z_new = edge.end
         near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
+        if exact and self.plan_nodes.size:
+            near = self._with_plan_nodes(p, near, z_new)
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
         if best_edge is None or best_edge.duration <= EPS:
             return
@@ -283,6 +289,19 @@ class PSearch:
         if s.neighbours == "k_nearest":
             return index.nearest(w, self._k(), s.neighbour_range, admit)
         return index.within(w, self._radius(qi), admit, s.max_neighbours)
+
+    def _with_plan_nodes(self, p: Primitive, near: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The Near set of an exact sample with the best plan's nodes that p's candidates
+        admit added (after it): such a sample (a manipulation entry, a plan's joint moved a
+        little, planner/informed.py) is drawn to reshape that plan, and a dense tree's
+        k nearest often leave out the plan's own nodes before and after it, which its
+        ChooseParent and Rewire need."""
+        tree, plan = self.tree, self.plan_nodes
+        plan = plan[p.members(tree.states[plan], tree.origin[plan])]
+        if p.filters_candidates:
+            plan = plan[p.candidate_mask(tree.states[plan], z)]
+        extra = plan[~np.isin(plan, near)]
+        return np.concatenate([near, extra]) if extra.size else near
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
                z: np.ndarray) -> Callable[[np.ndarray], np.ndarray] | None:

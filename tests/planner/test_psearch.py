@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from planner.plan import Plan
+from planner.psearch import PSearch
 from planner.state import TAU
 from scenarios.problem import CLEARANCE, build_problem, plan_scenario
 from scenarios.schema import load_scenario
@@ -142,3 +143,19 @@ def test_a_time_limit_that_cuts_the_search_is_reported(scenario, capsys):
     assert Plan.from_dict(plan.to_dict()).stopped_by == "time_limit"
     assert "time limit" in capsys.readouterr().err
 
+
+
+def test_an_exact_sample_has_the_best_plans_nodes_among_its_near_candidates(scenario):
+    """The plan's nodes on the sample's sheet join its Near set, after it, once each."""
+    problem, settings = build_problem(scenario, seed=0, max_iterations=300, time_limit=NO_CLOCK)
+    planner = PSearch(problem, settings)
+    result = planner.solve()
+    tree, loco = result.tree, planner.prims[0]
+    assert result.found and planner.plan_nodes.tolist() == result.path_nodes()
+    for k in planner.plan_nodes[1:].tolist():
+        z = tree.states[k].copy()
+        near = np.array([0, k], dtype=np.int64)
+        got = planner._with_plan_nodes(loco, near, z)
+        admitted = [j for j in planner.plan_nodes.tolist() if tree.states[j, TAU] == z[TAU]]
+        assert got[:2].tolist() == near.tolist() and len(set(got.tolist())) == got.size
+        assert set(got.tolist()) == set(near.tolist()) | set(admitted)
