@@ -17,6 +17,9 @@ plan's tau (`plan.at(t).tau`), and follows the phases of models/g1_arm.G1_MANIPU
 - [engage, close): down onto the object's top until the hand's geom touches it, only
   while the measured hand is above the object and the object within `descend_reach` of
   the shoulder (a hand lowered short of an object out of reach would land on its table);
+  from the touch on it presses where it touched (the box moves with a pressing hand:
+  re-targeting it dragged it off its table with the gait's sway), and the object counts
+  as reached;
 - [close, 1]: the weld (controllers/humanoid_grasp.py) is switched on, which it only
   allows while the hand touches the object; the hand then lifts it by `lift_height` where
   it grasped, as tau rises to 1 (the lift the planner's ZMP check assumed; from here on
@@ -125,6 +128,7 @@ class HumanoidArm:
         self._offset = np.zeros(3)
         self._start_p: np.ndarray | None = None     # hand at manipulation start, pelvis frame
         self._touch_z: float | None = None          # grip height where the hand first touched
+        self._touch_xy: np.ndarray | None = None    # object xy then, world frame
         self._grasp_w: np.ndarray | None = None     # grip point at the weld, world frame
         self._carry_p: np.ndarray | None = None     # grip point when the carry began, pelvis
         self._carry_t = 0.0
@@ -193,8 +197,10 @@ class HumanoidArm:
         stuck = tau_plan >= 1.0 and not self.grasp.active
         if stuck:
             self._stuck_since = t if self._stuck_since is None else self._stuck_since
-        if self.tau >= p.engage_tau and not self.grasp.active and self._object_far():
+        if (self.tau >= p.engage_tau and not self.grasp.active and self._touch_z is None
+                and self._object_far()):
             # the plan promised the object within reach from engage_tau on: it is not
+            # (a hand that touched it has reached it, though the gait sways it farther)
             self._far_since = t if self._far_since is None else self._far_since
         else:
             self._far_since = None
@@ -278,7 +284,7 @@ class HumanoidArm:
         off = math.hypot(hand[0] - obj[0], hand[1] - obj[1]) > s.over_tolerance
         if (self._touch_z is None and not (far or off)
                 and self.grasp.touching(self.data, self.side)):
-            self._touch_z = float(hand[2])
+            self._touch_z, self._touch_xy = float(hand[2]), obj[:2].copy()
         u = min(1.0, (self.tau - p.engage_tau) / (p.close_tau - p.engage_tau))
         z = pre_z - smoothstep(u) * (s.approach_clearance + s.press)
         if self._touch_z is None and (far or off):
@@ -286,9 +292,12 @@ class HumanoidArm:
             # short of the object would land on its table; a stretched arm sags and
             # sways with the gait, so it waits higher when the object is out of reach
             z = pre_z + (s.approach_clearance if far else 0.0)
-        if self._touch_z is not None:
-            z = max(z, self._touch_z - s.press)
-        return np.array([obj[0], obj[1], z])
+        if self._touch_z is None:
+            return np.array([obj[0], obj[1], z])
+        # touching: the box moves with the pressing hand, so chasing the measured box
+        # would be a runaway (the gait's sway dragged it off its table's edge); the hand
+        # stays where it touched until the weld closes
+        return np.array([*self._touch_xy, max(z, self._touch_z - s.press)])
 
     def _carry(self, t: float) -> np.ndarray:
         """Hold the lifted object, then draw it in beside the pelvis (pelvis frame)."""
