@@ -141,3 +141,25 @@ def test_hand_targets_follow_the_measured_pelvis_roll(world):
     rolled = arm._base_error(walker) @ target
     assert rolled[2] - upright[2] == pytest.approx(0.5 * np.sin(roll), abs=1e-6)
     assert rolled[1] - upright[1] == pytest.approx(0.5 * (np.cos(roll) - 1.0), abs=1e-6)
+
+
+def test_a_hand_that_touched_the_box_presses_where_it_touched(world):
+    """Once the hand touches the box it holds that spot until the weld closes, and the
+    box counts as reached: a box pushed along by the pressing hand (the gait's sway) is
+    not chased, which dragged it off its table, nor given up as out of reach."""
+    scenario, model = world
+    data, _ = _standing(model)
+    _object_qpos(model, data, (1.7, 0.46, 0.74))   # 1.7 m ahead: far out of reach
+    plan = manipulation_walk_plan(3.4, 1.45, 0.15, 0.08, 0.3, 4.0)
+    arm = HumanoidArm(model, data, plan, WeldGrasp(model))
+    hand = data.site_xpos[arm._site[arm.side]].copy()
+    arm.phase, arm.tau = "descend", 0.6
+    arm._advance(1.0, 0.6, 0.01)
+    assert arm._far_since == 1.0                     # untouched: out of reach
+    arm._touch_z, arm._touch_xy = 0.83, np.array([1.7, 0.46])
+    _object_qpos(model, data, (1.68, 0.43, 0.74))    # the pressed box slides 3.6 cm
+    arm._advance(1.01, 0.61, 0.01)
+    assert arm._far_since is None                    # touched: reached
+    target = arm._target(1.01, hand)
+    assert target[:2] == pytest.approx([1.7, 0.46])
+    assert target[2] >= 0.83 - arm.s.press          # no deeper than the press
