@@ -160,7 +160,7 @@ class Manipulation(Primitive):
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         v = float(z_from[V])
         tau0, target = float(z_from[TAU]), min(float(z_to[TAU]), 1.0)
-        if target - tau0 < MIN_PROGRESS or v > self._speed_cap() + 1e-12:
+        if target - tau0 < MIN_PROGRESS or v > self._fastest:
             return None
         t_tau = (target - tau0) / self.task.rate
         if v <= 1e-9:
