@@ -44,12 +44,18 @@ def same_edge(a, b) -> bool:
                                b.sample(np.linspace(0, b.duration, 7))))
 
 
+def walker_in(world_name: str, turn_in_place: bool) -> UnicycleLocomotion:
+    """The unicycle of one of WORLDS, with or without turns on the spot."""
+    world, limits = WORLDS[world_name]
+    return UnicycleLocomotion(locomotion_space(world, limits.max_speed), limits,
+                              turn_in_place=turn_in_place)
+
+
 @pytest.mark.parametrize("turn_in_place", [False, True])
 @pytest.mark.parametrize("world_name", sorted(WORLDS))
 def test_near_set_choices_match_the_pair_by_pair_loops(world_name, turn_in_place):
     world, limits = WORLDS[world_name]
-    walker = UnicycleLocomotion(locomotion_space(world, limits.max_speed), limits,
-                                turn_in_place=turn_in_place)
+    walker = walker_in(world_name, turn_in_place)
     rng = np.random.default_rng(17)
     parents = empty = rewired = 0
     for _ in range(60):

@@ -4,19 +4,17 @@ whether the first option is free, a later one is, or none."""
 
 import numpy as np
 import pytest
-from test_unicycle_near_set import WORLDS, random_tree, same_edge
-from tests_support import locomotion_space
+from test_unicycle_near_set import WORLDS, random_tree, same_edge, walker_in
 
 from planner.primitive import Primitive
-from planner.primitives.unicycle import PointTurnEdge, UnicycleLocomotion
+from planner.primitives.unicycle import PointTurnEdge
 
 
 @pytest.mark.parametrize("turn_in_place", [False, True])
 @pytest.mark.parametrize("world_name", sorted(WORLDS))
 def test_steer_matches_the_loop_over_the_options(world_name, turn_in_place):
     world, limits = WORLDS[world_name]
-    walker = UnicycleLocomotion(locomotion_space(world, limits.max_speed), limits,
-                                turn_in_place=turn_in_place)
+    walker = walker_in(world_name, turn_in_place)
     rng = np.random.default_rng(5)
     first = later = blocked = turns = 0
     for _ in range(40):
