@@ -165,25 +165,42 @@ def zmp_error(base: np.ndarray, arm_points: np.ndarray, arm_masses: np.ndarray,
     return err
 
 
-@njit("Tuple((float64[:, ::1], float64[::1], float64[::1]))(float64[:, :], float64[:],"
-      " float64)", cache=True)
-def _arm_targets(states: np.ndarray, obj: np.ndarray, engage_tau: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+@njit(cache=True)
+def _object_in_base(states: np.ndarray, obj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The object in each state's base frame (N, 2) and its mean (2,) (which arm reaches,
-    `HumanoidArms.side`; summed in row order, as numpy's mean over axis 0 of (N, 2)),
-    and how far the arm has gone from its stow pose toward the grasp (0 to 1, all the
-    way from tau = engage_tau on), with a smoothstep in tau so that the arm starts and
-    stops gently."""
+    `HumanoidArms.side`; summed in row order, as numpy's mean over axis 0 of (N, 2))."""
     n = states.shape[0]
-    local, blend, mean = np.empty((n, 2)), np.empty(n), np.zeros(2)
+    local, mean = np.empty((n, 2)), np.zeros(2)
     for t in range(n):
         pose = (states[t, X], states[t, Y], states[t, THETA])
         local[t, 0], local[t, 1] = compiled_to_local(pose, obj[0], obj[1])
         mean[0] += local[t, 0]
         mean[1] += local[t, 1]
+    mean[0], mean[1] = mean[0] / n, mean[1] / n
+    return local, mean
+
+
+@njit("UniTuple(float64, 2)(float64[:, :], float64[:])", cache=True)
+def object_mean(states: np.ndarray, obj: np.ndarray) -> tuple[float, float]:
+    """`_object_in_base`'s mean in plain floats (the balance check asks which arm
+    reaches of every edge, and plain floats come back with no array to box)."""
+    mean = _object_in_base(states, obj)[1]
+    return mean[0], mean[1]
+
+
+@njit("Tuple((float64[:, ::1], float64[::1], float64[::1]))(float64[:, :], float64[:],"
+      " float64)", cache=True)
+def _arm_targets(states: np.ndarray, obj: np.ndarray, engage_tau: float
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_object_in_base` (the object in each state's base frame (N, 2) and its mean), and
+    how far the arm has gone from its stow pose toward the grasp (0 to 1, all the way
+    from tau = engage_tau on), with a smoothstep in tau so that the arm starts and stops
+    gently."""
+    local, mean = _object_in_base(states, obj)
+    blend = np.empty(states.shape[0])
+    for t in range(states.shape[0]):
         b = min(max(states[t, TAU] / engage_tau, 0.0), 1.0)
         blend[t] = b * b * (3 - 2 * b)
-    mean[0], mean[1] = mean[0] / n, mean[1] / n
     return local, blend, mean
 
 
@@ -244,12 +261,11 @@ def _arm_error(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow: n
                              object_mass, close_tau, lift_height, dt, quasi_static)
 
 
-@njit("boolean(float64[:, :], float64[:, ::1], float64[::1], float64[:], float64[:],"
-      " float64[:], float64, float64[:, :, :], boolean[:, :], float64[:], float64[:, ::1],"
-      " float64[:, :, ::1], float64[:, ::1], int64[::1], float64[:, ::1], float64[:], float64,"
-      " float64, float64, float64, float64, float64, boolean, float64, float64, float64)",
-      cache=True)
-def _arm_balanced(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow: np.ndarray,
+@njit("boolean(float64[:, :], float64[:], float64, float64[:], float64[:], float64[:], float64,"
+      " float64[:, :, :], boolean[:, :], float64[:], float64[:, ::1], float64[:, :, ::1],"
+      " float64[:, ::1], int64[::1], float64[:, ::1], float64[:], float64, float64, float64,"
+      " float64, float64, float64, boolean, float64, float64, float64)", cache=True)
+def _arm_balanced(states: np.ndarray, obj: np.ndarray, engage_tau: float, stow: np.ndarray,
                   xs: np.ndarray, ys: np.ndarray, step: float, solutions: np.ndarray,
                   reaching: np.ndarray, rest: np.ndarray, mount: np.ndarray,
                   origins: np.ndarray, axes: np.ndarray, links: np.ndarray,
@@ -258,8 +274,9 @@ def _arm_balanced(states: np.ndarray, local: np.ndarray, blend: np.ndarray, stow
                   lift_height: float, dt: float, quasi_static: bool, along: float,
                   walking: float, both_feet: float) -> bool:
     """`BalanceCheck.__call__` once the arm's side is known, in one compiled call: the
-    `_arm_error` of the states `_within_support` (the half extents along, walking and
-    both_feet)."""
+    `_arm_error` at `_arm_targets` of the states `_within_support` (the half extents
+    along, walking and both_feet)."""
+    local, blend, _ = _arm_targets(states, obj, engage_tau)
     err = _arm_error(states, local, blend, stow, xs, ys, step, solutions, reaching, rest,
                      mount, origins, axes, links, points, masses, robot_mass, com_height,
                      object_mass, close_tau, lift_height, dt, quasi_static)
@@ -285,6 +302,7 @@ class BalanceCheck:
         #: (`ReachGrid.solutions`) and kinematics (`SerialArm.point_kinematics`)
         self._arm_args = {side: (arms.stow[side], *arms.grids[side].solutions,
                                  *arms.arms[side].point_kinematics) for side in arms.arms}
+        self._half_extents = support.half_extents()
 
     def _arm_side(self, states: np.ndarray) -> tuple[tuple, np.ndarray, np.ndarray]:
         """The arm on the object's side (its `_arm_args`), the object in each state's
@@ -304,8 +322,9 @@ class BalanceCheck:
         return _arm_error(states, local, blend, *arm, *self._body_args(dt, quasi_static))
 
     def __call__(self, states: np.ndarray, dt: float, quasi_static: bool = False) -> bool:
-        """True when balanced all along (the error within the support, in one call)."""
+        """True when balanced all along (the side, then the error within the support:
+        two compiled calls, neither returning an array)."""
         states = np.asarray(states, dtype=float)
-        arm, local, blend = self._arm_side(states)
-        return _arm_balanced(states, local, blend, *arm, *self._body_args(dt, quasi_static),
-                             *self.support.half_extents())
+        arm = self._arm_args[self.arms.side(object_mean(states, self.obj))]
+        return _arm_balanced(states, self.obj, self.engage_tau, *arm,
+                             *self._body_args(dt, quasi_static), *self._half_extents)

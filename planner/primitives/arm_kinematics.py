@@ -42,14 +42,14 @@ class ArmModel:
 
     def inverse_many(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         """Vectorised inverse: (N, 3) targets -> (N, 4) joints, NaN rows where unreachable."""
-        return arm_inverse(_targets(targets), pitch, *self._compiled)
+        return arm_inverse(_targets(targets), pitch, *self.compiled)
 
     def reachable(self, targets: np.ndarray, pitch: float = 0.0) -> np.ndarray:
         """Whether `inverse` finds joints for each of the (N, 3) targets."""
-        return arm_reachable(_targets(targets), pitch, *self._compiled)
+        return arm_reachable(_targets(targets), pitch, *self.compiled)
 
     @functools.cached_property
-    def _compiled(self) -> tuple[np.ndarray, np.ndarray]:
+    def compiled(self) -> tuple[np.ndarray, np.ndarray]:
         """The model as the compiled kinematics take it: the lengths (mount x, mount y,
         shoulder height, upper arm, forearm, hand) and the joint limits (4, 2)."""
         lengths = (*self.mount_xy, self.shoulder_height, self.upper_arm, self.forearm,

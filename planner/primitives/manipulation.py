@@ -32,7 +32,7 @@ from planner.primitives.manipulation_connections import (
     max_curvature,
 )
 from planner.primitives.manipulation_entries import EntryPlacement
-from planner.primitives.manipulation_reach import arms_clear, engaged_in_reach
+from planner.primitives.manipulation_reach import arm_reach_kernel
 from planner.primitives.manipulation_trigger import trigger_holds, triggers_hold
 from planner.state import TAU, THETA, V, X, Y, state
 
@@ -100,13 +100,15 @@ class Manipulation(Primitive):
         #: time and fastest speed
         self.trigger_constants = (self._obj_xy[0], self._obj_xy[1], *task.arm.mount_xy,
                                   task.reach, task.lead(1.0), self._fastest)
-        self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
-                                    task.arm_radius)
-        #: what `engaged_in_reach` takes after the edges (the object, the arm's yaw axis,
-        #: engage_tau and the trusted reach) and `arms_clear` after the arm's verdicts
+        arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
+                              task.arm_radius)
+        #: the arm model's `_arm_reaches_each` kernel (`arm_reach_kernel`) and what it
+        #: takes after the edges: the object, the arm's yaw axis, engage_tau, the trusted
+        #: reach, the obstacles the arm clears and the arm model
+        self._reach_kernel, arm_model = arm_reach_kernel(task.arm)
         self._reach_constants = (*map(float, self._obj), *map(float, task.arm.mount_xy),
-                                 float(task.engage_tau), float(self._reach))
-        self._clear_constants = (*self._obj_xy, *self._arm_world.arrays())
+                                 float(task.engage_tau), float(self._reach),
+                                 *arm_world.arrays(), *arm_model)
         #: where a manipulation can begin (toward: the goal the robot heads to after it)
         self.entries = EntryPlacement(self, toward, entry_stop_share)
 
@@ -323,15 +325,9 @@ class Manipulation(Primitive):
     def _arm_reaches_each(self, states: np.ndarray, group: np.ndarray, n: int) -> np.ndarray:
         """`_arm_reaches` of n edges at once: states (M, 5) of all, group (M,) which edge
         each belongs to; each check only on the edges that passed the cheaper ones."""
-        # the same margin on the reach as the trigger trusts
-        group = np.ascontiguousarray(group, np.int64)
-        ok, rows, targets, reach_from = engaged_in_reach(
-            np.ascontiguousarray(states, dtype=float), group, n, *self._reach_constants)
-        if rows.size:
-            # the arm's joint limits, then its sweep from its yaw axis to the object
-            reachable = np.ascontiguousarray(self.task.arm.reachable(targets), np.bool_)
-            arms_clear(ok, group, rows, reachable, reach_from, *self._clear_constants)
-        return ok
+        return self._reach_kernel(np.ascontiguousarray(states, dtype=float),
+                                  np.ascontiguousarray(group, np.int64), n,
+                                  *self._reach_constants)
 
     def object_in_base(self, states: np.ndarray) -> np.ndarray:
         """The object's centre in the base frame of each state (N, 3)."""

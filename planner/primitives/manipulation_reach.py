@@ -3,18 +3,23 @@ every engaged state of an edge (within the trusted reach of the arm's yaw axis, 
 reaching arm clear of obstacles; the arm's own joint limits are its model's to check).
 
 `Manipulation._arm_reaches_each` runs it on the edges Unfeasible checks and on the
-completion arcs the entry placement tries, many edges in one call.
+completion arcs the entry placement tries, many edges and all the checks in one call
+(a kernel per kind of arm model: `arm_reach_kernel`).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
 from planner.collision import polyline_free
 from planner.compiled_planar import compiled_to_local, compiled_to_world
+from planner.primitives.arm_kinematics import ArmModel, arm_reachable
+from planner.primitives.humanoid_arms import HumanoidArms
+from planner.primitives.serial_arm import sided_reachable
 
 
 @njit("Tuple((boolean[::1], int64[::1], float64[:, ::1], float64[:, ::1]))(float64[:, ::1],"
@@ -80,3 +85,55 @@ def arms_clear(ok: np.ndarray, group: np.ndarray, rows: np.ndarray, reachable: n
             pair[0, 0], pair[0, 1] = reach_from[i, 0], reach_from[i, 1]
             if not polyline_free(pair, bounds, boxes, radius, 0.0):
                 ok[g] = False
+
+
+#: the signature both `_arm_reaches_each` kernels share before their arm model: the
+#: states and edges, `engaged_in_reach`'s constants and the world `arms_clear` takes
+_REACH_SIGNATURE = ("boolean[::1](float64[:, ::1], int64[::1], int64, float64, float64,"
+                    " float64, float64, float64, float64, float64, float64[:], float64[:, :],"
+                    " float64, ")
+
+
+@njit(_REACH_SIGNATURE + "float64, float64[::1], float64[:, ::1])", cache=True)
+def closed_form_arm_reaches(states: np.ndarray, group: np.ndarray, n: int, obj_x: float,
+                            obj_y: float, obj_z: float, mount_x: float, mount_y: float,
+                            engage_tau: float, reach: float, bounds: np.ndarray,
+                            boxes: np.ndarray, radius: float, pitch: float,
+                            lengths: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """`_arm_reaches_each` in one compiled call for an arm solved in closed form
+    (`ArmModel`: `arm_reachable` at gripper pitch, lengths and limits): per edge whether
+    it passes `engaged_in_reach`, the arm's joint limits and `arms_clear`."""
+    ok, rows, targets, reach_from = engaged_in_reach(states, group, n, obj_x, obj_y, obj_z,
+                                                     mount_x, mount_y, engage_tau, reach)
+    if rows.size:
+        arms_clear(ok, group, rows, arm_reachable(targets, pitch, lengths, limits),
+                   reach_from, obj_x, obj_y, bounds, boxes, radius)
+    return ok
+
+
+@njit(_REACH_SIGNATURE + "float64, float64, float64, boolean[:, :], float64, float64, float64,"
+      " boolean[:, :])", cache=True)
+def two_arms_reach(states: np.ndarray, group: np.ndarray, n: int, obj_x: float,
+                   obj_y: float, obj_z: float, mount_x: float, mount_y: float,
+                   engage_tau: float, reach: float, bounds: np.ndarray, boxes: np.ndarray,
+                   radius: float, left_x0: float, left_y0: float, left_step: float,
+                   left_ok: np.ndarray, right_x0: float, right_y0: float,
+                   right_step: float, right_ok: np.ndarray) -> np.ndarray:
+    """`_arm_reaches_each` in one compiled call for a humanoid's two arms
+    (`HumanoidArms`: `sided_reachable` on the grids' cells)."""
+    ok, rows, targets, reach_from = engaged_in_reach(states, group, n, obj_x, obj_y, obj_z,
+                                                     mount_x, mount_y, engage_tau, reach)
+    if rows.size:
+        reachable = sided_reachable(targets, left_x0, left_y0, left_step, left_ok, right_x0,
+                                    right_y0, right_step, right_ok)
+        arms_clear(ok, group, rows, reachable, reach_from, obj_x, obj_y, bounds, boxes,
+                   radius)
+    return ok
+
+
+def arm_reach_kernel(arm: ArmModel | HumanoidArms) -> tuple[Callable[..., np.ndarray], tuple]:
+    """The `_arm_reaches_each` kernel of an arm model and what it takes after the world:
+    the arm's own reach check compiled with the others (its `reachable` at pitch 0)."""
+    if isinstance(arm, HumanoidArms):
+        return two_arms_reach, (*arm.grids["left"].cells, *arm.grids["right"].cells)
+    return closed_form_arm_reaches, (0.0, *arm.compiled)

@@ -244,7 +244,7 @@ def grid_reachable(xy: np.ndarray, x0: float, y0: float, step: float,
     return out
 
 
-@njit("boolean[:](float64[:, :], float64, float64, float64, boolean[:, :], float64, float64,"
+@njit("boolean[::1](float64[:, :], float64, float64, float64, boolean[:, :], float64, float64,"
       " float64, boolean[:, :])", cache=True)
 def sided_reachable(xy: np.ndarray, left_x0: float, left_y0: float, left_step: float,
                     left_ok: np.ndarray, right_x0: float, right_y0: float, right_step: float,
