@@ -1,7 +1,8 @@
 """ChooseParent's and Rewire's manipulation candidates: the batched path (every Near
-pair's arc in one compiled call, edges built only where one exists) against asking each
-candidate in turn (`Primitive.choose_parent` and `Primitive.valid_connections`, the
-readable defaults), on the calls one plan makes, replayed in this process.
+pair's bound and arc in one compiled call, edges built only where one exists) against
+asking each candidate in turn (`Primitive.choose_parent`, `Primitive.rewiring` and
+`Primitive.valid_connections`, the readable defaults), on the calls one plan makes,
+replayed in this process.
 
     python benchmarks/manipulation_connections.py [--repeats 5]
 
@@ -22,12 +23,12 @@ from scenarios.schema import load_scenario
 
 SCENARIOS = ("mm_table_grasp", "humanoid_remove_object")
 MODES = ("parallel", "sequential")
-BATCHED = ("choose_parent", "valid_connections")  # Manipulation's overrides
+BATCHED = ("choose_parent", "rewiring", "valid_connections")  # Manipulation's overrides
 
 
 def record(name: str, mode: str) -> list[tuple[Manipulation, str, tuple]]:
-    """The manipulation's choose_parent and valid_connections calls of one plan (seed 0),
-    with copies of their arguments."""
+    """The manipulation's choose_parent, rewiring and valid_connections calls of one plan
+    (seed 0), with copies of their arguments."""
     calls = []
     methods = {m: getattr(Manipulation, m) for m in BATCHED}
 

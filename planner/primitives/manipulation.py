@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -26,10 +27,13 @@ from planner.primitive import EPS, SAME_STATE_TOLERANCE, Edge, Primitive
 from planner.primitives.arc import ArcEdge, arc_end
 from planner.primitives.arm_kinematics import ArmModel
 from planner.primitives.manipulation_connections import (
+    child_arcs,
     completion_arcs,
     connection_arc,
     connection_arcs,
     max_curvature,
+    parent_arcs,
+    progress_times,
 )
 from planner.primitives.manipulation_entries import EntryPlacement
 from planner.primitives.manipulation_reach import arm_reach_kernel
@@ -62,9 +66,10 @@ class ManipulationTask:
     def rate(self) -> float:
         return 1.0 / self.duration
 
-    @property
+    @cached_property
     def reach(self) -> float:
-        """Distance delta from the arm's yaw axis to the object the hand trusts."""
+        """Distance delta from the arm's yaw axis to the object the hand trusts (asked
+        by every entry placed: kept once known, the task being immutable)."""
         return self.reach_margin * self.arm.horizontal_reach(self.object_position[2])
 
     def lead(self, v: np.ndarray | float) -> np.ndarray | float:
@@ -96,19 +101,22 @@ class Manipulation(Primitive):
         self._rate = task.rate
         self._fastest = self._speed_cap() + 1e-12    # trim speeds up to this manipulate
         self._tightest = 1.0 / task.min_turn_radius  # curvature limit at low speed
+        #: what the compiled connections take after the pairs: the fastest trim speed,
+        #: tau's full rate and the turn limits (`connection_arc`)
+        self._arc_constants = (self._fastest, self._rate, task.max_turn_rate, self._tightest)
         #: the trigger's (`trigger_holds`) object x, y, yaw axis mount x, y, reach, lead
         #: time and fastest speed
         self.trigger_constants = (self._obj_xy[0], self._obj_xy[1], *task.arm.mount_xy,
                                   task.reach, task.lead(1.0), self._fastest)
-        arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
-                              task.arm_radius)
+        self._arm_world = DiscWorld((-np.inf, np.inf, -np.inf, np.inf), task.arm_obstacles,
+                                    task.arm_radius)
         #: the arm model's `_arm_reaches_each` kernel (`arm_reach_kernel`) and what it
         #: takes after the edges: the object, the arm's yaw axis, engage_tau, the trusted
         #: reach, the obstacles the arm clears and the arm model
         self._reach_kernel, arm_model = arm_reach_kernel(task.arm)
         self._reach_constants = (*map(float, self._obj), *map(float, task.arm.mount_xy),
                                  float(task.engage_tau), float(self._reach),
-                                 *arm_world.arrays(), *arm_model)
+                                 *self._arm_world.arrays(), *arm_model)
         #: where a manipulation can begin (toward: the goal the robot heads to after it)
         self.entries = EntryPlacement(self, toward, entry_stop_share)
 
@@ -156,8 +164,8 @@ class Manipulation(Primitive):
 
     # -- steering --------------------------------------------------------------------
     def cost_many(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """Lower bound on time: tau's progress at the full rate."""
-        return np.maximum(ends[:, TAU] - starts[:, TAU], 0.0) / self.task.rate
+        """Lower bound on time: tau's progress at the full rate (`progress_time`)."""
+        return progress_times(starts, ends, self._rate)
 
     def steer(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         v = float(z_from[V])
@@ -195,26 +203,45 @@ class Manipulation(Primitive):
     def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
                       candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
                       bar: float) -> tuple[int, Edge] | None:
-        """`Primitive.choose_parent` with every candidate's arc onto z_to from one
-        compiled call (`_connections`): its exact cost is known before its edge is built,
-        so only the candidates that can still win (in the order of their bounds, each
-        one found valid lowering the bar, as there) get an edge and a check."""
+        """`Primitive.choose_parent` with the candidates' bounds, their order and their
+        arcs onto z_to from one compiled call (`parent_arcs`): each arc's exact cost is
+        known before its edge is built, so only the candidates that can still win (in
+        the order of their bounds, each one found valid lowering the bar, as there) get
+        an edge and a check."""
         starts, costs = states.take(candidates, axis=0), costs[candidates]
-        bound = costs + self.connect_costs(starts, z_to[None, :], bar - costs)
-        order = (bound < bar - EPS).nonzero()[0]  # (the rest cannot win)
-        if order.size == 0:
+        rows = parent_arcs(starts, z_to, self._distances(starts, z_to[None]), costs, bar,
+                           EPS, *self._arc_constants)
+        if rows.shape[0] == 0:
             return None
-        order = order[np.argsort(bound[order], kind="stable")]
-        arcs, names = self._connections(starts[order], z_to[None]), after(candidates[order])
+        names, costs = after(candidates), costs.tolist()
         best = None
-        for i, (k, lower, cost, duration) in enumerate(zip(
-                order.tolist(), bound[order].tolist(), costs[order].tolist(),
-                arcs[:, 2].tolist(), strict=True)):
-            if lower < bar - EPS and duration < bar - cost - EPS:  # (False where no arc)
-                edge = self._connection_edge(starts[k], z_to, *arcs[i].tolist())
-                if self.valid(edge, names[i]):
-                    best, bar = (k, edge), cost + edge.cost
+        for k, lower, v, curvature, duration, tau_rate in rows.tolist():
+            k = int(k)
+            if lower < bar - EPS and duration < bar - costs[k] - EPS:  # (False where no arc)
+                edge = self._connection_edge(starts[k], z_to, v, curvature, duration,
+                                             tau_rate)
+                if self.valid(edge, names[k]):
+                    best, bar = (k, edge), costs[k] + edge.cost
         return best
+
+    def rewiring(self, z_from: np.ndarray, cost_from: float, states: np.ndarray,
+                 costs: np.ndarray, candidates: np.ndarray, after: str | None
+                 ) -> tuple[np.ndarray, list[Edge | None]]:
+        """`Primitive.rewiring` with the candidates' bounds and the arcs onto those that
+        win from one compiled call (`child_arcs`): only an end with an arc cheaper than
+        its budget at its own speed gets an edge (`valid_connections`)."""
+        ends = states.take(candidates, axis=0)
+        rows = child_arcs(z_from, ends, self._distances(z_from[None], ends),
+                          cost_from, costs[candidates], EPS, SAME_STATE_TOLERANCE[V],
+                          *self._arc_constants)
+        out: list[Edge | None] = [None] * rows.shape[0]
+        for i, (j, v, curvature, duration, tau_rate, cheaper) in enumerate(rows.tolist()):
+            if cheaper:
+                edge = self._connection_edge(z_from, ends[int(j)], v, curvature, duration,
+                                             tau_rate)
+                if self.same_state(edge.end, ends[int(j)]) and self.valid(edge, after):
+                    out[i] = edge
+        return rows[:, 0].astype(np.int64), out
 
     def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
                           after: str | None) -> list[Edge | None]:
@@ -238,22 +265,24 @@ class Manipulation(Primitive):
         x0, y0, th0, v, tau0 = z_from.tolist()
         x1, y1, _, _, tau1 = z_to.tolist()
         arc = connection_arc(x0, y0, th0, v, tau0, x1, y1, tau1, math.hypot(x1 - x0, y1 - y0),
-                             self._fastest, self._rate, self.task.max_turn_rate,
-                             self._tightest)
+                             *self._arc_constants)
         return None if math.isnan(arc[2]) else arc
 
     def _connections(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """`_connection` of pairs of starts and ends (N or 1, 5), broadcast: rows (N, 4)
-        v, curvature, duration, tau's rate, NaN where none exists. The distances come
+        v, curvature, duration, tau's rate, NaN where none exists."""
+        return connection_arcs(np.ascontiguousarray(starts, dtype=float),
+                               np.ascontiguousarray(ends, dtype=float),
+                               self._distances(starts, ends), *self._arc_constants)
+
+    @staticmethod
+    def _distances(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+        """The distances (N,) between pairs of starts and ends (N or 1, 5), broadcast,
         from math.hypot, which rounds correctly (libm's hypot, which compiled code and
         numpy call, may be an ulp off): the same durations as everywhere else."""
         dx = ends[:, X] - starts[:, X]
         dy = ends[:, Y] - starts[:, Y]
-        d = np.fromiter(map(math.hypot, dx.tolist(), dy.tolist()), float, dx.size)
-        task = self.task
-        return connection_arcs(np.ascontiguousarray(starts, dtype=float),
-                               np.ascontiguousarray(ends, dtype=float), d, self._fastest,
-                               self._rate, task.max_turn_rate, self._tightest)
+        return np.fromiter(map(math.hypot, dx.tolist(), dy.tolist()), float, dx.size)
 
     def _connection_edge(self, z_from: np.ndarray, z_to: np.ndarray, v: float, k: float,
                          duration: float, tau_rate: float) -> Edge:

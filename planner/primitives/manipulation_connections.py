@@ -1,6 +1,7 @@
 """The arcs the manipulation primitive drives on, compiled: the exact connection onto
 a state (one pair, or a whole Near set's pairs in one call, as ChooseParent and Rewire
-ask) and the completion arc an entry's whole task runs on.
+ask, with the cost bounds that pick which pairs are worth it) and the completion arc an
+entry's whole task runs on.
 
 The primitive (planner/primitives/manipulation.py) steers, checks and builds edges;
 the formulas of its arcs live once, here, for it and for the entry placement.
@@ -66,6 +67,79 @@ def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = connection_arc(
             s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], d[i], fastest, rate,
             max_turn_rate, tightest)
+    return out
+
+
+@njit("float64(float64, float64, float64)", cache=True)
+def progress_time(tau0: float, tau1: float, rate: float) -> float:
+    """The least time any manipulation edge from progress tau0 to tau1 takes: tau's rise
+    at the full `rate` (`Manipulation.cost_many`, the cost bound)."""
+    return max(tau1 - tau0, 0.0) / rate
+
+
+@njit("float64[::1](float64[:, :], float64[:, :], float64)", cache=True)
+def progress_times(starts: np.ndarray, ends: np.ndarray, rate: float) -> np.ndarray:
+    """`progress_time` from each start to its end (N or 1, 5 each, broadcast)."""
+    n = max(starts.shape[0], ends.shape[0])
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = progress_time(starts[min(i, starts.shape[0] - 1), 4],
+                               ends[min(i, ends.shape[0] - 1), 4], rate)
+    return out
+
+
+@njit("float64[:, ::1](float64[:, ::1], float64[:], float64[::1], float64[::1], float64,"
+      " float64, float64, float64, float64, float64)", cache=True)
+def parent_arcs(starts: np.ndarray, end: np.ndarray, d: np.ndarray, costs: np.ndarray,
+                bar: float, eps: float, fastest: float, rate: float, max_turn_rate: float,
+                tightest: float) -> np.ndarray:
+    """ChooseParent's Near set in one call: of the starts (N, 5) with costs-to-come
+    `costs`, those whose bound (cost + `progress_time` onto `end`) beats `bar` by eps,
+    in the order of their bounds (stable), as rows (M, 6): the start's position, its
+    bound and `connection_arc` onto end (d (N,) the distances; NaNs where none)."""
+    bound = np.empty(d.size)
+    for i in range(d.size):
+        bound[i] = costs[i] + progress_time(starts[i, 4], end[4], rate)
+    order = np.nonzero(bound < bar - eps)[0]
+    order = order[np.argsort(bound[order], kind="mergesort")]
+    out = np.empty((order.size, 6))
+    for r in range(order.size):
+        i = order[r]
+        s = starts[i]
+        out[r, 0], out[r, 1] = i, bound[i]
+        out[r, 2], out[r, 3], out[r, 4], out[r, 5] = connection_arc(
+            s[0], s[1], s[2], s[3], s[4], end[0], end[1], end[4], d[i], fastest, rate,
+            max_turn_rate, tightest)
+    return out
+
+
+@njit("float64[:, ::1](float64[:], float64[:, ::1], float64[::1], float64, float64[::1],"
+      " float64, float64, float64, float64, float64, float64)", cache=True)
+def child_arcs(start: np.ndarray, ends: np.ndarray, d: np.ndarray, cost_from: float,
+               costs: np.ndarray, eps: float, same_speed: float, fastest: float, rate: float,
+               max_turn_rate: float, tightest: float) -> np.ndarray:
+    """Rewire's Near set in one call: of the ends (N, 5) with costs-to-come `costs`, those
+    whose bound through start (cost_from + `progress_time`) beats their cost by eps, in
+    order, as rows (M, 6): the end's position, `connection_arc` from start (d (N,) the
+    distances) and 1 where that arc is cheaper than the end's budget (cost - cost_from -
+    eps) at a speed within same_speed of the end's (else no edge can reproduce it), 0
+    where not."""
+    improving = np.empty(d.size, dtype=np.int64)
+    m = 0
+    for j in range(d.size):
+        if cost_from + progress_time(start[4], ends[j, 4], rate) < costs[j] - eps:
+            improving[m] = j
+            m += 1
+    out = np.empty((m, 6))
+    for r in range(m):
+        j = improving[r]
+        e = ends[j]
+        out[r, 0] = j
+        out[r, 1], out[r, 2], out[r, 3], out[r, 4] = connection_arc(
+            start[0], start[1], start[2], start[3], start[4], e[0], e[1], e[4], d[j],
+            fastest, rate, max_turn_rate, tightest)
+        out[r, 5] = out[r, 3] < costs[j] - cost_from - eps \
+            and abs(e[3] - start[3]) <= same_speed
     return out
 
 

@@ -142,6 +142,38 @@ def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip):
     assert kept >= 10
 
 
+def test_batched_rewiring_matches_the_default(manip):
+    """Rewire with the bounds and arcs of a whole Near set from one compiled call picks
+    the same improving ends and builds the same edges as `Primitive.rewiring`, which
+    bounds them with `cost_many` and asks `valid_connections`; and `cost_many` is tau's
+    progress at the full rate."""
+    rng = np.random.default_rng(12)
+    starts, ends = random_pairs(manip, rng, 400)
+    kept = improved = 0
+    for k in range(0, 400, 4):
+        near = ends.copy()
+        edge = manip.connect(starts[k], ends[k])
+        if edge is not None:
+            near[k] = edge.end  # one end reached exactly (so that same_state holds)
+        states = np.concatenate([near, starts[k:k + 1]])
+        costs = rng.uniform(0.0, 3.0 * manip.task.duration, len(states))
+        candidates = rng.permutation(np.r_[rng.integers(0, 400, 20), k])
+        for cost_from in (0.0, float(costs[-1])):
+            fast = manip.rewiring(starts[k], cost_from, states, costs, candidates, None)
+            slow = Primitive.rewiring(manip, starts[k], cost_from, states, costs, candidates,
+                                      None)
+            np.testing.assert_array_equal(fast[0], slow[0])
+            assert fast[0].dtype == slow[0].dtype
+            for a, b in zip(fast[1], slow[1], strict=True):
+                same_edges(a, b)
+                kept += a is not None
+            improved += fast[0].size
+    assert kept >= 10 and improved > kept
+    for a, b in ((starts, ends[:1]), (starts[:1], ends), (starts, ends)):
+        want = np.maximum(b[:, TAU] - a[:, TAU], 0.0) / manip.task.rate
+        np.testing.assert_array_equal(manip.cost_many(a, b), want)
+
+
 def reference_arm_reaches_each(m, states, group, n):
     """`_arm_reaches_each` in plain numpy: every check on every engaged state."""
     ok = np.ones(n, dtype=bool)
