@@ -192,6 +192,16 @@ def reference_arm_reaches_each(m, states, group, n):
 
 
 def test_compiled_reach_check_matches_checking_each_state(manip):
+    reach_check_matches_checking_each_state(manip)
+
+
+def test_compiled_reach_check_of_both_humanoid_arms_matches_checking_each_state():
+    """The same with the humanoid's two arms (`two_arms_reach`, the grids' cells)."""
+    humanoid = build_problem(load_scenario("humanoid_remove_object"))[0].primitives[1]
+    reach_check_matches_checking_each_state(humanoid)
+
+
+def reach_check_matches_checking_each_state(manip):
     rng = np.random.default_rng(5)
     ox, oy, _ = manip.task.object_position
     n_edges = 300
