@@ -11,12 +11,14 @@ MuJoCo state every control tick:
    (`feedback.corner_forces`) and placo's `get_torques` turns those contact forces into
    joint torques, so the position servos only correct errors instead of holding the
    robot's weight;
-3. footstep re-anchoring: at every single support the measured stance foot is compared
-   with the planned one; beyond `replan_threshold` the remaining footsteps are
-   re-anchored on it and re-planned at once, so slips and yaw drift never accumulate and
-   long walks and turns stay on the plan. Without drift the preview window of
-   `preview_steps` footsteps slides every `replan_every` steps, since a re-plan is the
-   costly part of a tick (`replan.ReplanSchedule`);
+3. footstep re-anchoring: at every single support the footsteps are re-anchored on the
+   measured stance foot (`D` re-estimated from it), so the small touchdown errors of
+   every step (the G1's swing foot lands some 5 mm ahead of placo's) never add up, and
+   long walks, turns and stepping in place stay on the plan; a stance that had drifted
+   beyond `replan_threshold` from where the last estimate put it re-plans at once.
+   Otherwise the preview window of `preview_steps` footsteps slides every
+   `replan_every` steps, since a re-plan is the costly part of a tick
+   (`replan.ReplanSchedule`);
 4. step timing: a push toward the stance foot in single support (the capture point's
    error toward that sole's outer side beyond `push_hold_threshold`) re-plans at once
    with the coming double support stretched, so the pushed foot is lifted only once the
@@ -291,13 +293,21 @@ class ZmpWalker:
     def _reanchor(self, stance_side: str, P: np.ndarray) -> bool:
         """Re-estimate D from the measured stance sole, so the next footsteps land where
         the plan wants them in the real world whatever the slips so far; True if the
-        stance had drifted beyond `replan_threshold` (or 2 degrees) and D moved."""
+        stance had drifted beyond `replan_threshold` (or 2 degrees) from where the last
+        estimate put it.
+
+        Every stance, not only beyond the threshold: with D held until the drift passed
+        2 cm, each step's touchdown error added up, and a G1 stepping in place crept
+        forward about 1 cm in 3 s (feet and pelvis together, the error a few mm a step)
+        until the next re-plan took it back. The drift is the stance's own displacement,
+        not D's translation, which a fraction of a degree of yaw moves by centimetres
+        metres away from the world's origin."""
         M = self.body.sole_frame(stance_side)
-        D_new = P @ np.linalg.inv(M)
-        dpos = np.linalg.norm(D_new[:2, 3] - self.D[:2, 3])
-        dyaw = abs(wrap(yaw_of(D_new) - yaw_of(self.D)))
+        seen = self.D @ M   # the measured stance in placo's world, by the last estimate
+        dpos = np.linalg.norm(seen[:2, 3] - P[:2, 3])
+        dyaw = abs(wrap(yaw_of(seen) - yaw_of(P)))
+        self.D = P @ np.linalg.inv(M)
         if dpos > self.params.replan_threshold or dyaw > MAX_YAW_DRIFT:
-            self.D = D_new
             self.drift_corrections += 1
             return True
         return False

@@ -85,6 +85,31 @@ def test_footsteps_re_plan_every_second_step_and_at_once_on_drift():
     assert supports // every - 2 <= scheduled <= supports // every + walker.drift_corrections
 
 
+def test_stepping_in_place_holds_its_ground():
+    """A plan standing still: the walker steps in place and neither the soles nor the
+    pelvis creep. Before the footsteps were re-anchored at every stance, the swing
+    foot's touchdown errors (a few mm ahead each step) added up: 1.0 cm forward in 3 s."""
+    model, data, walker = _standing_walker(constant_speed_plan(0.0, 6.0))
+    pelvis = model.body("pelvis").id
+    log: list[tuple[float, float, float, int]] = []
+
+    def look(t: float) -> None:
+        soles = 0.5 * (walker.body.sole("left")[0] + walker.body.sole("right")[0])
+        log.append((t, soles, float(data.xpos[pelvis][0]), walker.support_code(t)))
+
+    _walk(model, data, walker, 6.2, each_tick=look)
+    t, soles, pelvis_x, support = (np.array(c) for c in zip(*log, strict=True))
+
+    def mean_over_two_steps(x: np.ndarray, t0: float) -> float:
+        """Averaged over one sway period (two step periods)."""
+        return float(x[(t >= t0) & (t < t0 + 2 * G1_WALK.step_period)].mean())
+
+    assert not walker.fallen() and set(support) == {0, 1, 2}
+    for x in (soles, pelvis_x):
+        assert abs(mean_over_two_steps(x, 4.0) - mean_over_two_steps(x, 1.0)) < 0.005
+    assert walker.drift_corrections == 0   # no step drifted far enough to re-plan at once
+
+
 def test_coarse_far_preview_is_never_walked():
     """Supports beyond the next re-plan are planned with fewer LIPM timesteps; the cadence
     must re-plan each of them at full resolution before it is walked."""
