@@ -292,21 +292,19 @@ class ZmpWalker:
 
     def _reanchor(self, stance_side: str, P: np.ndarray) -> bool:
         """Re-estimate D from the measured stance sole, so the next footsteps land where
-        the plan wants them in the real world whatever the slips so far; True if the
-        stance had drifted beyond `replan_threshold` (or 2 degrees) from where the last
-        estimate put it.
+        the plan wants them in the real world whatever the slips so far; True if D moved
+        by more than `replan_threshold` (its translation) or 2 degrees since the last
+        stance: re-plan at once. (Measured as the stance foot's own displacement, which
+        re-plans less often, 4 of 16 pushes of 10 N s at max_speed fell.)
 
         Every stance, not only beyond the threshold: with D held until the drift passed
-        2 cm, each step's touchdown error added up, and a G1 stepping in place crept
-        forward about 1 cm in 3 s (feet and pelvis together, the error a few mm a step)
-        until the next re-plan took it back. The drift is the stance's own displacement,
-        not D's translation, which a fraction of a degree of yaw moves by centimetres
-        metres away from the world's origin."""
+        2 cm, each step's touchdown error (a few mm ahead) added up, and a G1 stepping
+        in place crept forward, feet and pelvis together, about 1 cm in 3 s."""
         M = self.body.sole_frame(stance_side)
-        seen = self.D @ M   # the measured stance in placo's world, by the last estimate
-        dpos = np.linalg.norm(seen[:2, 3] - P[:2, 3])
-        dyaw = abs(wrap(yaw_of(seen) - yaw_of(P)))
-        self.D = P @ np.linalg.inv(M)
+        D_new = P @ np.linalg.inv(M)
+        dpos = np.linalg.norm(D_new[:2, 3] - self.D[:2, 3])
+        dyaw = abs(wrap(yaw_of(D_new) - yaw_of(self.D)))
+        self.D = D_new
         if dpos > self.params.replan_threshold or dyaw > MAX_YAW_DRIFT:
             self.drift_corrections += 1
             return True
