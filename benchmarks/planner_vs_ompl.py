@@ -69,6 +69,7 @@ REWIRE_FACTOR = 1.1
 CHECK_RESOLUTION = 0.005  # OMPL's share of the maximum extent between checked states
 RANGE_SHARE = 0.2  # OMPL's default steering range: this share of the maximum extent
 PLANNERS = ("psearch", "ompl")
+FIRST_SOLUTION_CAP = 30.0  # seconds: a first-solution run that finds none stops here
 
 Run = dict[str, Any]
 
@@ -78,22 +79,26 @@ def max_extent() -> float:
     return math.sqrt(sum((hi - lo) ** 2 for lo, hi in BOUNDS))
 
 
-def run_psearch(seed: int, budget: float) -> Run:
-    """P-Search* with a single straight-line primitive: the same RRT* OMPL runs."""
+def run_psearch(seed: int, budget: float, first_only: bool = False) -> Run:
+    """P-Search* with a single straight-line primitive: the same RRT* OMPL runs.
+    `first_only`: stop at the first solution (`budget` is then only a cap)."""
     from planner.psearch import PSearch, SearchSettings
 
     ps = PSearch(reference_problem(), SearchSettings(
         seed=seed, time_limit=budget, max_iterations=10**9, neighbours="k_nearest",
         goal_bias=GOAL_BIAS, rewire_factor=REWIRE_FACTOR, max_neighbours=10**9,
-        neighbour_range=RANGE_SHARE * max_extent()))
-    t0 = time.perf_counter()
+        neighbour_range=RANGE_SHARE * max_extent(),
+        iterations_after_solution=0 if first_only else None))
+    cpu, t0 = time.process_time(), time.perf_counter()
     r = ps.solve()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu
     setup = wall - r.planning_time_s  # our call to solve() -> its internal clock, ~0.1 ms
-    return dict(planner="psearch", seed=seed, budget=budget, found=r.found,
+    return dict(planner="psearch", seed=seed, budget=budget, first_only=first_only,
+                found=r.found,
                 first_solution_s=r.first_solution_time_s + setup if r.found else math.inf,
                 first_solution_it=r.cost_history[0][1] if r.found else math.inf,
-                vertices=len(r.tree), iterations=r.iterations, cost=r.cost, wall_s=wall)
+                vertices=len(r.tree), iterations=r.iterations, cost=r.cost, wall_s=wall,
+                cpu_s=cpu)
 
 
 def reference_problem() -> Any:
@@ -124,8 +129,9 @@ def disc_free(x: float, y: float) -> bool:
     return True
 
 
-def run_ompl(seed: int, budget: float) -> Run:
-    """OMPL RRTstar with its defaults, path length, a Python validity checker."""
+def run_ompl(seed: int, budget: float, first_only: bool = False) -> Run:
+    """OMPL RRTstar with its defaults, path length, a Python validity checker.
+    `first_only`: stop at the first solution (`budget` is then only a cap)."""
     import ompl.base as ob
     import ompl.geometric as og
     import ompl.util as ou
@@ -159,28 +165,30 @@ def run_ompl(seed: int, budget: float) -> Run:
         now = time.perf_counter()
         if first[0] == math.inf and math.isfinite(planner.bestCost().value()):
             first[:] = now - t0, planner.numIterations()
-        return now - t0 >= budget
+        return now - t0 >= budget or (first_only and first[0] < math.inf)
 
-    t0 = time.perf_counter()
+    cpu, t0 = time.process_time(), time.perf_counter()
     planner.solve(ob.PlannerTerminationCondition(stop))
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - cpu
     pd = ob.PlannerData(si)
     planner.getPlannerData(pd)
     cost = planner.bestCost().value()
-    return dict(planner="ompl", seed=seed, budget=budget, found=math.isfinite(cost),
-                first_solution_s=first[0], first_solution_it=first[1], vertices=pd.numVertices(),
-                iterations=planner.numIterations(), cost=cost, wall_s=wall,
+    return dict(planner="ompl", seed=seed, budget=budget, first_only=first_only,
+                found=math.isfinite(cost), first_solution_s=first[0],
+                first_solution_it=first[1], vertices=pd.numVertices(),
+                iterations=planner.numIterations(), cost=cost, wall_s=wall, cpu_s=cpu,
                 range=planner.getRange(), extent=si.getMaximumExtent())
 
 
-def _child(planner: str, seed: int, budget: float, out: Any) -> None:
-    out.put((run_psearch if planner == "psearch" else run_ompl)(seed, budget))
+def _child(planner: str, seed: int, budget: float, first_only: bool, out: Any) -> None:
+    out.put((run_psearch if planner == "psearch" else run_ompl)(seed, budget, first_only))
 
 
-def run_isolated(ctx: Any, planner: str, seed: int, budget: float) -> Run:
+def run_isolated(ctx: Any, planner: str, seed: int, budget: float,
+                 first_only: bool = False) -> Run:
     """One (planner, seed, budget) in a fresh spawned interpreter; waits for it."""
     q = ctx.Queue()
-    proc = ctx.Process(target=_child, args=(planner, seed, budget, q))
+    proc = ctx.Process(target=_child, args=(planner, seed, budget, first_only, q))
     proc.start()
     result = q.get(timeout=budget + 120)
     proc.join()
@@ -195,11 +203,10 @@ def ratio(a: float, b: float) -> float:
     return a / b if b and math.isfinite(b) else math.nan
 
 
-def summarise(runs: list[Run], budgets: list[float]) -> str:
-    """The table, the ratios and, last, the machine-readable line."""
-    def pick(planner: str, budget: float | None = None) -> list[Run]:
-        return [r for r in runs if r["planner"] == planner
-                and (budget is None or r["budget"] == budget)]
+def summarise(runs: list[Run], budgets: list[float]) -> tuple[str, list[str]]:
+    """The budget runs' table and ratios, and their machine-readable fields."""
+    def pick(planner: str, budget: float) -> list[Run]:
+        return [r for r in runs if r["planner"] == planner and r["budget"] == budget]
 
     lines = [f"{'budget':>7} {'planner':>8} {'found':>6} {'first sol ms':>13} {'(iter)':>7} "
              f"{'vertices':>9} {'vertices/s':>11} {'iterations':>11} {'cost':>8}"]
@@ -220,19 +227,48 @@ def summarise(runs: list[Run], budgets: list[float]) -> str:
                          f"{m['vertices']:>9.0f} {m['vps']:>11.0f} {m['iterations']:>11.0f} "
                          f"{m['cost']:>8.3f}")
     lines.append("medians over seeds; ratios are P-Search* / OMPL")
-    first = {p: median([r["first_solution_s"] for r in pick(p)]) for p in PLANNERS}
-    f_ratio = ratio(first["psearch"], first["ompl"])
     vps = {b: ratio(med["psearch", b]["vps"], med["ompl", b]["vps"]) for b in budgets}
     cost = {b: ratio(med["psearch", b]["cost"], med["ompl", b]["cost"]) for b in budgets}
     for b in budgets:
         lines.append(f"  {b:g} s: vertices/s x{vps[b]:.3f}  cost x{cost[b]:.4f}")
-    lines.append(f"  first solution (all runs pooled): {1e3 * first['psearch']:.1f} ms vs "
-                 f"{1e3 * first['ompl']:.1f} ms, x{f_ratio:.3f}")
     fields = [f"vertices_per_s_ratio={vps[max(budgets)]:.4f}"]
     fields += [f"cost_ratio_{b:g}s={cost[b]:.4f}" for b in budgets]
-    fields.append(f"first_solution_ratio={f_ratio:.4f}")
-    lines.append(" ".join(fields))
-    return "\n".join(lines)
+    return "\n".join(lines), fields
+
+
+def summarise_first(runs: list[Run], resamples: int = 2000) -> tuple[str, list[str]]:
+    """The first-solution measurement: per planner the median CPU time to the first
+    solution, the median iterations to it and the CPU time per iteration up to it
+    (all runs' time over all their iterations); their ratios, and a 90% bootstrap
+    interval of the time ratio (seeds resampled for each planner apart: equal seeds do
+    not mean equal draws, so the runs are not pairs)."""
+    def of(planner: str, key: str) -> np.ndarray:
+        return np.array([r[key] if r["found"] else math.inf
+                         for r in runs if r["planner"] == planner], dtype=float)
+
+    n = len(of("ompl", "cpu_s"))
+    lines = [f"first solution, runs that stop there, seeds 1-{n} (CPU time of solve()):",
+             f"{'planner':>8} {'found':>6} {'median ms':>10} {'median iter':>12} "
+             f"{'us/iteration':>13}"]
+    m: dict[str, dict[str, float]] = {}
+    for p in PLANNERS:
+        cpu, its = of(p, "cpu_s"), of(p, "first_solution_it")  # (inf: none found)
+        found = np.isfinite(its)
+        m[p] = dict(cpu=median(cpu.tolist()), it=median(its.tolist()),
+                    per_it=cpu[found].sum() / its[found].sum())
+        lines.append(f"{p:>8} {found.sum():>3}/{n:<2} {1e3 * m[p]['cpu']:>10.1f} "
+                     f"{m[p]['it']:>12.0f} {1e6 * m[p]['per_it']:>13.1f}")
+    t, it, per_it = (ratio(m["psearch"][k], m["ompl"][k]) for k in ("cpu", "it", "per_it"))
+    rng = np.random.default_rng(0)
+    draws = {p: of(p, "cpu_s")[rng.integers(0, n, (resamples, n))] for p in PLANNERS}
+    boot = np.median(draws["psearch"], axis=1) / np.median(draws["ompl"], axis=1)
+    lo, hi = np.quantile(boot, [0.05, 0.95])
+    lines.append(f"  first solution x{t:.3f} (90% interval {lo:.2f}-{hi:.2f}) = per iteration "
+                 f"x{per_it:.3f} with median iterations x{it:.3f} ({n} seeds)")
+    fields = [f"first_solution_ratio={t:.4f}", f"first_solution_seeds={n}",
+              f"first_solution_ratio_p05={lo:.4f}", f"first_solution_ratio_p95={hi:.4f}",
+              f"iterations_to_first_ratio={it:.4f}", f"time_per_iteration_ratio={per_it:.4f}"]
+    return "\n".join(lines), fields
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -240,11 +276,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seeds", type=int, default=5, help="seeds 1 .. N (default 5)")
     ap.add_argument("--budgets", type=float, nargs="+", default=[1.0, 5.0],
                     help="time budgets in seconds (default 1 5)")
-    ap.add_argument("--quick", action="store_true", help="smoke test: 2 seeds, 0.5 s")
+    ap.add_argument("--first-seeds", type=int, default=30,
+                    help="seeds 1 .. N of the first-solution runs (default 30)")
+    ap.add_argument("--quick", action="store_true",
+                    help="smoke test: 2 seeds, 0.5 s, 2 first-solution seeds")
     ap.add_argument("--ompl-log", default=None, metavar="FILE",
-                    help="also write the runs in OMPL's benchmark log format")
+                    help="also write the budget runs in OMPL's benchmark log format")
     args = ap.parse_args(argv)
     seeds = list(range(1, (2 if args.quick else args.seeds) + 1))  # OMPL refuses seed 0
+    first_seeds = list(range(1, (2 if args.quick else args.first_seeds) + 1))
     budgets = [0.5] if args.quick else sorted(args.budgets)
     ctx = mp.get_context("spawn")
     runs: list[Run] = []
@@ -257,7 +297,18 @@ def main(argv: list[str] | None = None) -> None:
                       f"(iteration {r['first_solution_it']}), "
                       f"{r['vertices']} vertices, {r['iterations']} iterations, "
                       f"cost {r['cost']:.4f}", flush=True)
-    print(summarise(runs, budgets))
+    firsts: list[Run] = []
+    for seed in first_seeds:
+        for p in PLANNERS:
+            r = run_isolated(ctx, p, seed, FIRST_SOLUTION_CAP, first_only=True)
+            firsts.append(r)
+            print(f"{p:>8} seed {seed} to the first solution: {1e3 * r['cpu_s']:.1f} ms CPU, "
+                  f"iteration {r['first_solution_it']}", flush=True)
+    table, fields = summarise(runs, budgets)
+    first_table, first_fields = summarise_first(firsts)
+    print(table)
+    print(first_table)
+    print(" ".join(fields + first_fields))
     if args.ompl_log:
         from scenarios.comparison_ompl import write_comparison_log
 

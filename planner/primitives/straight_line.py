@@ -101,10 +101,11 @@ def _rows(z: np.ndarray) -> np.ndarray:
     return np.asarray(np.atleast_2d(z), dtype=float)
 
 
-@njit("float64(float64[:], float64[:], int64[:])", cache=True)
+@njit("float64(float64[:], float64[:], int64[:])", cache=True, inline="always")
 def segment_length(a: np.ndarray, b: np.ndarray, dims: np.ndarray) -> float:
     """The cost of the line from a to b: its Euclidean length over the image space's
-    dimensions `dims`."""
+    dimensions `dims`. Inlined into the kernels below: a call per candidate would cost
+    them more than the formula."""
     total = 0.0
     for d in dims:
         total += (b[d] - a[d]) * (b[d] - a[d])
@@ -122,6 +123,23 @@ def segment_lengths(starts: np.ndarray, ends: np.ndarray, dims: np.ndarray) -> n
     return out
 
 
+@njit("int64(int64[:], float64[:], float64[:, :], int64[:], float64[:], float64[:, :], "
+      "float64)", cache=True)
+def first_free_line(order: np.ndarray, z_to: np.ndarray, states: np.ndarray,
+                    candidates: np.ndarray, bounds: np.ndarray, boxes: np.ndarray,
+                    radius: float) -> int:
+    """The first position in `order` whose candidate's line to z_to sweeps a free disc;
+    -1 for none."""
+    pair = np.empty((2, 2))
+    pair[1, 0], pair[1, 1] = z_to[X], z_to[Y]
+    for k in order:
+        start = states[candidates[k]]
+        pair[0, 0], pair[0, 1] = start[X], start[Y]
+        if polyline_free(pair, bounds, boxes, radius, 0.0):
+            return k
+    return -1
+
+
 @njit("int64(float64[:], float64[:, :], float64[:], int64[:], float64, int64[:], float64[:], "
       "float64[:, :], float64)", cache=True)
 def cheapest_free_line(z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
@@ -131,20 +149,31 @@ def cheapest_free_line(z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
     and costs) whose cost through them, the cost-to-come + the line's length, is below
     `bar` by EPS, in the order of that cost (ties in position order), the position of
     the first whose swept disc is free, if its line is also cheaper than bar - its
-    cost-to-come by EPS; -1 for none."""
-    total = np.empty(candidates.shape[0])
+    cost-to-come by EPS; -1 for none.
+    A candidate whose cost-to-come alone reaches the bar is passed over before its
+    state is read, and the cheapest is tried on its own first (one scan, no sort): in
+    a dense tree it is most often free."""
+    limit = bar - EPS
+    total = np.full(candidates.shape[0], np.inf)
     for k in range(candidates.shape[0]):
-        total[k] = costs[candidates[k]] + segment_length(states[candidates[k]], z_to, dims)
-    below = np.flatnonzero(total < bar - EPS)
-    pair = np.empty((2, 2))
-    pair[1, 0], pair[1, 1] = z_to[X], z_to[Y]
-    for k in below[np.argsort(total[below], kind="mergesort")]:
-        start = states[candidates[k]]
-        pair[0, 0], pair[0, 1] = start[X], start[Y]
-        if polyline_free(pair, bounds, boxes, radius, 0.0):
-            length = segment_length(start, z_to, dims)
-            return k if length < bar - costs[candidates[k]] - EPS else -1
-    return -1
+        cost = costs[candidates[k]]
+        if cost < limit:  # (else cost + length >= limit: a length only adds)
+            total[k] = cost + segment_length(states[candidates[k]], z_to, dims)
+    if total.size == 0:
+        return -1
+    cheapest = np.argmin(total)  # (the first of equal ones, as the stable sort below)
+    if not total[cheapest] < limit:
+        return -1
+    k = first_free_line(np.array([cheapest]), z_to, states, candidates, bounds, boxes, radius)
+    if k < 0:
+        total[cheapest] = np.inf
+        below = np.flatnonzero(total < limit)
+        k = first_free_line(below[np.argsort(total[below], kind="mergesort")], z_to, states,
+                            candidates, bounds, boxes, radius)
+    if k < 0:
+        return -1
+    length = segment_length(states[candidates[k]], z_to, dims)
+    return k if length < bar - costs[candidates[k]] - EPS else -1
 
 
 @njit("int64[:](float64[:], float64, float64[:, :], float64[:], int64[:], int64[:], float64[:], "
@@ -154,13 +183,17 @@ def improving_free_lines(z_from: np.ndarray, cost_from: float, states: np.ndarra
                          bounds: np.ndarray, boxes: np.ndarray, radius: float) -> np.ndarray:
     """`Primitive.rewiring` for straight lines: the positions of the candidates (rows
     of states and costs-to-come) that a line from z_from (cost-to-come `cost_from`)
-    makes cheaper by EPS and whose swept disc is free."""
+    makes cheaper by EPS and whose swept disc is free. A candidate no dearer than
+    cost_from + EPS is passed over before its state is read: a length only adds."""
     out = np.empty(candidates.shape[0], dtype=np.int64)
     found = 0
     pair = np.empty((2, 2))
     pair[0, 0], pair[0, 1] = z_from[X], z_from[Y]
     for k in range(candidates.shape[0]):
-        end, cost = states[candidates[k]], costs[candidates[k]]
+        cost = costs[candidates[k]]
+        if cost - EPS <= cost_from:
+            continue
+        end = states[candidates[k]]
         length = segment_length(z_from, end, dims)
         if not (cost_from + length < cost - EPS and length < cost - cost_from - EPS):
             continue
