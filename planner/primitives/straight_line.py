@@ -71,6 +71,16 @@ class StraightLine(Primitive):
     def connect(self, z_from: np.ndarray, z_to: np.ndarray) -> Edge | None:
         return self._edge(z_from, z_to, segment_length(z_from, z_to, self._dim_ids))
 
+    def first_valid_steer(self, z_from: np.ndarray, z_to: np.ndarray,
+                          parent_primitive: str | None) -> Edge | None:
+        """A line is the one option steer has."""
+        edge = self.steer(z_from, z_to)
+        return edge if self.valid(edge, parent_primitive) else None
+
+    def valid(self, edge: Edge, parent_primitive: str | None) -> bool:
+        """ObstacleFree alone (a line has no dynamics to check), in one compiled call."""
+        return line_free(edge.start, edge.end, *self.space.world.arrays())
+
     def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
                       candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
                       bar: float) -> tuple[int, Edge] | None:
@@ -123,6 +133,16 @@ def segment_lengths(starts: np.ndarray, ends: np.ndarray, dims: np.ndarray) -> n
     return out
 
 
+@njit("boolean(float64[:], float64[:], float64[:], float64[:, :], float64)", cache=True)
+def line_free(a: np.ndarray, b: np.ndarray, bounds: np.ndarray, boxes: np.ndarray,
+              radius: float) -> bool:
+    """The disc swept along the line from a to b (full states) is free: `polyline_free`
+    of its two ends."""
+    pair = np.empty((2, 2))
+    pair[0, 0], pair[0, 1], pair[1, 0], pair[1, 1] = a[X], a[Y], b[X], b[Y]
+    return polyline_free(pair, bounds, boxes, radius, 0.0)
+
+
 @njit("int64(int64[:], float64[:], float64[:, :], int64[:], float64[:], float64[:, :], "
       "float64)", cache=True)
 def first_free_line(order: np.ndarray, z_to: np.ndarray, states: np.ndarray,
@@ -130,12 +150,8 @@ def first_free_line(order: np.ndarray, z_to: np.ndarray, states: np.ndarray,
                     radius: float) -> int:
     """The first position in `order` whose candidate's line to z_to sweeps a free disc;
     -1 for none."""
-    pair = np.empty((2, 2))
-    pair[1, 0], pair[1, 1] = z_to[X], z_to[Y]
     for k in order:
-        start = states[candidates[k]]
-        pair[0, 0], pair[0, 1] = start[X], start[Y]
-        if polyline_free(pair, bounds, boxes, radius, 0.0):
+        if line_free(states[candidates[k]], z_to, bounds, boxes, radius):
             return k
     return -1
 
@@ -187,8 +203,6 @@ def improving_free_lines(z_from: np.ndarray, cost_from: float, states: np.ndarra
     cost_from + EPS is passed over before its state is read: a length only adds."""
     out = np.empty(candidates.shape[0], dtype=np.int64)
     found = 0
-    pair = np.empty((2, 2))
-    pair[0, 0], pair[0, 1] = z_from[X], z_from[Y]
     for k in range(candidates.shape[0]):
         cost = costs[candidates[k]]
         if cost - EPS <= cost_from:
@@ -197,8 +211,7 @@ def improving_free_lines(z_from: np.ndarray, cost_from: float, states: np.ndarra
         length = segment_length(z_from, end, dims)
         if not (cost_from + length < cost - EPS and length < cost - cost_from - EPS):
             continue
-        pair[1, 0], pair[1, 1] = end[X], end[Y]
-        if polyline_free(pair, bounds, boxes, radius, 0.0):
+        if line_free(z_from, end, bounds, boxes, radius):
             out[found] = k
             found += 1
     return out[:found]

@@ -43,3 +43,30 @@ def test_reference_problem_path_is_free_reaches_goal_and_costs_its_length() -> N
 
     length = np.linalg.norm(np.diff(states[:, :4], axis=0), axis=1).sum()
     assert abs(result.cost - length) <= 1e-9 * max(1.0, length)
+
+
+def test_a_first_solution_run_stops_at_its_first_solution() -> None:
+    bench = load_benchmark()
+    run = bench.run_psearch(seed=3, budget=60.0, first_only=True)
+    assert run["found"] and run["first_only"]
+    assert run["iterations"] == run["first_solution_it"]
+    assert 0.0 < run["cpu_s"] < 60.0
+
+
+def test_first_solution_summary_splits_the_time_ratio_into_iterations_and_time_per_iteration(
+        ) -> None:
+    """Synthetic runs: P-Search* twice as fast per iteration, needing 1.5x the iterations."""
+    bench = load_benchmark()
+    runs = [dict(planner="ompl", found=True, cpu_s=0.001 * it, first_solution_it=it)
+            for it in (100, 200, 300, 400, 500)]
+    runs += [dict(planner="psearch", found=True, cpu_s=0.0005 * 1.5 * it,
+                  first_solution_it=1.5 * it) for it in (100, 200, 300, 400, 500)]
+    text, fields = bench.summarise_first(runs)
+    values = dict(f.split("=") for f in fields)
+    assert float(values["first_solution_ratio"]) == 0.75
+    assert float(values["iterations_to_first_ratio"]) == 1.5
+    assert float(values["time_per_iteration_ratio"]) == 0.5
+    assert values["first_solution_seeds"] == "5"
+    assert float(values["first_solution_ratio_p05"]) <= 0.75 <= float(
+        values["first_solution_ratio_p95"])
+    assert "5 seeds" in text

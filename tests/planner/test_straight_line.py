@@ -150,3 +150,35 @@ def test_search_grows_the_same_tree_as_with_the_default_choose_parent_and_rewire
     np.testing.assert_array_equal(fast.tree.parent[:n], slow.tree.parent[:n])
     np.testing.assert_array_equal(fast.tree.cost[:n], slow.tree.cost[:n])
     fast.tree.check_invariants()
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_valid_and_first_valid_steer_match_the_defaults(line, seed):
+    """The compiled swept-disc check of a line against the geometry-based default."""
+    rng = np.random.default_rng(seed)
+    starts, ends = near_set(line, rng, 50)[0], near_set(line, rng, 50)[0]
+    for a, b in zip(starts, ends, strict=True):
+        edge = line.connect(a, b)
+        assert line.valid(edge, "line") == Primitive.valid(line, edge, "line") == free(line, a, b)
+        fast = line.first_valid_steer(a, b, None)
+        slow = Primitive.first_valid_steer(line, a, b, None)
+        assert (fast is None) == (slow is None)
+        if fast is not None:
+            np.testing.assert_array_equal(fast.end, slow.end)
+            assert fast.cost == slow.cost
+
+
+def test_choose_parent_passes_a_blocked_cheapest_line_for_the_next_free_one(line):
+    """Three candidates for a point beside the first box: the cheapest crosses the box,
+    the next is free, the last is cheap by length but its cost-to-come alone is over the
+    bar."""
+    z_to = np.array([2.4, 1.0, 0.0, 0.0, 0.0])
+    states = np.array([[1.1, 1.0, 0.0, 0.0, 0.0],    # through the box (1.5-2.0 in x)
+                       [2.4, 2.0, 0.0, 0.0, 0.0],    # above, in the free corridor
+                       [2.4, 1.1, 0.0, 0.0, 0.0]])   # close, but dear to reach
+    costs = np.array([0.0, 0.5, 9.0])
+    assert not free(line, states[0], z_to) and free(line, states[1], z_to)
+    found = line.choose_parent(z_to, states, costs, np.arange(3), None, 5.0)
+    assert found is not None and found[0] == 1
+    assert found[1].cost == line.connect(states[1], z_to).cost
+    assert line.choose_parent(z_to, states, costs, np.arange(3), None, 1.5) is None
