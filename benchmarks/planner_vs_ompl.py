@@ -13,37 +13,44 @@ Why one process per (planner, seed, budget): `ou.RNG.setSeed` only takes once pe
 process, and a fresh interpreter gives both planners the same cold start. Runs go one at
 a time (multiprocessing 'spawn') so they never compete for the machine's cores.
 
-Time to first solution, measured the same way on both sides, as wall time from the call
-to solve():
-- OMPL: the termination condition is a Python callable that RRTstar evaluates once per
-  iteration; it polls `planner.bestCost()` and stamps the first finite value (the
-  intermediate-solution callback does not accept Python functions in these bindings;
-  the problem definition only gets the path at the end of solve()).
-- P-Search*: its own `first_solution_time_s` (taken from a clock started inside solve())
-  plus the measured set-up time between our call and that clock.
-
 Both use OMPL's k-nearest rule, k = ceil(1.1 * 2^(d+1) e (1 + 1/d) ln(n+1)) (about 1,000
 neighbours here), drop neighbours beyond the range, and stop goal biasing once a goal
 vertex exists. What remains different is the work per iteration: P-Search*'s
 ChooseParent and Rewire each judge the whole Near set (k exceeds the tree until ~600
 nodes, so Near is every node within range) in one compiled call (StraightLine's
 `choose_parent` and `rewiring`), and around them its loop makes a few dozen
-Python-level calls per iteration, which is what its time to the first solution is
-made of (no set-up or compilation: the first search in a fresh process costs what the
-third does). The number of iterations to the first solution is the same on both
-sides: the same goal bias, drawn only while no goal vertex exists, the same steering
-range and no direct goal connection (a BallGoal offers none). Over seeds 1-30 the
-first solution came at iteration 412 (median; mean 422) for P-Search* and 390 (mean
-408) for OMPL, each spread from ~100-200 to ~800-900; the default five seeds happen to
-need 530 and 390, so the pooled first-solution ratio at five seeds carries that luck of
-the draw (x1.36) on top of the time per iteration.
+Python-level calls per iteration.
 
-Vertices are OMPL's PlannerData vertex count and len(tree) for P-Search*; vertices/s is
-vertices over the budget. The last line is machine-readable; `vertices_per_s_ratio` uses
-the longest budget, `first_solution_ratio` pools every run, `cost_ratio_<b>s` exists for
-every budget (1 s and 5 s by default). All ratios are P-Search* over OMPL, of medians.
+Two measurements:
+- Budget runs (`--seeds`, `--budgets`): vertices and cost after each budget. Vertices are
+  OMPL's PlannerData vertex count and len(tree) for P-Search*; vertices/s is vertices
+  over the budget. Their first solution (wall time from the call to solve(); OMPL's
+  stamped by a termination condition polling `planner.bestCost()` once per iteration,
+  P-Search*'s own `first_solution_time_s` plus the set-up before its clock) is shown in
+  the table only: it is no ratio, see the next.
+- First-solution runs (`--first-seeds`, 30 by default): seeds 1-N for each planner, each
+  run stopping at its first solution (P-Search*: `iterations_after_solution=0`; OMPL:
+  the termination condition returns true once the best cost is finite), so they are
+  cheap. The time is the CPU time of the solve() call, which ends right after that
+  iteration on both sides. Nothing differs between the planners but the implementation:
+  the same goal bias (drawn only while no goal vertex exists), the same range, no direct
+  goal connection (a BallGoal offers none), so the number of iterations to the first
+  solution is a draw from the same distribution on both sides. That number spreads
+  from ~100 to ~900 per seed, and equal seeds are not equal draws (the random streams
+  differ): with five seeds the median of either side is mostly luck (seeds 1-5 need
+  530 and 390). Hence the summary puts beside the time ratio what it is made of: the
+  median iterations to the first solution and the CPU time per iteration up to it (all
+  runs' time over all their iterations), and a 90% bootstrap interval of the time
+  ratio (seeds resampled apart for each planner).
 
-    .venv/bin/python benchmarks/planner_vs_ompl.py [--seeds 5] [--budgets 1 5] [--quick]
+The last line is machine-readable; `vertices_per_s_ratio` uses the longest budget,
+`cost_ratio_<b>s` exists for every budget (1 s and 5 s by default), `first_solution_ratio`
+(with `first_solution_seeds`, `_p05`, `_p95`), `iterations_to_first_ratio` and
+`time_per_iteration_ratio` come from the first-solution runs. All ratios are P-Search*
+over OMPL, of medians but the time per iteration.
+
+    .venv/bin/python benchmarks/planner_vs_ompl.py [--seeds 5] [--budgets 1 5]
+        [--first-seeds 30] [--quick]
 """
 
 from __future__ import annotations
