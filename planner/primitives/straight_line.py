@@ -4,7 +4,10 @@ It ignores the robot's dynamics and exists for benchmarking only.
 
 ChooseParent and Rewire judge a whole Near set in one compiled call each: the lines'
 lengths, the order of the costs through them and the swept-disc checks, so that the
-search's time per iteration is not made of numpy calls on a few hundred candidates.
+search's time per iteration is not made of numpy calls on a few hundred candidates. In a
+large tree (k ~ 1,400 at 100k nodes) the time per candidate is what counts: a candidate's
+state is read only where its cost-to-come leaves room for a cheaper line, and the length
+is inlined into each kernel (a call per candidate cost more than the formula).
 """
 
 from __future__ import annotations
