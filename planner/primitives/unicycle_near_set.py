@@ -19,6 +19,7 @@ from planner.primitives.unicycle_build import META, PHASES_SHAPE, built_connecti
 from planner.primitives.unicycle_options import (
     NONE,
     fastest_word,
+    fastest_word_bound,
     forget,
     pair_solutions,
     solutions,
@@ -31,6 +32,13 @@ from planner.primitives.unicycle_valid import first_valid_option, option_scratch
 def _ranking_scratch(n_r: int) -> tuple:
     """radius_bound, radius_order, order: the scratch of `fastest_word` besides `work`."""
     return np.empty(n_r), np.empty(n_r, dtype=np.int64), np.empty(N_WORDS, dtype=np.int64)
+
+
+@njit(cache=True)
+def _before(bound: float, k: int, other: float, j: int) -> bool:
+    """Whether candidate k with `bound` goes before candidate j with `other`: the
+    lesser bound first, ties in position order."""
+    return bound < other or (bound == other and k < j)
 
 
 @njit("Tuple((int64, int64, int64, float64[:, :], float64[:]))(float64[:], float64[:, :],"
@@ -47,24 +55,55 @@ def cheapest_valid_parent(z_to: np.ndarray, states: np.ndarray, costs: np.ndarra
     bar - cost-to-come) is below `bar` by EPS are tried in the order of that bound (ties
     in position order) for a `first_valid_option` under bar - cost-to-come - EPS; each
     found lowers the bar to its cost through it, for the rest. Returns the position of
-    the last found (-1: none), its option (r, w) and `built_connection`'s numbers."""
+    the last found (-1: none), its option (r, w) and `built_connection`'s numbers.
+
+    The order is found lazily: every candidate gets `fastest_word_bound` (no word
+    solved), and a candidate's `fastest_word` is computed only when that lower bound
+    comes first among the candidates not yet tried (a merge of the two orders, `_before`).
+    So the candidates go in the same order as if every bound were computed first, and
+    none whose lower bound the lowered bar already beats has a word solved; under the
+    lower bar `fastest_word` may stop earlier, but exactly where its candidate could no
+    longer be tried."""
+    n = candidates.shape[0]
     n_r = radii.size
-    known = solutions(candidates.shape[0], n_r)
+    known = solutions(n, n_r)
     scratch = option_scratch(n_r)
     radius_bound, radius_order, order = _ranking_scratch(n_r)
-    bound = np.empty(candidates.shape[0])
-    for k in range(candidates.shape[0]):
-        cost = costs[candidates[k]]
-        bound[k] = cost + fastest_word(states[candidates[k]], z_to, radii, max_speed, turn_rate,
-                                       accel, bar - cost, turn_in_place,
-                                       pair_solutions(known, k), scratch[4], radius_bound,
-                                       radius_order, order)
-    below = np.flatnonzero(bound < bar - EPS)
+    least = np.empty(n)
+    for k in range(n):
+        least[k] = costs[candidates[k]] + fastest_word_bound(
+            states[candidates[k]], z_to, radii, max_speed, turn_rate, accel, turn_in_place)
+    below = np.flatnonzero(least < bar - EPS)
+    by_least = below[np.argsort(least[below], kind="mergesort")]
+    ranked, ranked_bound = np.empty(n, dtype=np.int64), np.empty(n)  # [head, tail): by bound
+    head = tail = p = 0
     best_k, best_r, best_w = -1, -1, NONE
     phases, meta = np.empty(PHASES_SHAPE), np.empty(META)
-    for k in below[np.argsort(bound[below], kind="mergesort")]:
-        if not bound[k] < bar - EPS:
-            continue  # it cannot beat the parent found
+    while True:
+        if p < by_least.size and (head == tail or _before(least[by_least[p]], by_least[p],
+                                                          ranked_bound[head], ranked[head])):
+            k = by_least[p]
+            p += 1
+            if not least[k] < bar - EPS:
+                p = by_least.size  # neither it nor any after it can beat the parent found
+                continue
+            cost = costs[candidates[k]]
+            bound = cost + fastest_word(states[candidates[k]], z_to, radii, max_speed,
+                                        turn_rate, accel, bar - cost, turn_in_place,
+                                        pair_solutions(known, k), scratch[4], radius_bound,
+                                        radius_order, order)
+            if bound < bar - EPS:
+                i = tail
+                while i > head and _before(bound, k, ranked_bound[i - 1], ranked[i - 1]):
+                    ranked[i], ranked_bound[i] = ranked[i - 1], ranked_bound[i - 1]
+                    i -= 1
+                ranked[i], ranked_bound[i] = k, bound
+                tail += 1
+            continue
+        if head == tail or not ranked_bound[head] < bar - EPS:
+            break  # no candidate left can beat the parent found
+        k = ranked[head]
+        head += 1
         start, cost = states[candidates[k]], costs[candidates[k]]
         r, w = first_valid_option(start, z_to, bar - cost - EPS, radii, max_speed, turn_rate,
                                   accel, turn_in_place, alternatives, max_sagitta, bounds,

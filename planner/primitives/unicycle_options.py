@@ -189,6 +189,29 @@ def timed(z_from: np.ndarray, z_to: np.ndarray, radii: np.ndarray, r: int, w: in
 
 
 @njit(cache=True)
+def _turn_bound(a: np.ndarray, b: np.ndarray, max_speed: float, max_turn_rate: float,
+                accel: float, turn_in_place: bool) -> float:
+    """What a turn on the spot offers `fastest_word` from a onto b: its `time_lower_bound`
+    where the robot may turn on the spot and stands still, else nothing (inf)."""
+    if turn_in_place and a[V] <= 1e-12:
+        return time_lower_bound(a, b, max_speed, max_turn_rate, accel)
+    return math.inf
+
+
+@njit(cache=True)
+def fastest_word_bound(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: float,
+                       max_turn_rate: float, accel: float, turn_in_place: bool) -> float:
+    """A lower bound on `fastest_word` from a onto b without solving a word: the least of
+    each radius's `radius_time_bound` and a turn on the spot's offer (`_turn_bound`), the
+    bounds `fastest_word` starts from. A Near set is ranked by it before any candidate's
+    words are solved."""
+    out = _turn_bound(a, b, max_speed, max_turn_rate, accel, turn_in_place)
+    for r in range(radii.size):
+        out = min(out, radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel))
+    return out
+
+
+@njit(cache=True)
 def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: float,
                  max_turn_rate: float, accel: float, budget: float, turn_in_place: bool,
                  known: tuple, work: np.ndarray, radius_bound: np.ndarray,
@@ -203,9 +226,7 @@ def fastest_word(a: np.ndarray, b: np.ndarray, radii: np.ndarray, max_speed: flo
     `work`, `radius_bound`, `radius_order` (R,) and `order` (6,) are scratch."""
     n_r = radii.size
     unit, metres, bound, held, landing, timing = known
-    out = math.inf
-    if turn_in_place and a[V] <= 1e-12:
-        out = time_lower_bound(a, b, max_speed, max_turn_rate, accel)
+    out = _turn_bound(a, b, max_speed, max_turn_rate, accel, turn_in_place)
     for r in range(n_r):  # the radii, least bound first
         radius_bound[r] = radius_time_bound(a, b, radii[r], max_speed, max_turn_rate, accel)
         k = r

@@ -10,6 +10,7 @@ from numba import njit
 from planner.collision import DiscWorld, polyline_free
 from planner.primitives.dubins import polyline_of, word_lengths
 from planner.primitives.unicycle_options import (
+    fastest_word_bound,
     fastest_words,
     forget,
     pair_solutions,
@@ -92,6 +93,25 @@ def test_pruned_least_duration_is_the_minimum_over_every_word():
     assert standing.sum() > 20 and (wins & standing).any()
     np.testing.assert_array_equal(with_turn[wins], want[wins])
     assert np.all(with_turn[~wins] >= budgets[~wins])
+
+
+
+def test_least_bound_never_exceeds_the_least_duration():
+    """`fastest_word_bound`, which ranks a Near set before any word is solved, is
+    admissible for `fastest_word` (with and without turns on the spot), and not idle."""
+    rng = np.random.default_rng(3)
+    starts, ends = random_states(rng, 2000), random_states(rng, 2000)
+    ends[::3, :2] = starts[::3, :2] + rng.uniform(-0.1, 0.1, (len(ends[::3]), 2))  # close
+    for turn_in_place in (False, True):
+        least = fastest_words(starts, ends, RADII, LIMITS["max_speed"], LIMITS["turn_rate"],
+                              LIMITS["accel"], np.full(len(starts), np.inf), turn_in_place)
+        bound = np.array([fastest_word_bound(a, b, RADII, LIMITS["max_speed"],
+                                             LIMITS["turn_rate"], LIMITS["accel"],
+                                             turn_in_place)
+                          for a, b in zip(starts, ends, strict=True)])
+        finite = np.isfinite(least)
+        assert finite.sum() > 1000 and np.all(bound <= least)
+        assert np.median(bound[finite] / least[finite]) > 0.3
 
 
 @njit
