@@ -24,7 +24,7 @@ from planner.primitives.unicycle_options import (
     pair_solutions,
     solutions,
 )
-from planner.primitives.unicycle_timing import N_WORDS
+from planner.primitives.unicycle_timing import N_WORDS, distance_time_bound
 from planner.primitives.unicycle_valid import first_valid_option, option_scratch
 
 
@@ -57,22 +57,26 @@ def cheapest_valid_parent(z_to: np.ndarray, states: np.ndarray, costs: np.ndarra
     found lowers the bar to its cost through it, for the rest. Returns the position of
     the last found (-1: none), its option (r, w) and `built_connection`'s numbers.
 
-    The order is found lazily: every candidate gets `fastest_word_bound` (no word
-    solved), and a candidate's `fastest_word` is computed only when that lower bound
-    comes first among the candidates not yet tried (a merge of the two orders, `_before`).
-    So the candidates go in the same order as if every bound were computed first, and
-    none whose lower bound the lowered bar already beats has a word solved; under the
-    lower bar `fastest_word` may stop earlier, but exactly where its candidate could no
-    longer be tried."""
+    The order is found lazily: every candidate gets a lower bound (`fastest_word_bound`
+    where `distance_time_bound` leaves it a chance: no word solved), and a candidate's
+    `fastest_word` is computed only when that lower bound comes first among the
+    candidates not yet tried (a merge of the two orders, `_before`). So the candidates
+    go in the same order as if every bound were computed first, and none whose lower
+    bound the lowered bar already beats has a word solved; under the lower bar
+    `fastest_word` may stop earlier, but exactly where its candidate could no longer
+    be tried."""
     n = candidates.shape[0]
     n_r = radii.size
     known = solutions(n, n_r)
     scratch = option_scratch(n_r)
     radius_bound, radius_order, order = _ranking_scratch(n_r)
     least = np.empty(n)
-    for k in range(n):
-        least[k] = costs[candidates[k]] + fastest_word_bound(
-            states[candidates[k]], z_to, radii, max_speed, turn_rate, accel, turn_in_place)
+    for k in range(n):  # (the distance alone rules out most where the bar is finite)
+        least[k] = costs[candidates[k]] + distance_time_bound(states[candidates[k]], z_to,
+                                                              max_speed)
+        if least[k] < bar - EPS:
+            least[k] = costs[candidates[k]] + fastest_word_bound(
+                states[candidates[k]], z_to, radii, max_speed, turn_rate, accel, turn_in_place)
     below = np.flatnonzero(least < bar - EPS)
     by_least = below[np.argsort(least[below], kind="mergesort")]
     ranked, ranked_bound = np.empty(n, dtype=np.int64), np.empty(n)  # [head, tail): by bound
@@ -128,7 +132,8 @@ def improving_valid_children(z_from: np.ndarray, cost_from: float, states: np.nd
                                         np.ndarray]:
     """`Primitive.rewiring` for the unicycle: the positions of the candidates (rows of
     states and costs-to-come) whose cost bound through z_from (cost_from +
-    `fastest_word` under cost - cost_from) is below their cost by EPS, and per such
+    `fastest_word` under cost - cost_from, unless `distance_time_bound` already rules
+    them out) is below their cost by EPS, and per such
     node its `first_valid_option` under cost - cost_from - EPS (word NONE: none) with
     `built_connection`'s numbers of those found."""
     n_r = radii.size
@@ -143,6 +148,8 @@ def improving_valid_children(z_from: np.ndarray, cost_from: float, states: np.nd
     n = 0
     for k in range(candidates.shape[0]):
         end, cost = states[candidates[k]], costs[candidates[k]]
+        if not cost_from + distance_time_bound(z_from, end, max_speed) < cost - EPS:
+            continue  # (most are ruled out so, before any radius is looked at)
         forget(known)
         if not cost_from + fastest_word(z_from, end, radii, max_speed, turn_rate, accel,
                                         cost - cost_from, turn_in_place, known, scratch[4],

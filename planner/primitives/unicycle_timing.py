@@ -155,6 +155,15 @@ def word_time_bound(lengths: np.ndarray, word: int, arc_speed: float, max_speed:
 
 
 @njit(cache=True)
+def distance_time_bound(z_from: np.ndarray, z_to: np.ndarray, max_speed: float) -> float:
+    """A lower bound on the duration of every motion from z_from to z_to, at a fraction
+    of `radius_time_bound`'s price: the straight line at the top speed (no path is
+    shorter, none faster). It never exceeds that bound of any radius, nor
+    `time_lower_bound`: a Near set's candidates that it rules out need no more."""
+    return _shaved(math.hypot(z_to[X] - z_from[X], z_to[Y] - z_from[Y]) / max_speed)
+
+
+@njit(cache=True)
 def radius_time_bound(z_from: np.ndarray, z_to: np.ndarray, radius: float, max_speed: float,
                       turn_rate: float, accel: float) -> float:
     """A lower bound on the duration of every word of this turning radius from z_from

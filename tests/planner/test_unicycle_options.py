@@ -20,6 +20,7 @@ from planner.primitives.unicycle_options import (
 from planner.primitives.unicycle_timing import (
     N_WORDS,
     WORK_SHAPE,
+    distance_time_bound,
     radius_time_bound,
     time_lower_bounds,
     word_table,
@@ -98,7 +99,8 @@ def test_pruned_least_duration_is_the_minimum_over_every_word():
 
 def test_least_bound_never_exceeds_the_least_duration():
     """`fastest_word_bound`, which ranks a Near set before any word is solved, is
-    admissible for `fastest_word` (with and without turns on the spot), and not idle."""
+    admissible for `fastest_word` (with and without turns on the spot), and not idle;
+    `distance_time_bound`, which rules candidates out before it, is below it."""
     rng = np.random.default_rng(3)
     starts, ends = random_states(rng, 2000), random_states(rng, 2000)
     ends[::3, :2] = starts[::3, :2] + rng.uniform(-0.1, 0.1, (len(ends[::3]), 2))  # close
@@ -109,8 +111,10 @@ def test_least_bound_never_exceeds_the_least_duration():
                                              LIMITS["turn_rate"], LIMITS["accel"],
                                              turn_in_place)
                           for a, b in zip(starts, ends, strict=True)])
+        distance = np.array([distance_time_bound(a, b, LIMITS["max_speed"])
+                             for a, b in zip(starts, ends, strict=True)])
         finite = np.isfinite(least)
-        assert finite.sum() > 1000 and np.all(bound <= least)
+        assert finite.sum() > 1000 and np.all(distance <= bound) and np.all(bound <= least)
         assert np.median(bound[finite] / least[finite]) > 0.3
 
 
