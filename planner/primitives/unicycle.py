@@ -150,7 +150,11 @@ class UnicycleLocomotion(Primitive):
         self._radii = np.array(limits.radii())
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
-        tau = np.atleast_2d(states)[:, TAU]
+        """The nodes on one of the sheets (tau values) locomotion drives on; one state
+        (the search asks so of every new node) in plain floats."""
+        if states.ndim == 1:
+            return np.array([float(states[TAU]) in self.sheets])
+        tau = states[:, TAU]
         inside = tau == self.sheets[0]
         for sheet in self.sheets[1:]:
             inside |= tau == sheet

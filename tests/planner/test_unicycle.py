@@ -68,6 +68,21 @@ def test_locomotion_keeps_tau(locomotion):
     assert locomotion.connect(a, np.array([1.0, 0.0, 0.0, 0.0, 1.0])).end[TAU] == 1.0
 
 
+def test_one_state_is_a_member_as_its_row_is(open_world, limits):
+    from tests_support import locomotion_space
+
+    from planner.primitives.unicycle import UnicycleLocomotion
+
+    walker = UnicycleLocomotion(locomotion_space(open_world), limits, sheets=(0.0, 1.0))
+    rows = np.zeros((6, 5))
+    rows[:, TAU] = [0.0, -0.0, 0.5, 1.0, np.nan, 1.0 + 1e-12]
+    many = walker.members(rows, np.zeros(6, dtype=int))
+    np.testing.assert_array_equal(many, [True, True, False, True, False, False])
+    for row, inside in zip(rows, many, strict=True):
+        one = walker.members(row, np.zeros(1, dtype=int))
+        assert one.dtype == bool and one.tolist() == [inside]
+
+
 def test_lower_bound_never_exceeds_the_true_time(locomotion):
     rng = np.random.default_rng(3)
     for _ in range(50):
