@@ -119,8 +119,7 @@ class PSearch:
             raise PlanningError("the start lies in no primitive's image space")
         goal, s = self.problem.goal, self.settings
         self.goal_nodes: list[int] = []
-        #: the best plan's nodes (Near candidates of exact samples, `_with_plan_nodes`)
-        self.plan_nodes = np.zeros(0, dtype=np.int64)
+        self._set_plan([])
         if goal.satisfied(start[None])[0]:
             self.goal_nodes.append(0)
         history: list[tuple[float, int, float]] = []
@@ -152,8 +151,7 @@ class PSearch:
                     best = self.best_cost = c
                     history.append((elapsed, it, c))
                     tree = self._prune()
-                    self.plan_nodes = np.array(tree.path_to(self._best_goal_node()),
-                                               dtype=np.int64)
+                    self._set_plan(tree.path_to(self._best_goal_node()))
         elapsed = time.perf_counter() - t0
         best_node = self._best_goal_node() if self.goal_nodes else None
         if best_node is not None:
@@ -197,6 +195,17 @@ class PSearch:
                 self._register(node, inside)
         return self.tree
 
+    def _set_plan(self, nodes: list[int]) -> None:
+        """Keep the best plan's nodes (Near candidates of exact samples,
+        `_with_plan_nodes`), and which of them lie in each image space: a node's
+        membership never changes, since rewiring keeps its state and its origin."""
+        tree = self.tree
+        #: the best plan's nodes, root first
+        self.plan_nodes = plan = np.array(nodes, dtype=np.int64)
+        #: per image space, the plan's nodes that are its members
+        self._plan_members = [plan[p.members(tree.states[plan], tree.origin[plan])]
+                              for p in self.prims]
+
     def _best_goal_node(self) -> int:
         ids = np.asarray(self.goal_nodes)
         return int(ids[np.argmin(self.tree.cost[ids])])
@@ -219,29 +228,30 @@ class PSearch:
             z_new = edge.end
         near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
         if exact and self.plan_nodes.size:
-            near = self._with_plan_nodes(p, near, z_new)
+            near = self._with_plan_nodes(pi, near, z_new)
         parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
         if best_edge is None or best_edge.duration <= EPS:
             return
         new = tree.add(best_edge.end, parent, pi, best_edge, best_edge.cost)
-        member = self._index_new(new)
-        self._rewire(new, member, pi, near)
-        self._connect_directly(new, member)
+        coords = self._index_new(new)
+        self._rewire(new, coords, pi, near)
+        self._connect_directly(new, coords)
 
-    def _connect_directly(self, node: int, member: list[bool]) -> None:
+    def _connect_directly(self, node: int, coords: list[np.ndarray | None]) -> None:
         """Shortcuts from a new node that RRT* would otherwise find only through many
         lucky samples: the goal (reaching it needs v = 0 exactly), and the completion of
         a primitive that may run from here (a moving manipulation cannot be rewired
-        once chained, so it had better be whole)."""
+        once chained, so it had better be whole). `coords`: the node's, by
+        `_index_new`."""
         tree, goal = self.tree, self.problem.goal
         if goal.satisfied(tree.states[node][None])[0]:
             self.goal_nodes.append(node)
             return
-        if member[goal.primitive]:
+        if coords[goal.primitive] is not None:
             self._try_edge(node, goal.primitive, goal.connection_target(tree.states[node]),
                            to_goal=True)
         for qi, q in enumerate(self.prims):
-            if member[qi] and qi != goal.primitive:
+            if coords[qi] is not None and qi != goal.primitive:
                 end = self._try_edge(node, qi, q.completion_target(tree.states[node]))
                 if end is not None:
                     self._connect_directly(end, self._index_new(end))
@@ -275,32 +285,36 @@ class PSearch:
                              self._admit(p.filters_candidates, p.candidate_mask, z))
 
     def _near_set(self, qi: int, z: np.ndarray,
-                  mask: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+                  mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                  w: np.ndarray | None = None) -> np.ndarray:
         """Near in image space qi around z, among the members `mask` admits (if the
         primitive filters its candidates): the k nearest within the range, or those
         within the radius (at most max_neighbours, the nearest), in the candidates'
-        order; ties at the k-th broken by it, as a scan of them all would."""
+        order; ties at the k-th broken by it, as a scan of them all would. `w`: z's
+        weighted coordinates in qi, where the caller has them."""
         q, s = self.prims[qi], self.settings
         index = self.tree.neighbour_index(qi)
         if index is None:
             return np.zeros(0, dtype=np.int64)
         admit = self._admit(q.filters_candidates, mask, z)
-        w = q.space.weighted(z)
+        if w is None:
+            w = q.space.weighted(z)
         if s.neighbours == "k_nearest":
             return index.nearest(w, self._k(), s.neighbour_range, admit)
         return index.within(w, self._radius(qi), admit, s.max_neighbours)
 
-    def _with_plan_nodes(self, p: Primitive, near: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """The Near set of an exact sample with the best plan's nodes that p's candidates
-        admit added (after it): such a sample (a manipulation entry, a plan's joint moved a
-        little, planner/informed.py) is drawn to reshape that plan, and a dense tree's
-        k nearest often leave out the plan's own nodes before and after it, which its
-        ChooseParent and Rewire need."""
-        tree, plan = self.tree, self.plan_nodes
-        plan = plan[p.members(tree.states[plan], tree.origin[plan])]
+    def _with_plan_nodes(self, pi: int, near: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """The Near set of an exact sample of primitive pi with the best plan's nodes
+        that pi's candidates admit added (after it): such a sample (a manipulation entry,
+        a plan's joint moved a little, planner/informed.py) is drawn to reshape that
+        plan, and a dense tree's k nearest often leave out the plan's own nodes before
+        and after it, which its ChooseParent and Rewire need."""
+        tree, p, plan = self.tree, self.prims[pi], self._plan_members[pi]
         if p.filters_candidates:
             plan = plan[p.candidate_mask(tree.states[plan], z)]
-        extra = plan[~np.isin(plan, near)]
+        outside = np.ones(len(tree), dtype=bool)  # (a mask: np.isin is slow on few ids)
+        outside[near] = False
+        extra = plan[outside[plan]]
         return np.concatenate([near, extra]) if extra.size else near
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
@@ -335,34 +349,33 @@ class PSearch:
         k, best_edge = found
         return int(near[k]), best_edge
 
-    def _rewire(self, new: int, member: list[bool], pi: int, near_pi: np.ndarray) -> None:
+    def _rewire(self, new: int, coords: list[np.ndarray | None], pi: int,
+                near_pi: np.ndarray) -> None:
         """Re-route nodes made by a primitive q through `new`, for every q that may start
         at `new` (so rewiring crosses primitives), keeping each node's full state.
-        `near_pi` is the Near set already found in the new node's own image space."""
+        `coords`: the new node's, by `_index_new`; `near_pi` is the Near set already
+        found in its own image space."""
         tree = self.tree
         z_new, c_new = tree.states[new], tree.cost[new]
         after = self._origin_names(new)
-        ancestors: set[int] | None = None  # of new, itself included: rewiring them loops
         for qi, q in enumerate(self.prims):
-            if not member[qi]:
+            if coords[qi] is None:
                 continue
             near = near_pi if qi == pi and q.symmetric_candidates \
-                else self._near_set(qi, z_new, q.end_mask)
+                else self._near_set(qi, z_new, q.end_mask, coords[qi])
             near = near[tree.origin[near] == qi]
             if near.size == 0:
                 continue
-            cost = tree.cost[near]
             improving, edges = q.rewiring(z_new, c_new, tree.states, tree.cost, near, after)
-            for k, e in zip(improving.tolist(), edges, strict=True):
-                j = int(near[k])
-                if ancestors is None:
-                    ancestors = set(tree.path_to(new))
-                if j in ancestors:
-                    continue
-                if tree.cost[j] != cost[k]:  # an earlier rewire made j cheaper
+            if not edges:
+                continue
+            nodes = near[improving]
+            for j, cost, e in zip(nodes.tolist(), tree.cost[nodes].tolist(), edges,
+                                  strict=True):
+                if tree.cost[j] != cost:  # an earlier rewire made j cheaper
                     e = q.valid_connections(z_new, tree.states[j:j + 1],
                                             np.array([tree.cost[j] - c_new - EPS]), after)[0]
-                if e is not None:
+                if e is not None and not tree.is_ancestor(j, new):  # (that would loop)
                     tree.rewire(j, new, e, e.cost)
 
     def _origin_names(self, nodes: int | np.ndarray) -> str | None | np.ndarray:
@@ -373,19 +386,24 @@ class PSearch:
     def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
         return p.valid(edge, self._origin_names(parent))
 
-    def _index_new(self, node: int) -> list[bool]:
-        """Register the node in every image space it lies in; returns the membership."""
+    def _index_new(self, node: int) -> list[np.ndarray | None]:
+        """Register the node in every image space it lies in; returns its coordinates
+        there (`_register`)."""
         tree = self.tree
         state = tree.states[node]
         origin = tree.origin[node:node + 1]
-        member = [bool(p.members(state, origin)[0]) for p in self.prims]
-        self._register(node, member)
-        return member
+        return self._register(node, [bool(p.members(state, origin)[0]) for p in self.prims])
 
-    def _register(self, node: int, member: Sequence[bool]) -> None:
-        """Register the node in the image spaces it is a member of."""
+    def _register(self, node: int, member: Sequence[bool]) -> list[np.ndarray | None]:
+        """Register the node in the image spaces it is a member of; returns, per image
+        space, its weighted coordinates there (None where it is no member), which its
+        Rewire's Near sets reuse."""
         tree = self.tree
-        for qi, inside in enumerate(member):
-            if inside:
-                tree.index(qi, node, self.prims[qi].space.weighted(tree.states[node]))
+        state = tree.states[node]
+        coords = [p.space.weighted(state) if inside else None
+                  for p, inside in zip(self.prims, member, strict=True)]
+        for qi, coord in enumerate(coords):
+            if coord is not None:
+                tree.index(qi, node, coord)
+        return coords
 

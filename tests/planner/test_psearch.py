@@ -150,12 +150,12 @@ def test_an_exact_sample_has_the_best_plans_nodes_among_its_near_candidates(scen
     problem, settings = build_problem(scenario, seed=0, max_iterations=300, time_limit=NO_CLOCK)
     planner = PSearch(problem, settings)
     result = planner.solve()
-    tree, loco = result.tree, planner.prims[0]
+    tree = result.tree
     assert result.found and planner.plan_nodes.tolist() == result.path_nodes()
     for k in planner.plan_nodes[1:].tolist():
         z = tree.states[k].copy()
         near = np.array([0, k], dtype=np.int64)
-        got = planner._with_plan_nodes(loco, near, z)
+        got = planner._with_plan_nodes(0, near, z)  # (locomotion)
         admitted = [j for j in planner.plan_nodes.tolist() if tree.states[j, TAU] == z[TAU]]
         assert got[:2].tolist() == near.tolist() and len(set(got.tolist())) == got.size
         assert set(got.tolist()) == set(near.tolist()) | set(admitted)
