@@ -54,6 +54,10 @@ class ImageSpace:
         """z's coordinates in this space, scaled by the metric's weights."""
         return z[self._dim_list] * self.weights
 
+    def weighted_rows(self, states: np.ndarray) -> np.ndarray:
+        """`weighted` of each of some states (N, STATE_SIZE), at once: (N, dimension)."""
+        return states[:, self._dim_list] * self.weights
+
     @property
     def periods(self) -> np.ndarray:
         """Per weighted coordinate, its period if it wraps around (an angle), else 0."""
@@ -80,13 +84,14 @@ class ImageSpace:
         return float(m)
 
 
-def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
+def dims_index(dims: tuple[int, ...]) -> slice | np.ndarray:
     """An index that picks `dims` out of a state's last axis: a slice where they run
-    on one by one (a view, cheaper than a gather), else the list of them."""
+    on one by one (a view, cheaper than a gather), else an array of them (a list would
+    be converted to one at every gather)."""
     dims = list(dims)
     if dims and dims == list(range(dims[0], dims[0] + len(dims))):
         return slice(dims[0], dims[0] + len(dims))
-    return dims
+    return np.array(dims, dtype=np.intp)
 
 
 @njit("void(float64[::1], int64, int64, float64, float64, float64[::1])", cache=True)

@@ -69,14 +69,30 @@ class NeighbourIndex:
         self._pos = np.empty(capacity, dtype=np.int64)
 
     def add(self, node: int, coord: np.ndarray, state: np.ndarray) -> None:
-        """A new member; past MIN_INDEXED members, the grid is rebuilt once the tail
-        outgrows its share."""
+        """A new member (`extend` with one)."""
         if self.n == self.ids.shape[0]:
             self._grow()
         self.ids[self.n] = node
         self.coords[:, self.n] = coord
         self.states[self.n] = state
         self.n += 1
+        self._regrid()
+
+    def extend(self, nodes: np.ndarray, coords: np.ndarray, states: np.ndarray) -> None:
+        """New members, in their order (coordinates and states one row per member), as
+        many `add`s would insert them: queries answer the same (the grid, which only
+        speeds them, is rebuilt once at most)."""
+        end = self.n + len(nodes)
+        while end > self.ids.shape[0]:
+            self._grow()
+        self.ids[self.n:end] = nodes
+        self.coords[:, self.n:end] = coords.T
+        self.states[self.n:end] = states
+        self.n = end
+        self._regrid()
+
+    def _regrid(self) -> None:
+        """Past MIN_INDEXED members, rebuild the grid once the tail outgrows its share."""
         size = self._grid.size
         if self.n >= MIN_INDEXED and self.n - size > TAIL_SHARE * size:
             self._grid = _Grid(self.coords[:, : self.n], self._periods)

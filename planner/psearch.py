@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -189,10 +189,11 @@ class PSearch:
         if pruned is not None:
             self.tree, self.goal_nodes = pruned
             tree, n = self.tree, len(self.tree)
-            # each primitive's members at once, as `_index_new` finds them node by node
-            member = [p.members(tree.states[:n], tree.origin[:n]).tolist() for p in self.prims]
-            for node, inside in enumerate(zip(*member, strict=True)):
-                self._register(node, inside)
+            states = tree.states[:n]
+            # each primitive's members at once, as `_index_new` registers them node by node
+            for qi, p in enumerate(self.prims):
+                nodes = np.flatnonzero(p.members(states, tree.origin[:n]))
+                tree.index_many(qi, nodes, p.space.weighted_rows(states[nodes]))
         return self.tree
 
     def _set_plan(self, nodes: list[int]) -> None:
@@ -387,23 +388,15 @@ class PSearch:
         return p.valid(edge, self._origin_names(parent))
 
     def _index_new(self, node: int) -> list[np.ndarray | None]:
-        """Register the node in every image space it lies in; returns its coordinates
-        there (`_register`)."""
+        """Register the node in every image space it lies in; returns, per image space,
+        its weighted coordinates there (None where it is no member), which its Rewire's
+        Near sets reuse."""
         tree = self.tree
         state = tree.states[node]
         origin = tree.origin[node:node + 1]
-        return self._register(node, [bool(p.members(state, origin)[0]) for p in self.prims])
-
-    def _register(self, node: int, member: Sequence[bool]) -> list[np.ndarray | None]:
-        """Register the node in the image spaces it is a member of; returns, per image
-        space, its weighted coordinates there (None where it is no member), which its
-        Rewire's Near sets reuse."""
-        tree = self.tree
-        state = tree.states[node]
-        coords = [p.space.weighted(state) if inside else None
-                  for p, inside in zip(self.prims, member, strict=True)]
+        coords = [p.space.weighted(state) if p.members(state, origin)[0] else None
+                  for p in self.prims]
         for qi, coord in enumerate(coords):
             if coord is not None:
                 tree.index(qi, node, coord)
         return coords
-

@@ -56,12 +56,21 @@ class Tree:
     def index(self, space: int, node: int, coord: np.ndarray) -> None:
         """Register `node` as a member of image space `space`, at its weighted
         coordinates in that space."""
+        self._index_of(space, coord.shape[0]).add(node, coord, self.states[node])
+
+    def index_many(self, space: int, nodes: np.ndarray, coords: np.ndarray) -> None:
+        """`index` each of `nodes` in turn (coordinates one row per node), at once."""
+        if len(nodes):
+            self._index_of(space, coords.shape[1]).extend(nodes, coords, self.states[nodes])
+
+    def _index_of(self, space: int, dimension: int) -> NeighbourIndex:
+        """The neighbour index of image space `space`, made on its first member."""
         index = self._spaces[space]
         if index is None:
             metric = self._metrics[space] if self._metrics is not None else None
-            periods = metric.periods if metric is not None else np.zeros(coord.shape[0])
-            index = self._spaces[space] = NeighbourIndex(coord.shape[0], periods)
-        index.add(node, coord, self.states[node])
+            periods = metric.periods if metric is not None else np.zeros(dimension)
+            index = self._spaces[space] = NeighbourIndex(dimension, periods)
+        return index
 
     def members(self, space: int) -> tuple[np.ndarray, np.ndarray | None]:
         """Node ids and weighted coordinates of the members of image space `space`."""

@@ -31,8 +31,19 @@ def test_weighted_distance_wraps_angles_the_shorter_way():
 
 
 
+@pytest.mark.parametrize("dims", [(0, 1, 2, 3), (0, 1, 4)])
+def test_weighted_rows_are_each_states_weighted_coordinates(dims):
+    world = DiscWorld((-5.0, 5.0, -5.0, 5.0), np.zeros((0, 4)), 0.1)
+    bounds = np.array([(-5, 5), (-2.5, 4), (-3.2, 3.2), (0, 1), (0, 1)])[list(dims)]
+    space = ImageSpace("space", dims, bounds, world, weights=np.linspace(0.3, 2.0, len(dims)))
+    states = np.random.default_rng(3).uniform(-6.0, 6.0, (40, 5))
+    np.testing.assert_array_equal(space.weighted_rows(states),
+                                  np.array([space.weighted(z) for z in states]))
+    assert space.weighted_rows(states[:0]).shape == (0, len(dims))
+
+
 def test_dims_index_picks_the_same_values_as_the_dims_listed():
-    """A slice where the dimensions run on one by one, the list elsewhere."""
+    """A slice where the dimensions run on one by one, an array of them elsewhere."""
     z = np.arange(5.0) * 1.5
     for dims in ((0, 1, 2, 3), (2, 3), (0, 1, 3), (4,), (3, 1)):
         index = dims_index(dims)

@@ -73,6 +73,40 @@ def test_queries_equal_a_brute_force_scan(seed, n, min_indexed, lattice, k, radi
                                       ids[np.sort(within)])
 
 
+@given(st.integers(0, 2**32 - 1), st.lists(st.integers(0, 300), max_size=5),
+       st.sampled_from([1, 50, 10**9]))
+@settings(max_examples=30, deadline=None)
+def test_members_added_at_once_are_found_as_if_added_one_by_one(seed, batches, min_indexed):
+    """`extend` (batches of members, some empty, across the grid's threshold and
+    beyond the capacity) stores the members `add` would, in the same order, and
+    queries answer the same."""
+    rng = np.random.default_rng(seed)
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(neighbour_index, "MIN_INDEXED", min_indexed)
+        one_by_one = grown(rng, sum(batches), lattice=bool(seed % 2))
+        ids, coords = one_by_one.members()
+        at_once, start = NeighbourIndex(4, PERIODS, capacity=4), 0
+        for size in batches:
+            part = slice(start, start + size)
+            at_once.extend(ids[part], coords[part], one_by_one.states[part])
+            start += size
+    got_ids, got_coords = at_once.members()
+    np.testing.assert_array_equal(got_ids, ids)
+    np.testing.assert_array_equal(got_coords, coords)
+    np.testing.assert_array_equal(at_once.states[:at_once.n],
+                                  one_by_one.states[:one_by_one.n])
+
+    def admit(states: np.ndarray) -> np.ndarray:
+        return states[:, -1] % 3 == 0
+
+    for _ in range(4):
+        q = rng.uniform([-1.3, -1.3, -2, -0.2], [1.3, 1.3, 2, 1.2])
+        assert at_once.closest(q, admit) == one_by_one.closest(q, admit)
+        np.testing.assert_array_equal(at_once.nearest(q, 9), one_by_one.nearest(q, 9))
+        np.testing.assert_array_equal(at_once.within(q, 0.4, admit),
+                                      one_by_one.within(q, 0.4, admit))
+
+
 def test_an_empty_index_answers_nothing():
     index = NeighbourIndex(4, PERIODS)
     for got in (index.nearest(np.zeros(4), 3), index.within(np.zeros(4), 1.0)):

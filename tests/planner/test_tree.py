@@ -41,3 +41,18 @@ def test_space_index_grows():
     assert list(ids) == list(range(1, 11))
     assert coords[:, 0].tolist() == [float(i) for i in range(10)]
     assert tree.count(0) == 0
+
+
+def test_nodes_indexed_at_once_are_indexed_as_one_by_one():
+    tree = Tree(np.zeros(5), 2, capacity=2)
+    for i in range(10):
+        tree.add(np.full(5, i), 0, 0, None, 1.0)
+    nodes = np.array([1, 4, 5, 9])
+    coords = np.c_[nodes * 0.5, -nodes]
+    tree.index_many(1, nodes, coords)
+    tree.index_many(0, nodes[:0], coords[:0])
+    ids, got = tree.members(1)
+    assert ids.tolist() == nodes.tolist()
+    np.testing.assert_array_equal(got, coords)
+    np.testing.assert_array_equal(tree.neighbour_index(1).states[:4], tree.states[nodes])
+    assert tree.neighbour_index(0) is None
