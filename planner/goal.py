@@ -11,7 +11,7 @@ from numba import njit
 
 from planner.compiled_planar import compiled_wrap_angle
 from planner.image_space import dims_index
-from planner.state import TAU, THETA, V, X, Y, state
+from planner.state import STATE_SIZE, TAU, THETA, V, X, Y, state
 
 
 class GoalRegion(ABC):
@@ -50,7 +50,7 @@ class PoseGoal(GoalRegion):
 
     def satisfied(self, states: np.ndarray) -> np.ndarray:
         """Compiled (`pose_goal_reached`): the search asks it of every new node."""
-        s = np.atleast_2d(np.asarray(states, dtype=float))
+        s = np.asarray(states, dtype=float).reshape(-1, STATE_SIZE)
         theta = math.nan if self.theta is None else self.theta
         return pose_goal_reached(s, self.x, self.y, self.tolerance, self.stop_speed,
                                  self.tau, theta, self.theta_tolerance)
@@ -64,8 +64,10 @@ class PoseGoal(GoalRegion):
     def connection_target(self, z: np.ndarray) -> np.ndarray | None:
         """The goal, stopped, from nodes nearby on the goal's tau; a free heading points
         straight in from z, which is what the fastest arrival does."""
+        if z[TAU] != self.tau:
+            return None
         d = float(np.hypot(self.x - z[X], self.y - z[Y]))
-        if z[TAU] != self.tau or d > self.connect_radius or d <= self.tolerance:
+        if d > self.connect_radius or d <= self.tolerance:
             return None
         theta = self.theta if self.theta is not None else float(
             np.arctan2(self.y - z[Y], self.x - z[X]))

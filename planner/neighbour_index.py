@@ -158,16 +158,24 @@ class _Grid:
         self.coords = np.ascontiguousarray(coords[:, self.order])
 
 
+@njit("int64[::1](float64[::1], float64)", cache=True)
 def _cells_per_axis(extent: np.ndarray, target: float) -> np.ndarray:
-    """Cells along each axis, of one common width, about `target` cells in all."""
-    lo, hi = 1e-12, float(extent.max())
+    """Cells along each axis, of one common width, about `target` cells in all
+    (compiled: a bisection of some 60 steps, each a few tiny array operations)."""
+    lo, hi = 1e-12, extent.max()
     for _ in range(60):  # bisect the width: fewer cells the wider
-        mid = np.sqrt(lo * hi)
-        if np.prod(np.maximum(1.0, np.floor(extent / mid))) > target:
+        mid = math.sqrt(lo * hi)
+        cells = 1.0
+        for e in extent:
+            cells *= max(1.0, math.floor(e / mid))
+        if cells > target:
             lo = mid
         else:
             hi = mid
-    return np.maximum(1, np.floor(extent / hi)).astype(np.int64)
+    out = np.empty(extent.shape[0], dtype=np.int64)
+    for j in range(extent.shape[0]):
+        out[j] = int(max(1.0, math.floor(extent[j] / hi)))
+    return out
 
 
 @njit("Tuple((int64[::1], int64[::1]))(float64[:, :], float64[::1], float64[::1], "

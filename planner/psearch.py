@@ -101,6 +101,7 @@ class PSearch:
         self._names = np.array([p.name for p in self.prims] + [None], dtype=object)
         # OMPL's k-nearest constant: k_rrt = s 2^(d+1) e (1 + 1/d)
         self._k_rrt = settings.rewire_factor * 2 ** (d + 1) * math.e * (1 + 1 / d)
+        self._k_of = (-1, 0)  # the last tree size `_k` was asked at, and its answer
         bounds = time_bounds(problem.start, self.prims, problem.goal) \
             if settings.informed else None
         self.informed = InformedSearch(bounds, self.prims, self.rng) \
@@ -143,7 +144,7 @@ class PSearch:
                 if drawn is not None:  # (None: no informed sample was found)
                     self._local_rrt_star(pi, *drawn)
             if self.goal_nodes:
-                c = float(tree.cost[self.goal_nodes].min())
+                c = self._goal_cost()
                 if c < best - EPS:
                     elapsed = time.perf_counter() - t0
                     if not history:
@@ -207,6 +208,10 @@ class PSearch:
         self._plan_members = [plan[p.members(tree.states[plan], tree.origin[plan])]
                               for p in self.prims]
 
+    def _goal_cost(self) -> float:
+        """The cost of the best goal node (ndarray.min less its Python-level wrapping)."""
+        return float(np.minimum.reduce(self.tree.cost[self.goal_nodes]))
+
     def _best_goal_node(self) -> int:
         ids = np.asarray(self.goal_nodes)
         return int(ids[np.argmin(self.tree.cost[ids])])
@@ -266,8 +271,7 @@ class PSearch:
         edge = q.connect(tree.states[node], target)
         if edge is None or not self._valid(node, q, edge):
             return None
-        if to_goal and self.goal_nodes \
-                and tree.cost[node] + edge.cost >= tree.cost[self.goal_nodes].min():
+        if to_goal and self.goal_nodes and tree.cost[node] + edge.cost >= self._goal_cost():
             return None
         end = tree.add(edge.end, node, qi, edge, edge.cost)
         if to_goal:
@@ -326,8 +330,11 @@ class PSearch:
 
     def _k(self) -> int:
         """How many nearest members Near takes (k-nearest form)."""
-        k = int(math.ceil(self._k_rrt * math.log(len(self.tree) + 1)))
-        return min(k, self.settings.max_neighbours)
+        n = len(self.tree)
+        if self._k_of[0] != n:  # (asked several times per node)
+            k = int(math.ceil(self._k_rrt * math.log(n + 1)))
+            self._k_of = (n, min(k, self.settings.max_neighbours))
+        return self._k_of[1]
 
     def _radius(self, pi: int) -> float:
         """The Karaman-Frazzoli radius of Near in image space pi."""

@@ -107,6 +107,27 @@ def test_members_added_at_once_are_found_as_if_added_one_by_one(seed, batches, m
                                       one_by_one.within(q, 0.4, admit))
 
 
+def plain_cells_per_axis(extent: np.ndarray, target: float) -> np.ndarray:
+    """The grid's cells per axis in plain numpy: the width bisected, fewer cells the
+    wider, until about `target` cells of one width cover the extents."""
+    lo, hi = 1e-12, float(extent.max())
+    for _ in range(60):
+        mid = np.sqrt(lo * hi)
+        if np.prod(np.maximum(1.0, np.floor(extent / mid))) > target:
+            lo = mid
+        else:
+            hi = mid
+    return np.maximum(1, np.floor(extent / hi)).astype(np.int64)
+
+
+@given(st.lists(st.floats(1e-12, 1e3), min_size=1, max_size=5), st.floats(1.0, 1e5))
+@settings(max_examples=200, deadline=None)
+def test_the_grids_cells_per_axis_are_the_plain_bisections(extent, target):
+    extent = np.array(extent)
+    np.testing.assert_array_equal(neighbour_index._cells_per_axis(extent, target),
+                                  plain_cells_per_axis(extent, target))
+
+
 def test_an_empty_index_answers_nothing():
     index = NeighbourIndex(4, PERIODS)
     for got in (index.nearest(np.zeros(4), 3), index.within(np.zeros(4), 1.0)):
