@@ -107,7 +107,7 @@ class BallGoal(GoalRegion):
         self._center = np.asarray(self.center, dtype=float)[self._dim_list]
 
     def satisfied(self, states: np.ndarray) -> np.ndarray:
-        d = np.atleast_2d(states)[:, self._dim_list] - self._center
+        d = np.asarray(states).reshape(-1, STATE_SIZE)[:, self._dim_list] - self._center
         return np.einsum("ij,ij->i", d, d) <= self.radius ** 2
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:

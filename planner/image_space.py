@@ -36,6 +36,8 @@ class ImageSpace:
         if self.circular is None:
             object.__setattr__(self, "circular", tuple(d == THETA for d in self.dims))
         object.__setattr__(self, "_dim_list", dims_index(self.dims))
+        object.__setattr__(self, "_as_is", isinstance(self._dim_list, slice)
+                           and bool(np.all(w == 1.0)))
         object.__setattr__(self, "_circular_cols",
                            [k for k, wraps in enumerate(self.circular) if wraps])
         object.__setattr__(self, "_low", self.bounds[:, 0].copy())
@@ -51,7 +53,10 @@ class ImageSpace:
         return len(self.dims)
 
     def weighted(self, z: np.ndarray) -> np.ndarray:
-        """z's coordinates in this space, scaled by the metric's weights."""
+        """z's coordinates in this space, scaled by the metric's weights (where they are
+        all 1 and the dims run on, a view of z: the search only reads them)."""
+        if self._as_is:
+            return z[self._dim_list]
         return z[self._dim_list] * self.weights
 
     def weighted_rows(self, states: np.ndarray) -> np.ndarray:

@@ -126,10 +126,8 @@ class NeighbourIndex:
              start: float, limit: float, admit: Admit | None) -> int | np.ndarray:
         """`query` (`_closest` or `_nearest`) of the members that `admit` admits."""
         keep = self._everyone if admit is None else admit(self.states[: self.n])
-        g = self._grid
         return query(coord, k, start, limit, keep, self._guess, self.ids, self.coords,
-                     self.n, self._periods, g.order, g.coords, g.start, g.lo, g.width,
-                     g.cells, self._work, self._pos)
+                     self.n, self._periods, *self._grid.arrays, self._work, self._pos)
 
     def _grow(self) -> None:
         """Twice the capacity."""
@@ -156,6 +154,8 @@ class _Grid:
         self.width = (extent / self.cells).astype(np.float64)
         self.order, self.start = _bucket(coords, self.lo, self.width, self.cells, periods)
         self.coords = np.ascontiguousarray(coords[:, self.order])
+        #: what a query's kernel takes of the grid, in its order
+        self.arrays = (self.order, self.coords, self.start, self.lo, self.width, self.cells)
 
 
 @njit("int64[::1](float64[::1], float64)", cache=True)

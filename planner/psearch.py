@@ -330,7 +330,7 @@ class PSearch:
 
     def _k(self) -> int:
         """How many nearest members Near takes (k-nearest form)."""
-        n = len(self.tree)
+        n = self.tree.n
         if self._k_of[0] != n:  # (asked several times per node)
             k = int(math.ceil(self._k_rrt * math.log(n + 1)))
             self._k_of = (n, min(k, self.settings.max_neighbours))
@@ -338,7 +338,7 @@ class PSearch:
 
     def _radius(self, pi: int) -> float:
         """The Karaman-Frazzoli radius of Near in image space pi."""
-        n = len(self.tree)
+        n = self.tree.n
         return self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
 
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,

@@ -32,13 +32,18 @@ def test_weighted_distance_wraps_angles_the_shorter_way():
 
 
 @pytest.mark.parametrize("dims", [(0, 1, 2, 3), (0, 1, 4)])
-def test_weighted_rows_are_each_states_weighted_coordinates(dims):
+@pytest.mark.parametrize("weighted", [True, False])
+def test_weighted_rows_are_each_states_weighted_coordinates(dims, weighted):
+    """Row by row or at once, with weights or (plain dims as they are) none."""
     world = DiscWorld((-5.0, 5.0, -5.0, 5.0), np.zeros((0, 4)), 0.1)
     bounds = np.array([(-5, 5), (-2.5, 4), (-3.2, 3.2), (0, 1), (0, 1)])[list(dims)]
-    space = ImageSpace("space", dims, bounds, world, weights=np.linspace(0.3, 2.0, len(dims)))
+    weights = np.linspace(0.3, 2.0, len(dims)) if weighted else None
+    space = ImageSpace("space", dims, bounds, world, weights=weights)
     states = np.random.default_rng(3).uniform(-6.0, 6.0, (40, 5))
     np.testing.assert_array_equal(space.weighted_rows(states),
                                   np.array([space.weighted(z) for z in states]))
+    np.testing.assert_array_equal(space.weighted_rows(states),
+                                  states[:, list(dims)] * space.weights)
     assert space.weighted_rows(states[:0]).shape == (0, len(dims))
 
 
