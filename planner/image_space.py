@@ -36,6 +36,8 @@ class ImageSpace:
         if self.circular is None:
             object.__setattr__(self, "circular", tuple(d == THETA for d in self.dims))
         object.__setattr__(self, "_dim_list", dims_index(self.dims))
+        object.__setattr__(self, "_as_is", isinstance(self._dim_list, slice)
+                           and bool(np.all(w == 1.0)))
         object.__setattr__(self, "_circular_cols",
                            [k for k, wraps in enumerate(self.circular) if wraps])
         object.__setattr__(self, "_low", self.bounds[:, 0].copy())
@@ -51,8 +53,15 @@ class ImageSpace:
         return len(self.dims)
 
     def weighted(self, z: np.ndarray) -> np.ndarray:
-        """z's coordinates in this space, scaled by the metric's weights."""
+        """z's coordinates in this space, scaled by the metric's weights (where they are
+        all 1 and the dims run on, a view of z: the search only reads them)."""
+        if self._as_is:
+            return z[self._dim_list]
         return z[self._dim_list] * self.weights
+
+    def weighted_rows(self, states: np.ndarray) -> np.ndarray:
+        """`weighted` of each of some states (N, STATE_SIZE), at once: (N, dimension)."""
+        return states[:, self._dim_list] * self.weights
 
     @property
     def periods(self) -> np.ndarray:
@@ -80,13 +89,14 @@ class ImageSpace:
         return float(m)
 
 
-def dims_index(dims: tuple[int, ...]) -> slice | list[int]:
+def dims_index(dims: tuple[int, ...]) -> slice | np.ndarray:
     """An index that picks `dims` out of a state's last axis: a slice where they run
-    on one by one (a view, cheaper than a gather), else the list of them."""
+    on one by one (a view, cheaper than a gather), else an array of them (a list would
+    be converted to one at every gather)."""
     dims = list(dims)
     if dims and dims == list(range(dims[0], dims[0] + len(dims))):
         return slice(dims[0], dims[0] + len(dims))
-    return dims
+    return np.array(dims, dtype=np.intp)
 
 
 @njit("void(float64[::1], int64, int64, float64, float64, float64[::1])", cache=True)

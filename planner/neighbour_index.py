@@ -69,14 +69,30 @@ class NeighbourIndex:
         self._pos = np.empty(capacity, dtype=np.int64)
 
     def add(self, node: int, coord: np.ndarray, state: np.ndarray) -> None:
-        """A new member; past MIN_INDEXED members, the grid is rebuilt once the tail
-        outgrows its share."""
+        """A new member (`extend` with one)."""
         if self.n == self.ids.shape[0]:
             self._grow()
         self.ids[self.n] = node
         self.coords[:, self.n] = coord
         self.states[self.n] = state
         self.n += 1
+        self._regrid()
+
+    def extend(self, nodes: np.ndarray, coords: np.ndarray, states: np.ndarray) -> None:
+        """New members, in their order (coordinates and states one row per member), as
+        many `add`s would insert them: queries answer the same (the grid, which only
+        speeds them, is rebuilt once at most)."""
+        end = self.n + len(nodes)
+        while end > self.ids.shape[0]:
+            self._grow()
+        self.ids[self.n:end] = nodes
+        self.coords[:, self.n:end] = coords.T
+        self.states[self.n:end] = states
+        self.n = end
+        self._regrid()
+
+    def _regrid(self) -> None:
+        """Past MIN_INDEXED members, rebuild the grid once the tail outgrows its share."""
         size = self._grid.size
         if self.n >= MIN_INDEXED and self.n - size > TAIL_SHARE * size:
             self._grid = _Grid(self.coords[:, : self.n], self._periods)
@@ -110,10 +126,8 @@ class NeighbourIndex:
              start: float, limit: float, admit: Admit | None) -> int | np.ndarray:
         """`query` (`_closest` or `_nearest`) of the members that `admit` admits."""
         keep = self._everyone if admit is None else admit(self.states[: self.n])
-        g = self._grid
         return query(coord, k, start, limit, keep, self._guess, self.ids, self.coords,
-                     self.n, self._periods, g.order, g.coords, g.start, g.lo, g.width,
-                     g.cells, self._work, self._pos)
+                     self.n, self._periods, *self._grid.arrays, self._work, self._pos)
 
     def _grow(self) -> None:
         """Twice the capacity."""
@@ -140,18 +154,28 @@ class _Grid:
         self.width = (extent / self.cells).astype(np.float64)
         self.order, self.start = _bucket(coords, self.lo, self.width, self.cells, periods)
         self.coords = np.ascontiguousarray(coords[:, self.order])
+        #: what a query's kernel takes of the grid, in its order
+        self.arrays = (self.order, self.coords, self.start, self.lo, self.width, self.cells)
 
 
+@njit("int64[::1](float64[::1], float64)", cache=True)
 def _cells_per_axis(extent: np.ndarray, target: float) -> np.ndarray:
-    """Cells along each axis, of one common width, about `target` cells in all."""
-    lo, hi = 1e-12, float(extent.max())
+    """Cells along each axis, of one common width, about `target` cells in all
+    (compiled: a bisection of some 60 steps, each a few tiny array operations)."""
+    lo, hi = 1e-12, extent.max()
     for _ in range(60):  # bisect the width: fewer cells the wider
-        mid = np.sqrt(lo * hi)
-        if np.prod(np.maximum(1.0, np.floor(extent / mid))) > target:
+        mid = math.sqrt(lo * hi)
+        cells = 1.0
+        for e in extent:
+            cells *= max(1.0, math.floor(e / mid))
+        if cells > target:
             lo = mid
         else:
             hi = mid
-    return np.maximum(1, np.floor(extent / hi)).astype(np.int64)
+    out = np.empty(extent.shape[0], dtype=np.int64)
+    for j in range(extent.shape[0]):
+        out[j] = int(max(1.0, math.floor(extent[j] / hi)))
+    return out
 
 
 @njit("Tuple((int64[::1], int64[::1]))(float64[:, :], float64[::1], float64[::1], "
