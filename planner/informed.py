@@ -51,12 +51,14 @@ PATH_BIAS = 0.5
 PATH_STEP = np.array([0.1, 0.1, 0.3, 0.1, 0.05])
 PATH_DT = 0.1
 #: share of those that refine the plan's manipulation entry instead, the standard
-#: deviation of its speed step (m/s), of the pass's radius step (m), angle and heading
-#: steps (rad) and curvature step (1/m), and how many candidates one round places
+#: deviation of its speed step (m/s), of the pass's radius step (m), of its angle step
+#: about the object and of the heading's step beyond that turn (rad) and curvature step
+#: (1/m), and how many candidates one round places
 ENTRY_SHARE = 0.2
 ENTRY_SPEED_STEP = 0.05
 ENTRY_STEP = 0.02
 ENTRY_ANGLE_STEP = 0.1
+ENTRY_HEADING_STEP = 0.03
 ENTRY_CURVATURE_STEP = 0.3
 ENTRY_TRIES = 16
 #: share of those that move one of the plan's locomotion joints instead (a node where
@@ -250,7 +252,11 @@ class InformedSearch:
         axis is in the engaged window's middle) at a speed a half-Gaussian step above the
         entry's, up to the trim speed, around the best plan's own pass: the yaw axis'
         angle and distance from the object in the window's middle, the heading and the
-        curvature there, each moved by a small step. The first of ENTRY_TRIES whose whole
+        curvature there, each moved by a small step; the heading turns with the angle
+        (and a smaller step of its own), so the pass stays tangent to its circle about
+        the object where the task needs it nearest (moved apart, most candidates swept
+        into the table or lost the object, and seeds stuck at a slow, poorly shaped
+        grasp stayed up to 6% above the best). The first of ENTRY_TRIES whose whole
         task completes (free and in reach): the set of entries that complete is thin,
         and a step from the best entry alone almost always misses it. Where the task
         is done standing (sequential), a stop nearby."""
@@ -271,9 +277,12 @@ class InformedSearch:
         # the pass as near as the plan's, no farther than each arc keeps the object in reach
         widest = np.maximum(m.entries.widest_pass(v, curvature)[1], EPS)
         near = max(r + (0.0 + ENTRY_STEP * g[n + 1]), 0.0)
-        angles = 0.0 + ENTRY_ANGLE_STEP * g[n + 2:]
-        z, ok = m.entries.candidates(v, 0.0, a + angles[:n], mid[THETA] + angles[n:],
-                                     curvature, np.minimum(near / widest, 1.0) ** 2)
+        angles = 0.0 + ENTRY_ANGLE_STEP * g[n + 2:n + 2 + n]
+        # the heading keeps its angle to the yaw axis' bearing from the object: the pass
+        # stays tangent to its circle about the object in the window's middle
+        headings = mid[THETA] + angles + (0.0 + ENTRY_HEADING_STEP * g[n + 2 + n:])
+        z, ok = m.entries.candidates(v, 0.0, a + angles, headings, curvature,
+                                     np.minimum(near / widest, 1.0) ** 2)
         survivors = z[ok]
         passing = m.entries.first_completing(survivors)
         return None if passing is None else survivors[passing]

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from planner.informed import (
     ENTRY_ANGLE_STEP,
     ENTRY_CURVATURE_STEP,
+    ENTRY_HEADING_STEP,
     ENTRY_SPEED_STEP,
     ENTRY_STEP,
     ENTRY_TRIES,
@@ -277,9 +278,10 @@ def _plain_faster_entry(informed, entry, rng):
     widest = np.maximum([np.sqrt(max(reach ** 2 - w * w, 0.0)) - abs(c) * w * w / 2.0
                          for c in curvature], 1e-9)
     near = max(r + rng.normal(0.0, ENTRY_STEP), 0.0)
-    z, ok = m.entries.candidates(v, 0.0, a + rng.normal(0.0, ENTRY_ANGLE_STEP, n),
-                                 mid[2] + rng.normal(0.0, ENTRY_ANGLE_STEP, n), curvature,
-                                 np.minimum(near / widest, 1.0) ** 2)
+    turn = rng.normal(0.0, ENTRY_ANGLE_STEP, n)  # about the object, the heading with it
+    z, ok = m.entries.candidates(v, 0.0, a + turn,
+                                 mid[2] + turn + rng.normal(0.0, ENTRY_HEADING_STEP, n),
+                                 curvature, np.minimum(near / widest, 1.0) ** 2)
     for i in np.flatnonzero(ok):
         if m.entries.first_completing(z[i:i + 1]) == 0:
             return z[i]
