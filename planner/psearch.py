@@ -300,7 +300,7 @@ class PSearch:
         plan = plan[p.members(tree.states[plan], tree.origin[plan])]
         if p.filters_candidates:
             plan = plan[p.candidate_mask(tree.states[plan], z)]
-        extra = plan[~np.isin(plan, near)]
+        extra = plan[~(plan[:, None] == near).any(axis=1)]  # (np.isin: slow on a few)
         return np.concatenate([near, extra]) if extra.size else near
 
     def _admit(self, filters: bool, mask: Callable[[np.ndarray, np.ndarray], np.ndarray],
