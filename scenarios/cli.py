@@ -83,7 +83,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--mode", choices=MODES, default=None)
     recording = run.add_mutually_exclusive_group()
     recording.add_argument("--rrd", type=Path, default=None,
-                           help="recording path (default logs/<scenario>-<seed>.rrd)")
+                           help="recording path (default logs/<scenario>-<seed>.rrd; "
+                           "-<seed>-<mode>.rrd for a --mode not the scenario's own)")
     recording.add_argument("--no-rrd", action="store_true", help="do not record")
     run.add_argument("--out", type=Path, default=None, help="write the result file (JSON)")
     run.add_argument("--replan", action=argparse.BooleanOptionalAction, default=True,
@@ -178,8 +179,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     seed = result_seed(scenario, args.seed)
     out = _output(args.out, "--out")
-    rrd = None if args.no_rrd else _output(args.rrd or default_rrd_path(scenario.name, seed),
-                                          "--rrd")
+    other_mode = args.mode if args.mode not in (None, scenario.planner.mode) else None
+    rrd = None if args.no_rrd else _output(
+        args.rrd or default_rrd_path(scenario.name, seed, other_mode), "--rrd")
     if args.video is not None:
         if rrd is None:
             raise BadInput("--video: the video goes into the recording too; drop --no-rrd")

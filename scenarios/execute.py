@@ -18,7 +18,7 @@ from planner.psearch import SearchResult
 from scenarios.outputs import Output, check_output, streamed
 from scenarios.problem import plan_scenario
 from scenarios.replan_planner import replan_function
-from scenarios.schema import NAME_PATTERN, Scenario
+from scenarios.schema import MODES, NAME_PATTERN, Scenario
 from sim.execution import execute_plan
 from sim.result import ExecutionResult
 from sim.robot import PlanRefused, get_robot
@@ -32,9 +32,13 @@ BOX_COLOURS = {"floor": (200, 200, 200), "obstacle": (150, 90, 60), "table": (17
                "object": (220, 40, 40)}
 
 
-def default_rrd_path(name: str, seed: int) -> Path:
-    """logs/<name>-<seed>.rrd; always inside logs/ (names are validated by the schema)."""
-    path = LOGS / f"{name}-{seed}.rrd"
+def default_rrd_path(name: str, seed: int, mode: str | None = None) -> Path:
+    """logs/<name>-<seed>.rrd, or logs/<name>-<seed>-<mode>.rrd for a mode other than the
+    scenario's own (so running both modes keeps both recordings); always inside logs/
+    (names are validated by the schema, modes are one of MODES)."""
+    if mode is not None and mode not in MODES:
+        raise ValueError(f"mode {mode!r} is not one of {', '.join(MODES)}")
+    path = LOGS / (f"{name}-{seed}.rrd" if mode is None else f"{name}-{seed}-{mode}.rrd")
     if path.parent != LOGS or not NAME_PATTERN.fullmatch(name) or seed < 0:
         raise ValueError(f"scenario name {name!r} / seed {seed} would leave {LOGS}/")
     return path

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+import scenarios.api
 import scenarios.execute
 import scenarios.problem
 from scenarios.cli import main
@@ -118,6 +119,27 @@ def test_plain_names_are_accepted_and_recorded_inside_logs(name):
     assert parse_scenario(data, "n.toml").name == name
     path = default_rrd_path(name, 7)
     assert path.parent == Path("logs") and path.name == f"{name}-7.rrd"
+    other = default_rrd_path(name, 7, "sequential")
+    assert other.parent == Path("logs") and other.name == f"{name}-7-sequential.rrd"
+
+
+@pytest.mark.parametrize(("flag", "recording"), [
+    ([], "mm_table_grasp-0.rrd"), (["--mode", "parallel"], "mm_table_grasp-0.rrd"),
+    (["--mode", "sequential"], "mm_table_grasp-0-sequential.rrd")])
+def test_a_mode_not_the_scenarios_own_is_recorded_apart(flag, recording, monkeypatch,
+                                                        tmp_path):
+    """Running the other mode after the scenario's own keeps both recordings."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "logs").mkdir()
+    asked = []
+
+    def interrupted_run(scenario, *, rrd, **kwargs):
+        asked.append(rrd.path)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(scenarios.api, "run", interrupted_run)
+    assert main(["run", "mm_table_grasp", "--seed", "0", *flag]) == 130
+    assert asked == [Path("logs") / recording]
 
 
 def test_a_name_climbing_out_of_logs_writes_nothing(tmp_path, monkeypatch, capsys):
