@@ -12,6 +12,8 @@ from numba import njit
 
 #: at most this many bits of a position sorted per pass of a radix sort
 RADIX_BITS = 11
+#: values per bucket, on average, of a k-th smallest's search
+BUCKET_SIZE = 4
 #: beyond every member's position
 NO_POSITION = 2**62
 
@@ -64,6 +66,35 @@ def sort_positions(pos: np.ndarray, found: int) -> None:
             m += 1
 
 
+@njit("float64(float64[::1], int64, int64)", cache=True)
+def kth_smallest(values: np.ndarray, found: int, k: int) -> float:
+    """The k-th smallest (from 0) of values[:found] (not negative, no NaN), found through
+    buckets over 0 .. the largest (monotone in the value), then a sort of only the one
+    bucket that holds it: no data-dependent branch per value, unlike a quickselect (the
+    compiler's np.partition is several times slower on a large tree's Near set)."""
+    top = 0.0
+    for i in range(found):
+        top = max(top, values[i])
+    if top == 0.0:
+        return 0.0
+    buckets = max(found // BUCKET_SIZE, 1)
+    count = np.zeros(buckets + 1, dtype=np.int64)
+    for i in range(found):
+        count[int(values[i] / top * buckets)] += 1
+    bucket = below = 0
+    while below + count[bucket] <= k:
+        below += count[bucket]
+        bucket += 1
+    chosen = np.empty(count[bucket])
+    m = 0
+    for i in range(found):
+        if int(values[i] / top * buckets) == bucket:
+            chosen[m] = values[i]
+            m += 1
+    chosen.sort()
+    return chosen[k - below]
+
+
 @njit("Tuple((int64, float64))(int64[::1], float64[::1], int64, int64)", cache=True)
 def first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
                       ) -> tuple[int, float]:
@@ -89,7 +120,7 @@ def first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
         for i in range(found):
             dist[i] = math.sqrt(dist[i])
         if found >= k:
-            kth = np.partition(dist[:found], k - 1)[k - 1]
+            kth = kth_smallest(dist, found, k - 1)
             less = ties = 0
             for i in range(found):
                 if dist[i] < kth:
