@@ -75,12 +75,13 @@ def kth_smallest(values: np.ndarray, found: int, k: int) -> float:
     top = 0.0
     for i in range(found):
         top = max(top, values[i])
-    if top == 0.0:
-        return 0.0
     buckets = max(found // BUCKET_SIZE, 1)
+    scale = buckets / top if top > 0.0 else 0.0
+    if not math.isfinite(scale):  # (all the values far below 1e-300)
+        return np.sort(values[:found])[k]
     count = np.zeros(buckets + 1, dtype=np.int64)
     for i in range(found):
-        count[int(values[i] / top * buckets)] += 1
+        count[min(int(values[i] * scale), buckets)] += 1
     bucket = below = 0
     while below + count[bucket] <= k:
         below += count[bucket]
@@ -88,7 +89,7 @@ def kth_smallest(values: np.ndarray, found: int, k: int) -> float:
     chosen = np.empty(count[bucket])
     m = 0
     for i in range(found):
-        if int(values[i] / top * buckets) == bucket:
+        if min(int(values[i] * scale), buckets) == bucket:
             chosen[m] = values[i]
             m += 1
     chosen.sort()
