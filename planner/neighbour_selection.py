@@ -66,19 +66,20 @@ def sort_positions(pos: np.ndarray, found: int) -> None:
             m += 1
 
 
-@njit("float64(float64[::1], int64, int64)", cache=True)
-def kth_smallest(values: np.ndarray, found: int, k: int) -> float:
-    """The k-th smallest (from 0) of values[:found] (not negative, no NaN), found through
-    buckets over 0 .. the largest (monotone in the value), then a sort of only the one
-    bucket that holds it: no data-dependent branch per value, unlike a quickselect (the
+@njit("Tuple((float64, int64, int64))(float64[::1], int64, int64)", cache=True)
+def kth_smallest(values: np.ndarray, found: int, k: int) -> tuple[float, int, int]:
+    """The k-th smallest (from 0) of values[:found] (not negative, no NaN), and how many
+    of them are less than it and how many equal: through buckets over 0 .. the largest
+    (monotone in the value), then a sort of only the one bucket that holds it (and every
+    value equal to it): no data-dependent branch per value, unlike a quickselect (the
     compiler's np.partition is several times slower on a large tree's Near set)."""
     top = 0.0
     for i in range(found):
         top = max(top, values[i])
     buckets = max(found // BUCKET_SIZE, 1)
     scale = buckets / top if top > 0.0 else 0.0
-    if not math.isfinite(scale):  # (all the values far below 1e-300)
-        return np.sort(values[:found])[k]
+    if not math.isfinite(scale):  # (all the values far below 1e-300: one bucket)
+        scale = 0.0
     count = np.zeros(buckets + 1, dtype=np.int64)
     for i in range(found):
         count[min(int(values[i] * scale), buckets)] += 1
@@ -93,7 +94,12 @@ def kth_smallest(values: np.ndarray, found: int, k: int) -> float:
             chosen[m] = values[i]
             m += 1
     chosen.sort()
-    return chosen[k - below]
+    kth = chosen[k - below]
+    less, ties = below, 0
+    for value in chosen:
+        less += value < kth
+        ties += value == kth
+    return kth, less, ties
 
 
 @njit("Tuple((int64, float64))(int64[::1], float64[::1], int64, int64)", cache=True)
@@ -121,23 +127,16 @@ def first_k_in_order(pos: np.ndarray, dist: np.ndarray, found: int, k: int
         for i in range(found):
             dist[i] = math.sqrt(dist[i])
         if found >= k:
-            kth = kth_smallest(dist, found, k - 1)
-            less = ties = 0
-            for i in range(found):
-                if dist[i] < kth:
-                    less += 1
-                elif dist[i] == kth:
-                    ties += 1
+            kth, less, ties = kth_smallest(dist, found, k - 1)
             last_tie = NO_POSITION  # the last tie taken (all, unless more tie than taken)
             if ties > k - less:
                 tie_pos = np.sort(pos[:found][dist[:found] == kth])
                 last_tie = tie_pos[k - less - 1]
             m = 0
-            for i in range(found):
-                if dist[i] < kth or (dist[i] == kth and pos[i] <= last_tie):
-                    pos[m] = pos[i]
-                    dist[m] = dist[i]
-                    m += 1
+            for i in range(found):  # (moved always, counted if taken: no branch to miss)
+                pos[m] = pos[i]
+                dist[m] = dist[i]
+                m += (dist[i] < kth) | ((dist[i] == kth) & (pos[i] <= last_tie))
             found = m
     for i in range(1, found):
         if pos[i] < pos[i - 1]:  # (from the grid's cells)

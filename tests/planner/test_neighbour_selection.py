@@ -27,11 +27,13 @@ def test_positions_are_sorted_as_by_a_sort(seed, found, top):
 @settings(max_examples=80, deadline=None)
 def test_kth_smallest_is_a_sorts_kth(seed, found, kind):
     """Distances spread, heavily tied, all zero or far below 1: the k-th smallest is
-    the sorted values' k-th, for any k, and the values are left as they were."""
+    the sorted values' k-th, for any k, with the counts of those less and equal; the
+    values are left as they were."""
     rng = np.random.default_rng(seed)
     values = {"spread": rng.random(found) * 3.0, "ties": rng.integers(0, 6, found) * 0.5,
               "zeros": np.zeros(found), "tiny": rng.random(found) * 1e-310}[kind]
     buffer = np.r_[values, rng.random(3) + 9.0]  # (beyond `found`: ignored)
     k = int(rng.integers(0, found))
-    assert kth_smallest(buffer, found, k) == np.sort(values)[k]
+    kth = np.sort(values)[k]
+    assert kth_smallest(buffer, found, k) == (kth, (values < kth).sum(), (values == kth).sum())
     np.testing.assert_array_equal(buffer[:found], values)
