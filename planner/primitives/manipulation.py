@@ -234,14 +234,9 @@ class Manipulation(Primitive):
         rows = child_arcs(z_from, ends, self._distances(z_from[None], ends),
                           cost_from, costs[candidates], EPS, SAME_STATE_TOLERANCE[V],
                           *self._arc_constants)
-        out: list[Edge | None] = [None] * rows.shape[0]
-        for i, (j, v, curvature, duration, tau_rate, cheaper) in enumerate(rows.tolist()):
-            if cheaper:
-                edge = self._connection_edge(z_from, ends[int(j)], v, curvature, duration,
-                                             tau_rate)
-                if self.same_state(edge.end, ends[int(j)]) and self.valid(edge, after):
-                    out[i] = edge
-        return rows[:, 0].astype(np.int64), out
+        improving = rows[:, 0].astype(np.int64)
+        return improving, self._valid_arcs(z_from, ends[improving], rows[:, 1:5],
+                                           rows[:, 5] != 0.0, after)
 
     def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
                           after: str | None) -> list[Edge | None]:
@@ -252,8 +247,15 @@ class Manipulation(Primitive):
         arcs = self._connections(z_from[None], ends)
         cheaper = (arcs[:, 2] < budgets) \
             & (np.abs(ends[:, V] - z_from[V]) <= SAME_STATE_TOLERANCE[V])
+        return self._valid_arcs(z_from, ends, arcs, cheaper, after)
+
+    def _valid_arcs(self, z_from: np.ndarray, ends: np.ndarray, arcs: np.ndarray,
+                    cheaper: np.ndarray, after: str | None) -> list[Edge | None]:
+        """Per end, the edge of its arc (rows v, curvature, duration, tau's rate) from
+        z_from where `cheaper` lets it compete, reproduces the end (`same_state`) and is
+        valid; else None (Rewire's edges, `rewiring` and `valid_connections`)."""
         out: list[Edge | None] = [None] * len(ends)
-        for j in cheaper.nonzero()[0].tolist():
+        for j in np.flatnonzero(cheaper).tolist():
             edge = self._connection_edge(z_from, ends[j], *arcs[j].tolist())
             if self.same_state(edge.end, ends[j]) and self.valid(edge, after):
                 out[j] = edge
