@@ -84,7 +84,7 @@ def recording_blueprint(signals: list[str], *, video: bool = False,
     if not plots:
         plots = [rrb.TimeSeriesView(name="signals", origin="/signals")]
     right = [rrb.Spatial3DView(name="image space (x, y, tau)", origin="/image_space"),
-             rrb.BarChartView(name="planner best cost over planning time (s)",
+             rrb.BarChartView(name="plan cost above the final (s) / planning s",
                               origin="/planner/cost_curve")]
     shares = [3, 2]
     if video:

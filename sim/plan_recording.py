@@ -121,8 +121,9 @@ def log_planner_tree(
 
 
 def log_cost_history(rec: rr.RecordingStream, rows: list[tuple[float, int, float]]) -> None:
-    """The planner's best cost over wall time and iterations (`planner/cost`); rows with
-    no solution yet (non-finite cost) are left out."""
+    """The planner's best cost over wall time and iterations (`planner/cost`), and how
+    far above the final plan's cost it was over planning time (`planner/cost_curve`);
+    rows with no solution yet (non-finite cost) are left out."""
     if not rows:
         return
     arr = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
@@ -138,11 +139,14 @@ def log_cost_history(rec: rr.RecordingStream, rows: list[tuple[float, int, float
         ],
         columns=rr.Scalars.columns(scalars=arr[:, 2]),
     )
-    # The best cost is a step function of time: bars between consecutive improvements.
+    # The best cost is a step function of time: bars between consecutive improvements,
+    # as the excess over the final plan's cost (a bar chart's axis starts at 0, and bars
+    # of 12.4 s and 12.3 s look the same: the improvement is what a user looks for).
     widths = np.diff(np.append(arr[:, 0], arr[-1, 0] * 1.05 + 1e-3))
     rec.log(
         "planner/cost_curve",
-        rr.BarChart(arr[:, 2], abscissa=arr[:, 0], widths=widths, color=[31, 119, 180]),
+        rr.BarChart(arr[:, 2] - arr[-1, 2], abscissa=arr[:, 0], widths=widths,
+                    color=[31, 119, 180]),
         static=True,
     )
 

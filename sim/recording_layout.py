@@ -30,7 +30,8 @@ Entity paths (relative to the recording root; timelines in brackets):
   given a video path: the MuJoCo offscreen render of the run, the same frames as the .mp4.
 - ``signals/<name>``: Scalars [sim_time]; one per key of ``frame(scalars=...)``.
 - ``planner/cost``: Scalars [planner_time (wall seconds), planner_iteration]; best cost.
-  ``planner/cost_curve``: the same as a static BarChart over planner time, so it is shown
+  ``planner/cost_curve``: a static BarChart over planner time of the best cost less the
+  final plan's (what the anytime search still gained after each time), so it is shown
   whatever timeline the viewer has selected (a view cannot pick its own timeline in 0.41).
 - ``events``, ``replans``, ``world/event_box_<i>``, ``replan/<k>/...``: logged once each
   with `log_at` by sim/event_recording.py (what happened, at its sim time).

@@ -236,6 +236,13 @@ def test_cost_history_drops_rows_without_a_solution(tmp_path: Path) -> None:
     secs = np.array(rb.column("planner_time").cast("int64").to_pylist()) * 1e-9
     np.testing.assert_allclose(secs, [0.05, 0.3, 1.0], atol=1e-9)
     assert [v[0] for v in rb.column("Scalars:scalars").to_pylist()] == [12.5, 11.9, 11.2]
+    [curve] = [c for c in store.stream() if c.entity_path == "/planner/cost_curve"]
+    bars = curve.to_record_batch()
+    # the bars are the excess over the final cost, so a small improvement stays visible
+    [[values]] = bars.column("BarChart:values").to_pylist()
+    [[abscissa]] = bars.column("BarChart:abscissa").to_pylist()
+    np.testing.assert_allclose(values["buffer"], [1.3, 0.7, 0.0], atol=1e-12)
+    np.testing.assert_allclose(abscissa["buffer"], [0.05, 0.3, 1.0])
 
 
 def test_executed_base_path_is_logged_at_close(tmp_path: Path) -> None:
@@ -344,7 +351,7 @@ def test_blueprint_and_recording_name_are_in_the_file(tmp_path: Path) -> None:
         "result": "TextDocument",
         "image space (x, y, tau)": "3D",
         "signals": "TimeSeries",
-        "planner best cost over planning time (s)": "BarChart",
+        "plan cost above the final (s) / planning s": "BarChart",
     }
     reader = RrdReader(path)
     assert [r.application_id for r in reader.recordings()] == ["locoman"]
