@@ -152,6 +152,9 @@ class InformedSearch:
         self._joint_steps = [JOINT_STEP[list(p.space.dims)] for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
+        #: `_through` of the nodes of a tree so far (the last one pruned or rebuilt)
+        self._known_tree: Tree | None = None
+        self._known = np.zeros(0)
 
     # -- the informed sampler ------------------------------------------------------------
     def sample(self, pi: int, draw: Callable[[], tuple[np.ndarray, bool]],
@@ -329,9 +332,8 @@ class InformedSearch:
         the bound on the cost-to-come rather than the node's cost: a node that a later
         rewire could bring cheaply is kept (its state may be hard to find again, e.g.
         a moving manipulation entry)."""
-        n = len(tree)
         best = float(tree.cost[best_node])
-        hopeless = self.bounds.through(tree.states[:n]) >= best - EPS
+        hopeless = self._through(tree) >= best - EPS
         keep = ~hopeless
         keep[0] = True
         for k in tree.path_to(best_node):
@@ -345,6 +347,17 @@ class InformedSearch:
                 j = int(parent[j])
         return ~keep
 
+    def _through(self, tree: Tree) -> np.ndarray:
+        """The bound on the cost of any plan through each node of `tree`
+        (`TimeBounds.through`), bounded anew only for the nodes added since the last
+        prune: a node's state never changes, nor therefore its bound."""
+        n = len(tree)
+        known = self._known if self._known_tree is tree else np.zeros(0)
+        if known.size < n:
+            known = np.concatenate([known, self.bounds.through(tree.states[known.size:n])])
+        self._known_tree, self._known = tree, known
+        return known[:n]
+
     def prune(self, tree: Tree, goal_nodes: list[int],
               best_node: int) -> tuple[Tree, list[int]] | None:
         """The tree without its prunable nodes, and the goal nodes renumbered; None when
@@ -356,6 +369,10 @@ class InformedSearch:
         if np.count_nonzero(drop) < PRUNE_SHARE * len(tree):
             return None
         rebuilt, renumber = rebuild(tree, ~drop, [p.space for p in self.prims])
+        kept = renumber >= 0
+        known = np.empty(len(rebuilt))
+        known[renumber[kept]] = self._through(tree)[kept]
+        self._known_tree, self._known = rebuilt, known
         return rebuilt, [int(renumber[g]) for g in goal_nodes if not drop[g]]
 
 

@@ -28,6 +28,8 @@ RUN_SHARES = np.linspace(0.0, 1.0, 7)
 NO_RUN = np.zeros(0)
 #: the draws `place` makes none of (an empty array)
 NO_DRAWS = np.zeros(0)
+#: how many candidates `first_completing` and `place` judge at a time before the rest
+CHUNKS = (1, 2, 4)
 
 
 class EntryPlacement:
@@ -81,18 +83,18 @@ class EntryPlacement:
         manipulation's limit), tangent to the reach circle in the engaged window's
         middle. All candidates' numbers are drawn at once (`_pass_draws`); the trigger
         and points along each arc are tested in order only as far as the survivors
-        asked for (one, then fifteen, then the rest: the first passing one is often
-        early), the full check on them until one passes."""
+        asked for (`CHUNKS`: the first passing one is most often the first, else
+        among the next few), the full check on them until one passes."""
         draws = self._pass_draws(rng, v, tries)
         gx, gy = (math.nan, math.nan) if self.toward is None else \
             (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
         k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
         constants = self._placement_constants(v)
         start = 0
-        for count in (1, 15, tries):
+        for count in CHUNKS + (tries,):
             z, start, last = surviving_candidates(start, count, v, r_min, *draws, gx, gy,
                                                   k_max, *constants)
-            passing = self.first_completing(z)
+            passing = self._first_completing(z)
             if passing is not None:
                 return z[passing], True
             if start == tries:
@@ -149,8 +151,22 @@ class EntryPlacement:
     def first_completing(self, entries: np.ndarray) -> int | None:
         """The first of `entries` (M, 5), where the trigger holds, whose whole task straight
         on (`completion_target`, connected exactly) is free and within the arm's reach,
-        or None (the balance, the dearest check, is left to the search). The reach is
-        checked on all of them at once, the swept path then in order."""
+        or None (the balance, the dearest check, is left to the search). Judged a chunk
+        at a time (`CHUNKS`, then the rest): the reach, checked on a whole chunk at
+        once, costs per sample of each completion, and the first entry mostly passes."""
+        start = 0
+        for count in CHUNKS + (entries.shape[0],):
+            passing = self._first_completing(entries[start:start + count])
+            if passing is not None:
+                return start + passing
+            start += count
+            if start >= entries.shape[0]:
+                return None
+        return None
+
+    def _first_completing(self, entries: np.ndarray) -> int | None:
+        """`first_completing` of one chunk: the reach checked on all of its entries at
+        once, the swept path then in order."""
         if not entries.shape[0]:
             return None
         m = self.primitive

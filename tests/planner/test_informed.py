@@ -143,6 +143,7 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     best = tree.cost[best_node]
     informed = InformedSearch.__new__(InformedSearch)
     informed.bounds, informed.prims = _StoredBound(), []
+    informed._known_tree, informed._known = None, np.zeros(0)
     drop = informed.prunable(tree, best_node)
     n = len(tree)
     hopeless = tree.states[:n, 0] >= best - 1e-9
@@ -164,6 +165,11 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     assert min(new.cost[g] for g in new_goals) == pytest.approx(best, abs=1e-9)
     for k in range(1, len(new)):  # the same edges: each old cost is reproduced
         assert new.cost[k] == pytest.approx(tree.cost[int(new.states[k, 1])], abs=1e-9)
+    # the bounds carried over to the new tree are those of its nodes' own states, and
+    # a node added since is bounded anew
+    assert np.array_equal(informed._through(new), new.states[:len(new), 0])
+    new.add(np.array([bound, -1.0, 0.0, 0.0, 0.0]), 0, 0, None, cost)
+    assert np.array_equal(informed._through(new), new.states[:len(new), 0])
 
 
 @pytest.mark.parametrize("mode", ["parallel", "sequential"])
