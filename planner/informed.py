@@ -31,7 +31,7 @@ from planner.goal import GoalRegion, PoseGoal
 from planner.image_space import ImageSpace, dims_index
 from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
-from planner.primitive import Primitive
+from planner.primitive import Edge, Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion
 from planner.state import TAU, THETA, XY, V, X, Y
@@ -152,6 +152,8 @@ class InformedSearch:
         self._joint_steps = [JOINT_STEP[list(p.space.dims)] for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
+        #: the last best plan's edges, by id, and their states every PATH_DT seconds
+        self._sampled: dict[int, tuple[Edge, np.ndarray]] = {}
         #: `_through` of the nodes of a tree so far (the last one pruned or rebuilt)
         self._known_tree: Tree | None = None
         self._known = np.zeros(0)
@@ -307,12 +309,12 @@ class InformedSearch:
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
         joints: list[list[np.ndarray]] = [[] for _ in self.prims]
+        sampled: dict[int, tuple[Edge, np.ndarray]] = {}
         for k in tree.path_to(best_node)[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
                 continue
-            n = max(1, int(math.ceil(edge.duration / PATH_DT)))
-            along[int(tree.origin[k])].append(edge.sample(np.linspace(0, edge.duration, n + 1)))
+            along[int(tree.origin[k])].append(self._states_along(edge, sampled))
             parent = int(tree.parent[k])
             if self.prims[int(tree.origin[k])] is self._manipulation and parent != 0 \
                     and self.prims[int(tree.origin[parent])] is not self._manipulation:
@@ -320,10 +322,25 @@ class InformedSearch:
             if self.prims[int(tree.origin[k])] is not self._manipulation and parent != 0 \
                     and tree.origin[parent] == tree.origin[k]:
                 joints[int(tree.origin[k])].append(tree.states[parent].copy())
+        self._sampled = sampled
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]
         self._joints = [np.array(j) if j else empty for j in joints]
+
+    def _states_along(self, edge: Edge, sampled: dict[int, tuple[Edge, np.ndarray]]
+                      ) -> np.ndarray:
+        """The edge's states every PATH_DT seconds, end to end, recorded in `sampled`; as
+        the last best plan's were where it is one of its edges (most of a better plan's
+        edges are the last one's, and an edge never changes)."""
+        known = self._sampled.get(id(edge))
+        if known is not None and known[0] is edge:
+            along = known[1]
+        else:
+            n = max(1, int(math.ceil(edge.duration / PATH_DT)))
+            along = edge.sample(np.linspace(0, edge.duration, n + 1))
+        sampled[id(edge)] = edge, along
+        return along
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
