@@ -353,15 +353,16 @@ class InformedSearch:
         hopeless = self._through(tree) >= best - EPS
         keep = ~hopeless
         keep[0] = True
-        for k in tree.path_to(best_node):
-            keep[k] = True
-        # a kept node keeps its ancestors: walk each kept node up until a kept one
+        keep[tree.path_to(best_node)] = True
+        # a kept node keeps its ancestors: from the kept nodes up, a generation at a
+        # time, keeping the parents not kept yet, until none is left
         parent = tree.parent
-        for k in np.flatnonzero(keep).tolist():
-            j = int(parent[k])
-            while j != ROOT and not keep[j]:
-                keep[j] = True
-                j = int(parent[j])
+        frontier = np.flatnonzero(keep)
+        while frontier.size:
+            up = parent[frontier]
+            up = up[up != ROOT]
+            frontier = up[~keep[up]]
+            keep[frontier] = True
         return ~keep
 
     def _through(self, tree: Tree) -> np.ndarray:
@@ -398,17 +399,20 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
     children, each cost recomputed as its parent's plus its edge cost; and the map from
     old node ids to new ones (-1 for a dropped node). Image-space indices start empty."""
     new = Tree(tree.states[0].copy(), len(spaces), metrics=spaces)
-    renumber = np.full(len(tree), -1, dtype=np.int64)
+    n = len(tree)
+    # the per-node numbers as Python lists: the walk reads them one node at a time
+    kept, origin, edge_cost = keep.tolist(), tree.origin[:n].tolist(), tree.edge_cost[:n].tolist()
+    states, edges, children = tree.states, tree.edges, tree.children
+    renumber = [-1] * n
     renumber[0] = 0
     queue = [0]
     for k in queue:  # breadth first: the queue grows as it is walked
-        for c in tree.children[k]:
-            if keep[c]:
-                renumber[c] = new.add(tree.states[c].copy(), int(renumber[k]),
-                                      int(tree.origin[c]), tree.edges[c],
-                                      float(tree.edge_cost[c]))
+        for c in children[k]:
+            if kept[c]:  # (`add` copies the state into the new tree)
+                renumber[c] = new.add(states[c], renumber[k], origin[c], edges[c],
+                                      edge_cost[c])
                 queue.append(c)
-    return new, renumber
+    return new, np.array(renumber, dtype=np.int64)
 
 
 def _stop_nearby(entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:

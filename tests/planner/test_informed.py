@@ -151,6 +151,12 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     assert np.all(hopeless[drop])  # only nodes that cannot beat the best plan go
     for k in np.flatnonzero(~drop):  # a kept node's parent is kept
         assert k == 0 or not drop[tree.parent[k]]
+    # and a node goes exactly when no node at or below it must stay
+    must_stay = ~hopeless
+    must_stay[[0, *tree.path_to(best_node)]] = True
+    for k in range(n):
+        below = [j for j in range(n) if tree.is_ancestor(k, j)]
+        assert drop[k] == (not must_stay[below].any())
     pruned = informed.prune(tree, goals, best_node)
     if pruned is None:
         assert np.count_nonzero(drop) < 0.05 * n
@@ -160,6 +166,10 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     assert len(new) == n - np.count_nonzero(drop)
     kept_ids = sorted(new.states[:len(new), 1].astype(int).tolist())
     assert kept_ids == sorted(np.flatnonzero(~drop).tolist())  # no dropped node is left
+    order = [0]  # numbered breadth first, each node's children in their order
+    for k in order:
+        order.extend(c for c in tree.children[k] if not drop[c])
+    assert new.states[:len(new), 1].astype(int).tolist() == order
     assert all(0 <= g < len(new) for g in new_goals)
     assert [int(new.states[g, 1]) for g in new_goals] == [g for g in goals if not drop[g]]
     assert min(new.cost[g] for g in new_goals) == pytest.approx(best, abs=1e-9)
