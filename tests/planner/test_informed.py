@@ -453,3 +453,19 @@ def test_a_moved_joint_is_a_locomotion_joint_of_the_plan_moved_a_small_step(info
         assert exact == joint and np.array_equal(z, want)
         moved += joint
     assert 0 < moved < 200 and ours.bit_generator.state == plain.bit_generator.state
+
+
+def test_the_best_plans_states_are_its_edges_samples_whether_kept_or_sampled_anew(informed):
+    """`_record_best` keeps the last best plan's edge samples for the next: the states
+    it records are those a search without any kept samples records, bit for bit."""
+    tree, best = informed.tree, informed._best_goal_node()
+    kept = copy.copy(informed.informed)  # (`_record_best` replaces what it records)
+    kept._record_best(tree, best)
+    first = dict(kept._sampled)
+    kept._record_best(tree, best)  # every edge's samples kept from the call before
+    assert first and all(kept._sampled[k][1] is first[k][1] for k in first)
+    fresh = InformedSearch(kept.bounds, kept.prims)
+    fresh._record_best(tree, best)
+    assert fresh._sampled.keys() == kept._sampled.keys()
+    for a, b in zip(kept._along, fresh._along, strict=True):
+        assert np.array_equal(a, b)
