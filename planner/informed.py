@@ -31,7 +31,7 @@ from planner.goal import GoalRegion, PoseGoal
 from planner.image_space import ImageSpace, dims_index
 from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
 from planner.planar import wrap_angle
-from planner.primitive import Primitive
+from planner.primitive import Edge, Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.unicycle import UnicycleLocomotion
 from planner.state import TAU, THETA, XY, V, X, Y
@@ -152,6 +152,11 @@ class InformedSearch:
         self._joint_steps = [JOINT_STEP[list(p.space.dims)] for p in primitives]
         self._manipulation = next((p for p in primitives if isinstance(p, Manipulation)),
                                   None)
+        #: the last best plan's edges, by id, and their states every PATH_DT seconds
+        self._sampled: dict[int, tuple[Edge, np.ndarray]] = {}
+        #: `_through` of the nodes of a tree so far (the last one pruned or rebuilt)
+        self._known_tree: Tree | None = None
+        self._known = np.zeros(0)
 
     # -- the informed sampler ------------------------------------------------------------
     def sample(self, pi: int, draw: Callable[[], tuple[np.ndarray, bool]],
@@ -304,12 +309,12 @@ class InformedSearch:
         along: list[list[np.ndarray]] = [[] for _ in self.prims]
         entries: list[list[np.ndarray]] = [[] for _ in self.prims]
         joints: list[list[np.ndarray]] = [[] for _ in self.prims]
+        sampled: dict[int, tuple[Edge, np.ndarray]] = {}
         for k in tree.path_to(best_node)[1:]:
             edge = tree.edges[k]
             if edge is None or edge.duration <= EPS:
                 continue
-            n = max(1, int(math.ceil(edge.duration / PATH_DT)))
-            along[int(tree.origin[k])].append(edge.sample(np.linspace(0, edge.duration, n + 1)))
+            along[int(tree.origin[k])].append(self._states_along(edge, sampled))
             parent = int(tree.parent[k])
             if self.prims[int(tree.origin[k])] is self._manipulation and parent != 0 \
                     and self.prims[int(tree.origin[parent])] is not self._manipulation:
@@ -317,10 +322,25 @@ class InformedSearch:
             if self.prims[int(tree.origin[k])] is not self._manipulation and parent != 0 \
                     and tree.origin[parent] == tree.origin[k]:
                 joints[int(tree.origin[k])].append(tree.states[parent].copy())
+        self._sampled = sampled
         empty = np.zeros((0, tree.states.shape[1]))
         self._along = [np.concatenate(a) if a else empty for a in along]
         self._entries = [np.array(e) if e else empty for e in entries]
         self._joints = [np.array(j) if j else empty for j in joints]
+
+    def _states_along(self, edge: Edge, sampled: dict[int, tuple[Edge, np.ndarray]]
+                      ) -> np.ndarray:
+        """The edge's states every PATH_DT seconds, end to end, recorded in `sampled`; as
+        the last best plan's were where it is one of its edges (most of a better plan's
+        edges are the last one's, and an edge never changes)."""
+        known = self._sampled.get(id(edge))
+        if known is not None and known[0] is edge:
+            along = known[1]
+        else:
+            n = max(1, int(math.ceil(edge.duration / PATH_DT)))
+            along = edge.sample(np.linspace(0, edge.duration, n + 1))
+        sampled[id(edge)] = edge, along
+        return along
 
     # -- pruning ---------------------------------------------------------------------
     def prunable(self, tree: Tree, best_node: int) -> np.ndarray:
@@ -329,21 +349,32 @@ class InformedSearch:
         the bound on the cost-to-come rather than the node's cost: a node that a later
         rewire could bring cheaply is kept (its state may be hard to find again, e.g.
         a moving manipulation entry)."""
-        n = len(tree)
         best = float(tree.cost[best_node])
-        hopeless = self.bounds.through(tree.states[:n]) >= best - EPS
+        hopeless = self._through(tree) >= best - EPS
         keep = ~hopeless
         keep[0] = True
-        for k in tree.path_to(best_node):
-            keep[k] = True
-        # a kept node keeps its ancestors: walk each kept node up until a kept one
+        keep[tree.path_to(best_node)] = True
+        # a kept node keeps its ancestors: from the kept nodes up, a generation at a
+        # time, keeping the parents not kept yet, until none is left
         parent = tree.parent
-        for k in np.flatnonzero(keep).tolist():
-            j = int(parent[k])
-            while j != ROOT and not keep[j]:
-                keep[j] = True
-                j = int(parent[j])
+        frontier = np.flatnonzero(keep)
+        while frontier.size:
+            up = parent[frontier]
+            up = up[up != ROOT]
+            frontier = up[~keep[up]]
+            keep[frontier] = True
         return ~keep
+
+    def _through(self, tree: Tree) -> np.ndarray:
+        """The bound on the cost of any plan through each node of `tree`
+        (`TimeBounds.through`), bounded anew only for the nodes added since the last
+        prune: a node's state never changes, nor therefore its bound."""
+        n = len(tree)
+        known = self._known if self._known_tree is tree else np.zeros(0)
+        if known.size < n:
+            known = np.concatenate([known, self.bounds.through(tree.states[known.size:n])])
+        self._known_tree, self._known = tree, known
+        return known[:n]
 
     def prune(self, tree: Tree, goal_nodes: list[int],
               best_node: int) -> tuple[Tree, list[int]] | None:
@@ -356,6 +387,10 @@ class InformedSearch:
         if np.count_nonzero(drop) < PRUNE_SHARE * len(tree):
             return None
         rebuilt, renumber = rebuild(tree, ~drop, [p.space for p in self.prims])
+        kept = renumber >= 0
+        known = np.empty(len(rebuilt))
+        known[renumber[kept]] = self._through(tree)[kept]
+        self._known_tree, self._known = rebuilt, known
         return rebuilt, [int(renumber[g]) for g in goal_nodes if not drop[g]]
 
 
@@ -364,17 +399,20 @@ def rebuild(tree: Tree, keep: np.ndarray, spaces: list) -> tuple[Tree, np.ndarra
     children, each cost recomputed as its parent's plus its edge cost; and the map from
     old node ids to new ones (-1 for a dropped node). Image-space indices start empty."""
     new = Tree(tree.states[0].copy(), len(spaces), metrics=spaces)
-    renumber = np.full(len(tree), -1, dtype=np.int64)
+    n = len(tree)
+    # the per-node numbers as Python lists: the walk reads them one node at a time
+    kept, origin, edge_cost = keep.tolist(), tree.origin[:n].tolist(), tree.edge_cost[:n].tolist()
+    states, edges, children = tree.states, tree.edges, tree.children
+    renumber = [-1] * n
     renumber[0] = 0
     queue = [0]
     for k in queue:  # breadth first: the queue grows as it is walked
-        for c in tree.children[k]:
-            if keep[c]:
-                renumber[c] = new.add(tree.states[c].copy(), int(renumber[k]),
-                                      int(tree.origin[c]), tree.edges[c],
-                                      float(tree.edge_cost[c]))
+        for c in children[k]:
+            if kept[c]:  # (`add` copies the state into the new tree)
+                renumber[c] = new.add(states[c], renumber[k], origin[c], edges[c],
+                                      edge_cost[c])
                 queue.append(c)
-    return new, renumber
+    return new, np.array(renumber, dtype=np.int64)
 
 
 def _stop_nearby(entry: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -143,6 +143,7 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     best = tree.cost[best_node]
     informed = InformedSearch.__new__(InformedSearch)
     informed.bounds, informed.prims = _StoredBound(), []
+    informed._known_tree, informed._known = None, np.zeros(0)
     drop = informed.prunable(tree, best_node)
     n = len(tree)
     hopeless = tree.states[:n, 0] >= best - 1e-9
@@ -150,6 +151,12 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     assert np.all(hopeless[drop])  # only nodes that cannot beat the best plan go
     for k in np.flatnonzero(~drop):  # a kept node's parent is kept
         assert k == 0 or not drop[tree.parent[k]]
+    # and a node goes exactly when no node at or below it must stay
+    must_stay = ~hopeless
+    must_stay[[0, *tree.path_to(best_node)]] = True
+    for k in range(n):
+        below = [j for j in range(n) if tree.is_ancestor(k, j)]
+        assert drop[k] == (not must_stay[below].any())
     pruned = informed.prune(tree, goals, best_node)
     if pruned is None:
         assert np.count_nonzero(drop) < 0.05 * n
@@ -159,11 +166,20 @@ def test_pruning_keeps_invariants_the_best_plan_and_drops_only_hopeless_nodes(op
     assert len(new) == n - np.count_nonzero(drop)
     kept_ids = sorted(new.states[:len(new), 1].astype(int).tolist())
     assert kept_ids == sorted(np.flatnonzero(~drop).tolist())  # no dropped node is left
+    order = [0]  # numbered breadth first, each node's children in their order
+    for k in order:
+        order.extend(c for c in tree.children[k] if not drop[c])
+    assert new.states[:len(new), 1].astype(int).tolist() == order
     assert all(0 <= g < len(new) for g in new_goals)
     assert [int(new.states[g, 1]) for g in new_goals] == [g for g in goals if not drop[g]]
     assert min(new.cost[g] for g in new_goals) == pytest.approx(best, abs=1e-9)
     for k in range(1, len(new)):  # the same edges: each old cost is reproduced
         assert new.cost[k] == pytest.approx(tree.cost[int(new.states[k, 1])], abs=1e-9)
+    # the bounds carried over to the new tree are those of its nodes' own states, and
+    # a node added since is bounded anew
+    assert np.array_equal(informed._through(new), new.states[:len(new), 0])
+    new.add(np.array([bound, -1.0, 0.0, 0.0, 0.0]), 0, 0, None, cost)
+    assert np.array_equal(informed._through(new), new.states[:len(new), 0])
 
 
 @pytest.mark.parametrize("mode", ["parallel", "sequential"])
@@ -437,3 +453,19 @@ def test_a_moved_joint_is_a_locomotion_joint_of_the_plan_moved_a_small_step(info
         assert exact == joint and np.array_equal(z, want)
         moved += joint
     assert 0 < moved < 200 and ours.bit_generator.state == plain.bit_generator.state
+
+
+def test_the_best_plans_states_are_its_edges_samples_whether_kept_or_sampled_anew(informed):
+    """`_record_best` keeps the last best plan's edge samples for the next: the states
+    it records are those a search without any kept samples records, bit for bit."""
+    tree, best = informed.tree, informed._best_goal_node()
+    kept = copy.copy(informed.informed)  # (`_record_best` replaces what it records)
+    kept._record_best(tree, best)
+    first = dict(kept._sampled)
+    kept._record_best(tree, best)  # every edge's samples kept from the call before
+    assert first and all(kept._sampled[k][1] is first[k][1] for k in first)
+    fresh = InformedSearch(kept.bounds, kept.prims)
+    fresh._record_best(tree, best)
+    assert fresh._sampled.keys() == kept._sampled.keys()
+    for a, b in zip(kept._along, fresh._along, strict=True):
+        assert np.array_equal(a, b)
