@@ -56,7 +56,7 @@ class NeighbourIndex:
                  state_size: int = STATE_SIZE):
         self.ids = np.zeros(capacity, dtype=np.int64)
         self.coords = np.zeros((dimension, capacity))  # one row per coordinate
-        self.states = np.zeros((capacity, state_size))
+        self.states = _state_rows(capacity, state_size)
         self.n = 0
         self._periods = np.asarray(periods, dtype=np.float64)
         #: the last k-th distance, by kind of query (`_slot`); 0 while none
@@ -133,9 +133,16 @@ class NeighbourIndex:
         """Twice the capacity."""
         self.ids = np.concatenate([self.ids, np.zeros_like(self.ids)])
         self.coords = np.concatenate([self.coords, np.zeros_like(self.coords)], axis=1)
-        self.states = np.concatenate([self.states, np.zeros_like(self.states)])
+        states, self.states = self.states, _state_rows(len(self.ids), self.states.shape[1])
+        self.states[: len(states)] = states
         self._work = np.empty((4, self.ids.shape[0]))
         self._pos = np.empty(self.ids.shape[0], dtype=np.int64)
+
+
+def _state_rows(capacity: int, state_size: int) -> np.ndarray:
+    """Room for `capacity` states, one row each, stored one column per state value, so
+    that a filter of candidates reads one value of every member as one contiguous run."""
+    return np.zeros((state_size, capacity)).T
 
 
 class _Grid:
@@ -344,6 +351,27 @@ def _ball(q: np.ndarray, r: float, keep: np.ndarray, coords: np.ndarray, n: int,
                     pos, found, inside)
 
 
+@njit("int64(boolean[::1], int64, int64, int64[::1])", cache=True)
+def _few_admitted(keep: np.ndarray, n: int, k: int, pos: np.ndarray) -> int:
+    """Where `keep` admits k of the n members or fewer (an empty `keep`: all), their
+    positions at the front of pos, in order, and how many; else -1 (found out at the
+    (k+1)-th admitted member)."""
+    if keep.shape[0] == 0:
+        if n > k:
+            return -1
+        for i in range(n):
+            pos[i] = i
+        return n
+    m = 0
+    for i in range(n):
+        if keep[i]:
+            if m == k:
+                return -1
+            pos[m] = i
+            m += 1
+    return m
+
+
 @njit("int64(int64, boolean[::1])", cache=True)
 def _slot(k: int, keep: np.ndarray) -> int:
     """The kind of a query, for its guess of the ball: Nearest or not, filtered or not."""
@@ -359,10 +387,15 @@ def _query(q: np.ndarray, k: int, r: float, limit: float, keep: np.ndarray,
            width: np.ndarray, cells: np.ndarray, work: np.ndarray, pos: np.ndarray) -> int:
     """The query of `NeighbourIndex`: the k nearest members to q within `limit` that
     `keep` admits, by `first_k_in_order`; returns how many (their positions at the
-    front of pos). The ball starts at radius r (r <= 0: the last k-th distance of this
-    kind of query, `guess[_slot]`, or one grid cell) and widens until it holds k of
-    them, reaches `limit` or holds every member; with no grid (empty `order`) it is
-    `limit` at once."""
+    front of pos). With no range, where k or fewer are admitted, those are the answer
+    (`_few_admitted`: no distance needed). Else the ball starts at radius r (r <= 0:
+    the last k-th distance of this kind of query, `guess[_slot]`, or one grid cell) and
+    widens until it holds k of them, reaches `limit` or holds every member; with no
+    grid (empty `order`) it is `limit` at once."""
+    if limit == np.inf:
+        few = _few_admitted(keep, n, k, pos)
+        if few >= 0:
+            return few
     slot = _slot(k, keep)
     if order.shape[0] == 0:
         r = limit
