@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 import planner.neighbour_index as neighbour_index
 from planner.image_space import ImageSpace
-from planner.neighbour_index import NeighbourIndex
+from planner.neighbour_grid import cells_per_axis, collect
+from planner.neighbour_index import NeighbourIndex, _scan_admitted
 from planner.psearch import PSearch, SearchSettings
 
 #: per weighted coordinate: x, y plain; an angle (weight 0.4); a plain speed
@@ -124,7 +125,7 @@ def plain_cells_per_axis(extent: np.ndarray, target: float) -> np.ndarray:
 @settings(max_examples=200, deadline=None)
 def test_the_grids_cells_per_axis_are_the_plain_bisections(extent, target):
     extent = np.array(extent)
-    np.testing.assert_array_equal(neighbour_index._cells_per_axis(extent, target),
+    np.testing.assert_array_equal(cells_per_axis(extent, target),
                                   plain_cells_per_axis(extent, target))
 
 
@@ -252,3 +253,22 @@ def test_balls_cut_to_their_chords_miss_no_member():
             np.testing.assert_array_equal(index.nearest(q, k, radius), ids[want])
         for radius in (0.05, 0.25, 1.0):
             np.testing.assert_array_equal(index.within(q, radius), ids[d <= radius])
+
+
+@given(st.integers(0, 2**32 - 1), st.integers(1, 300), st.floats(0.0, 1.0),
+       st.sampled_from([0.3, math.inf]))
+@settings(max_examples=60, deadline=None)
+def test_the_admitted_alone_are_the_candidates_a_filtered_scan_collects(seed, n, share,
+                                                                        radius):
+    """With no grid, a filter's members measured alone (gathered first) are the
+    candidates, positions and squares, that a scan of every member keeps."""
+    rng = np.random.default_rng(seed)
+    coords = np.ascontiguousarray(rng.uniform(-1, 1, (4, n)) * [[1], [1], [3], [1]])
+    keep, q = rng.random(n) < share, rng.uniform(-1, 1, 4)
+    work, pos = np.empty((8, n)), np.empty(n, dtype=np.int64)
+    found = collect(coords, 0, n, pos, False, q, radius, keep, PERIODS, work, pos, 0, 0)[0]
+    want_pos, want_squares = pos[:found].copy(), work[3, :found].copy()
+    work, pos = np.full((8, n), np.nan), np.full(n, -1)
+    assert _scan_admitted(q, radius, keep, coords, n, PERIODS, work, pos) == found
+    np.testing.assert_array_equal(pos[:found], want_pos)
+    np.testing.assert_array_equal(work[3, :found], want_squares)
