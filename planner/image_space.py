@@ -109,21 +109,24 @@ def _wrapped_differences(column: np.ndarray, first: int, stop: int, qk: float,
     without a division; else (far or NaN coordinates) % itself."""
     half = period / 2
     near = True
-    for i in range(first, stop):
-        y = column[i] - qk + half
+    values, wrapped = column[first:stop], out[first:stop]  # (indices from 0: vectorised)
+    for i in range(values.shape[0]):
+        y = values[i] - qk + half
         near &= (-period <= y) & (y < period + period)
         y = y - period if y >= period else y
-        out[i] = (y + period if y < 0.0 else y) - half
+        wrapped[i] = (y + period if y < 0.0 else y) - half
     if not near:
-        for i in range(first, stop):
-            out[i] = (column[i] - qk + half) % period - half
+        for i in range(values.shape[0]):
+            wrapped[i] = (values[i] - qk + half) % period - half
 
 
 @njit("void(float64[::1], int64, int64, float64, float64[::1], boolean)", cache=True)
 def _add_squares(values: np.ndarray, first: int, stop: int, offset: float,
                  total: np.ndarray, first_term: bool) -> None:
-    """total[i] += (values[i] - offset)^2 for i in first..stop-1 (first term: =)."""
-    for i in range(first, stop):
+    """total[i] += (values[i] - offset)^2 for i in first..stop-1 (first term: =), over
+    slices indexed from 0, which the compiler vectorises (several times faster)."""
+    values, total = values[first:stop], total[first:stop]
+    for i in range(values.shape[0]):
         d = values[i] - offset
         total[i] = d * d if first_term else total[i] + d * d
 
@@ -148,8 +151,9 @@ def squared_distances(columns: np.ndarray, first: int, stop: int, q: np.ndarray,
         else:
             _add_squares(columns[k], first, stop, q[k], total, k < 2)
     if q.shape[0] > 1:
-        for i in range(first, stop):
-            even[i] += odd[i]
+        sums, odd_sums = even[first:stop], odd[first:stop]
+        for i in range(sums.shape[0]):
+            sums[i] += odd_sums[i]
 
 
 @njit("float64[::1](float64[:, :], float64[:], float64[:])", cache=True)
