@@ -25,6 +25,10 @@ class GoalRegion(ABC):
     def satisfied(self, states: np.ndarray) -> np.ndarray:
         """(N,) mask of solved states."""
 
+    def reached(self, z: np.ndarray) -> bool:
+        """`satisfied` of one state (the search asks it of every new node)."""
+        return bool(self.satisfied(z[None])[0])
+
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         """A goal-biased sample (full state)."""
@@ -49,11 +53,19 @@ class PoseGoal(GoalRegion):
     primitive: int = 0
 
     def satisfied(self, states: np.ndarray) -> np.ndarray:
-        """Compiled (`pose_goal_reached`): the search asks it of every new node."""
         s = np.asarray(states, dtype=float).reshape(-1, STATE_SIZE)
+        return pose_goal_reached(s, *self._kernel_args())
+
+    def reached(self, z: np.ndarray) -> bool:
+        """Compiled (`pose_reached`), one state in and a bool out: numba boxes a
+        returned array at some cost, and the search asks this of every new node."""
+        return pose_reached(z, *self._kernel_args())
+
+    def _kernel_args(self) -> tuple[float, ...]:
+        """The goal's parameters as `pose_reached` takes them (NaN: any heading)."""
         theta = math.nan if self.theta is None else self.theta
-        return pose_goal_reached(s, self.x, self.y, self.tolerance, self.stop_speed,
-                                 self.tau, theta, self.theta_tolerance)
+        return (self.x, self.y, self.tolerance, self.stop_speed, self.tau, theta,
+                self.theta_tolerance)
 
     connect_radius: float = 2.0
 
@@ -74,21 +86,29 @@ class PoseGoal(GoalRegion):
         return state(self.x, self.y, theta, 0.0, self.tau)
 
 
+@njit("boolean(float64[:], float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def pose_reached(s: np.ndarray, x: float, y: float, tolerance: float, stop_speed: float,
+                 tau: float, theta: float, theta_tolerance: float) -> bool:
+    """`PoseGoal.reached` of a state (5,): within `tolerance` of (x, y), stopped
+    (|v| <= stop_speed), at `tau`, and heading within `theta_tolerance` of theta (any
+    heading where theta is NaN)."""
+    return math.hypot(s[X] - x, s[Y] - y) <= tolerance \
+        and abs(s[V]) <= stop_speed and abs(s[TAU] - tau) <= 1e-9 \
+        and (math.isnan(theta)
+             or abs(compiled_wrap_angle(s[THETA] - theta)) <= theta_tolerance)
+
+
 @njit("boolean[:](float64[:, :], float64, float64, float64, float64, float64, float64,"
       " float64)", cache=True)
 def pose_goal_reached(states: np.ndarray, x: float, y: float, tolerance: float,
                       stop_speed: float, tau: float, theta: float,
                       theta_tolerance: float) -> np.ndarray:
-    """`PoseGoal.satisfied` of each state (N, 5): within `tolerance` of (x, y), stopped
-    (|v| <= stop_speed), at `tau`, and heading within `theta_tolerance` of theta (any
-    heading where theta is NaN)."""
+    """`pose_reached` of each state (N, 5)."""
     out = np.empty(states.shape[0], dtype=np.bool_)
     for i in range(states.shape[0]):
-        s = states[i]
-        out[i] = math.hypot(s[X] - x, s[Y] - y) <= tolerance \
-            and abs(s[V]) <= stop_speed and abs(s[TAU] - tau) <= 1e-9 \
-            and (math.isnan(theta)
-                 or abs(compiled_wrap_angle(s[THETA] - theta)) <= theta_tolerance)
+        out[i] = pose_reached(states[i], x, y, tolerance, stop_speed, tau, theta,
+                              theta_tolerance)
     return out
 
 

@@ -121,7 +121,7 @@ class PSearch:
         goal, s = self.problem.goal, self.settings
         self.goal_nodes: list[int] = []
         self._set_plan([])
-        if goal.satisfied(start[None])[0]:
+        if goal.reached(start):
             self.goal_nodes.append(0)
         history: list[tuple[float, int, float]] = []
         best, first_time, first_it = math.inf, math.nan, math.inf
@@ -209,8 +209,9 @@ class PSearch:
                               for p in self.prims]
 
     def _goal_cost(self) -> float:
-        """The cost of the best goal node (ndarray.min less its Python-level wrapping)."""
-        return float(np.minimum.reduce(self.tree.cost[self.goal_nodes]))
+        """The cost of the best goal node (asked every round: of a few nodes, Python's min
+        is cheaper than numpy's)."""
+        return min(map(self.tree.cost.item, self.goal_nodes))
 
     def _best_goal_node(self) -> int:
         ids = np.asarray(self.goal_nodes)
@@ -249,29 +250,32 @@ class PSearch:
         a primitive that may run from here (a moving manipulation cannot be rewired
         once chained, so it had better be whole). `coords`: the node's, by
         `_index_new`."""
-        tree, goal = self.tree, self.problem.goal
-        if goal.satisfied(tree.states[node][None])[0]:
+        goal, z = self.problem.goal, self.tree.states[node]
+        if goal.reached(z):
             self.goal_nodes.append(node)
             return
         if coords[goal.primitive] is not None:
-            self._try_edge(node, goal.primitive, goal.connection_target(tree.states[node]),
-                           to_goal=True)
+            self._try_edge(node, goal.primitive, goal.connection_target(z), to_goal=True)
         for qi, q in enumerate(self.prims):
             if coords[qi] is not None and qi != goal.primitive:
-                end = self._try_edge(node, qi, q.completion_target(tree.states[node]))
+                end = self._try_edge(node, qi, q.completion_target(z))
                 if end is not None:
                     self._connect_directly(end, self._index_new(end))
 
     def _try_edge(self, node: int, qi: int, target: np.ndarray | None,
                   to_goal: bool = False) -> int | None:
-        """Connect `node` to `target` with primitive qi; the new node, or None."""
+        """Connect `node` to `target` with primitive qi (to the goal: only if that beats
+        the best plan, asked before the costlier validity checks); the new node, or
+        None."""
         tree, q = self.tree, self.prims[qi]
         if target is None:
             return None
         edge = q.connect(tree.states[node], target)
-        if edge is None or not self._valid(node, q, edge):
+        if edge is None:
             return None
         if to_goal and self.goal_nodes and tree.cost[node] + edge.cost >= self._goal_cost():
+            return None
+        if not q.valid(edge, self._origin_names(node)):
             return None
         end = tree.add(edge.end, node, qi, edge, edge.cost)
         if to_goal:
@@ -365,7 +369,7 @@ class PSearch:
         found in its own image space."""
         tree = self.tree
         z_new, c_new = tree.states[new], tree.cost[new]
-        after = self._origin_names(new)
+        after, ancestors = self._origin_names(new), None
         for qi, q in enumerate(self.prims):
             if coords[qi] is None:
                 continue
@@ -377,22 +381,21 @@ class PSearch:
             improving, edges = q.rewiring(z_new, c_new, tree.states, tree.cost, near, after)
             if not edges:
                 continue
+            if ancestors is None:  # (rewiring one of them would loop; rewiring others
+                ancestors = set(tree.path_to(new))  # leaves new's path as it is)
             nodes = near[improving]
             for j, cost, e in zip(nodes.tolist(), tree.cost[nodes].tolist(), edges,
                                   strict=True):
                 if tree.cost[j] != cost:  # an earlier rewire made j cheaper
                     e = q.valid_connections(z_new, tree.states[j:j + 1],
                                             np.array([tree.cost[j] - c_new - EPS]), after)[0]
-                if e is not None and not tree.is_ancestor(j, new):  # (that would loop)
+                if e is not None and j not in ancestors:
                     tree.rewire(j, new, e, e.cost)
 
     def _origin_names(self, nodes: int | np.ndarray) -> str | None | np.ndarray:
         """The names of the primitives that made `nodes`, a node or an array of them
         (None for the start)."""
         return self._names[self.tree.origin[nodes]]
-
-    def _valid(self, parent: int, p: Primitive, edge: Edge) -> bool:
-        return p.valid(edge, self._origin_names(parent))
 
     def _index_new(self, node: int) -> list[np.ndarray | None]:
         """Register the node in every image space it lies in; returns, per image space,

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from planner.goal import PoseGoal
+from planner.goal import BallGoal, PoseGoal
 from planner.planar import wrap_angles
 
 
@@ -33,3 +33,12 @@ def test_a_pose_goal_is_its_formulas_bit_for_bit(theta):
     assert want.sum() > 100 and (~want).sum() > 100
     np.testing.assert_array_equal(goal.satisfied(s), want)
     assert goal.satisfied(s[7]).shape == (1,)  # a single state, as the search asks
+    assert [goal.reached(z) for z in s[:400]] == want[:400].tolist()
+
+
+def test_a_goal_reached_by_one_state_is_its_satisfied_mask():
+    goal = BallGoal(np.array([1.0, 2.0, 0.0, 0.0]), 0.5)
+    s = np.zeros((3, 5))
+    s[0, :2] = [1.2, 2.1]
+    s[2, :2] = [1.0, 2.5]  # on the border: in
+    assert [goal.reached(z) for z in s] == goal.satisfied(s).tolist() == [True, False, True]
