@@ -209,8 +209,7 @@ class PSearch:
                               for p in self.prims]
 
     def _goal_cost(self) -> float:
-        """The cost of the best goal node (asked every round: of a few nodes, Python's min
-        is cheaper than numpy's)."""
+        """The best goal node's cost (asked often: Python's min of a few is the cheaper)."""
         return min(map(self.tree.cost.item, self.goal_nodes))
 
     def _best_goal_node(self) -> int:
@@ -248,14 +247,18 @@ class PSearch:
         """Shortcuts from a new node that RRT* would otherwise find only through many
         lucky samples: the goal (reaching it needs v = 0 exactly), and the completion of
         a primitive that may run from here (a moving manipulation cannot be rewired
-        once chained, so it had better be whole). `coords`: the node's, by
-        `_index_new`."""
-        goal, z = self.problem.goal, self.tree.states[node]
+        once chained, so it had better be whole); the goal only from a node cheaper than
+        the best plan (no edge costs less than nothing). `coords`: by `_index_new`."""
+        tree, goal = self.tree, self.problem.goal
+        z, best = tree.states[node], self._goal_cost() if self.goal_nodes else None
         if goal.reached(z):
             self.goal_nodes.append(node)
             return
-        if coords[goal.primitive] is not None:
-            self._try_edge(node, goal.primitive, goal.connection_target(z), to_goal=True)
+        if coords[goal.primitive] is not None and (best is None or tree.cost[node] < best):
+            end = self._try_edge(node, goal.primitive, goal.connection_target(z), best)
+            if end is not None:
+                self._index_new(end)
+                self.goal_nodes.append(end)
         for qi, q in enumerate(self.prims):
             if coords[qi] is not None and qi != goal.primitive:
                 end = self._try_edge(node, qi, q.completion_target(z))
@@ -263,25 +266,20 @@ class PSearch:
                     self._connect_directly(end, self._index_new(end))
 
     def _try_edge(self, node: int, qi: int, target: np.ndarray | None,
-                  to_goal: bool = False) -> int | None:
-        """Connect `node` to `target` with primitive qi (to the goal: only if that beats
-        the best plan, asked before the costlier validity checks); the new node, or
-        None."""
+                  best: float | None = None) -> int | None:
+        """Connect `node` to `target` with primitive qi, where `best` is given only by an
+        edge that makes the target cheaper than it (none dearer built or checked: +EPS,
+        one left out loses even with round-off); the new node, or None."""
         tree, q = self.tree, self.prims[qi]
         if target is None:
             return None
-        edge = q.connect(tree.states[node], target)
-        if edge is None:
-            return None
-        if to_goal and self.goal_nodes and tree.cost[node] + edge.cost >= self._goal_cost():
+        edge = q.connect(tree.states[node], target) if best is None else \
+            next(q.connect_options(tree.states[node], target, best - tree.cost[node] + EPS), None)
+        if edge is None or best is not None and tree.cost[node] + edge.cost >= best:
             return None
         if not q.valid(edge, self._origin_names(node)):
             return None
-        end = tree.add(edge.end, node, qi, edge, edge.cost)
-        if to_goal:
-            self._index_new(end)
-            self.goal_nodes.append(end)
-        return end
+        return tree.add(edge.end, node, qi, edge, edge.cost)
 
     def _nearest(self, pi: int, z: np.ndarray) -> int | None:
         """The member of image space pi nearest to z (among those that may start an edge
@@ -379,13 +377,12 @@ class PSearch:
             if near.size == 0:
                 continue
             improving, edges = q.rewiring(z_new, c_new, tree.states, tree.cost, near, after)
-            if not edges:
-                continue
+            if edges.count(None) == len(edges):
+                continue  # (no valid connection wins)
             if ancestors is None:  # (rewiring one of them would loop; rewiring others
                 ancestors = set(tree.path_to(new))  # leaves new's path as it is)
             nodes = near[improving]
-            for j, cost, e in zip(nodes.tolist(), tree.cost[nodes].tolist(), edges,
-                                  strict=True):
+            for j, cost, e in zip(nodes.tolist(), tree.cost[nodes].tolist(), edges, strict=True):
                 if tree.cost[j] != cost:  # an earlier rewire made j cheaper
                     e = q.valid_connections(z_new, tree.states[j:j + 1],
                                             np.array([tree.cost[j] - c_new - EPS]), after)[0]

@@ -159,3 +159,32 @@ def test_an_exact_sample_has_the_best_plans_nodes_among_its_near_candidates(scen
         admitted = [j for j in planner.plan_nodes.tolist() if tree.states[j, TAU] == z[TAU]]
         assert got[:2].tolist() == near.tolist() and len(set(got.tolist())) == got.size
         assert set(got.tolist()) == set(near.tolist()) | set(admitted)
+
+
+class _PlainGoalConnections(PSearch):
+    """`_try_edge` as it reads without its budget: connect's edge, its cost judged after
+    it is built."""
+
+    def _try_edge(self, node, qi, target, best=None):
+        tree, q = self.tree, self.prims[qi]
+        edge = None if target is None else q.connect(tree.states[node], target)
+        if edge is None or best is not None and tree.cost[node] + edge.cost >= best:
+            return None
+        if not q.valid(edge, self._origin_names(node)):
+            return None
+        return tree.add(edge.end, node, qi, edge, edge.cost)
+
+
+def test_goal_connections_under_the_best_plans_cost_grow_the_same_tree(scenario):
+    """A goal connection is asked for only under the best plan's cost (none dearer is
+    built): the tree, the goal nodes and the cost history are those of building every
+    one and judging it after."""
+    problem, settings = build_problem(scenario, seed=0, max_iterations=600, time_limit=NO_CLOCK)
+    fast, plain = PSearch(problem, settings), _PlainGoalConnections(problem, settings)
+    a, b = fast.solve(), plain.solve()
+    n = len(a.tree)
+    assert a.found and len(b.tree) == n and len(a.cost_history) > 2
+    assert np.array_equal(a.tree.states[:n], b.tree.states[:n])
+    assert np.array_equal(a.tree.parent[:n], b.tree.parent[:n])
+    assert fast.goal_nodes == plain.goal_nodes
+    assert [c for _, _, c in a.cost_history] == [c for _, _, c in b.cost_history]
