@@ -31,9 +31,11 @@ from planner.primitives.manipulation_connections import (
     completion_arcs,
     connection_arc,
     connection_arcs,
+    connection_end,
     max_curvature,
     parent_arcs,
     progress_times,
+    reproduces,
 )
 from planner.primitives.manipulation_entries import EntryPlacement
 from planner.primitives.manipulation_reach import arm_reach_kernel
@@ -209,8 +211,7 @@ class Manipulation(Primitive):
         the order of their bounds, each one found valid lowering the bar, as there) get
         an edge and a check."""
         starts, costs = states.take(candidates, axis=0), costs[candidates]
-        rows = parent_arcs(starts, z_to, self._distances(starts, z_to[None]), costs, bar,
-                           EPS, *self._arc_constants)
+        rows = parent_arcs(starts, z_to, costs, bar, EPS, *self._arc_constants)
         if rows.shape[0] == 0:
             return None
         names, costs = after(candidates), costs.tolist()
@@ -229,11 +230,10 @@ class Manipulation(Primitive):
                  ) -> tuple[np.ndarray, list[Edge | None]]:
         """`Primitive.rewiring` with the candidates' bounds and the arcs onto those that
         win from one compiled call (`child_arcs`): only an end with an arc cheaper than
-        its budget at its own speed gets an edge (`valid_connections`)."""
+        its budget whose edge reproduces it gets an edge (`valid_connections`)."""
         ends = states.take(candidates, axis=0)
-        rows = child_arcs(z_from, ends, self._distances(z_from[None], ends),
-                          cost_from, costs[candidates], EPS, SAME_STATE_TOLERANCE[V],
-                          *self._arc_constants)
+        rows = child_arcs(z_from, ends, cost_from, costs[candidates], EPS,
+                          SAME_STATE_TOLERANCE, *self._arc_constants)
         improving = rows[:, 0].astype(np.int64)
         return improving, self._valid_arcs(z_from, ends[improving], rows[:, 1:5],
                                            rows[:, 5] != 0.0, after)
@@ -242,22 +242,26 @@ class Manipulation(Primitive):
                           after: str | None) -> list[Edge | None]:
         """`Primitive.valid_connections` with every end's arc from one compiled call
         (`_connections`): only the ends with one cheaper than their budget get an edge,
-        and none at another speed (the arc keeps z_from's, so no such edge reproduces
-        the end: `same_state`)."""
+        and only where it reproduces the end (`reproduces`, after the cheap test that
+        the arc, keeping z_from's speed, keeps the end's)."""
         arcs = self._connections(z_from[None], ends)
-        cheaper = (arcs[:, 2] < budgets) \
+        usable = (arcs[:, 2] < budgets) \
             & (np.abs(ends[:, V] - z_from[V]) <= SAME_STATE_TOLERANCE[V])
-        return self._valid_arcs(z_from, ends, arcs, cheaper, after)
+        for j in np.flatnonzero(usable).tolist():
+            v, k, duration, _ = arcs[j].tolist()
+            usable[j] = reproduces(z_from, v, k, duration, ends[j], SAME_STATE_TOLERANCE)
+        return self._valid_arcs(z_from, ends, arcs, usable, after)
 
     def _valid_arcs(self, z_from: np.ndarray, ends: np.ndarray, arcs: np.ndarray,
-                    cheaper: np.ndarray, after: str | None) -> list[Edge | None]:
+                    usable: np.ndarray, after: str | None) -> list[Edge | None]:
         """Per end, the edge of its arc (rows v, curvature, duration, tau's rate) from
-        z_from where `cheaper` lets it compete, reproduces the end (`same_state`) and is
-        valid; else None (Rewire's edges, `rewiring` and `valid_connections`)."""
+        z_from where `usable` (cheaper than its budget, reproducing the end) lets it
+        compete and it is valid; else None (Rewire's edges, `rewiring` and
+        `valid_connections`)."""
         out: list[Edge | None] = [None] * len(ends)
-        for j in np.flatnonzero(cheaper).tolist():
+        for j in np.flatnonzero(usable).tolist():
             edge = self._connection_edge(z_from, ends[j], *arcs[j].tolist())
-            if self.same_state(edge.end, ends[j]) and self.valid(edge, after):
+            if self.valid(edge, after):
                 out[j] = edge
         return out
 
@@ -266,33 +270,24 @@ class Manipulation(Primitive):
         """The exact arc onto z_to: v, curvature, duration and tau's rate, or None."""
         x0, y0, th0, v, tau0 = z_from.tolist()
         x1, y1, _, _, tau1 = z_to.tolist()
-        arc = connection_arc(x0, y0, th0, v, tau0, x1, y1, tau1, math.hypot(x1 - x0, y1 - y0),
-                             *self._arc_constants)
+        arc = connection_arc(x0, y0, th0, v, tau0, x1, y1, tau1, *self._arc_constants)
         return None if math.isnan(arc[2]) else arc
 
     def _connections(self, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
         """`_connection` of pairs of starts and ends (N or 1, 5), broadcast: rows (N, 4)
         v, curvature, duration, tau's rate, NaN where none exists."""
         return connection_arcs(np.ascontiguousarray(starts, dtype=float),
-                               np.ascontiguousarray(ends, dtype=float),
-                               self._distances(starts, ends), *self._arc_constants)
-
-    @staticmethod
-    def _distances(starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-        """The distances (N,) between pairs of starts and ends (N or 1, 5), broadcast,
-        from math.hypot, which rounds correctly (libm's hypot, which compiled code and
-        numpy call, may be an ulp off): the same durations as everywhere else."""
-        dx = ends[:, X] - starts[:, X]
-        dy = ends[:, Y] - starts[:, Y]
-        return np.fromiter(map(math.hypot, dx.tolist(), dy.tolist()), float, dx.size)
+                               np.ascontiguousarray(ends, dtype=float), *self._arc_constants)
 
     def _connection_edge(self, z_from: np.ndarray, z_to: np.ndarray, v: float, k: float,
                          duration: float, tau_rate: float) -> Edge:
         """The edge of `_connection`'s arc, ending exactly at z_to (its tau; its position
-        too when the base moves)."""
-        end_xy = (float(z_to[X]), float(z_to[Y])) if v > 1e-9 else None
-        return self._edge(z_from, v, k, duration, tau_rate, end_tau=float(z_to[TAU]),
-                          end_xy=end_xy)
+        too when the base moves: `connection_end`)."""
+        x0, y0, th0 = z_from[:THETA + 1].tolist()
+        x1, y1, _, _, tau1 = z_to.tolist()
+        end = state(*connection_end(x0, y0, th0, v, k, duration, x1, y1, tau1))
+        return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
+                       self.max_sagitta)
 
     def completion_target(self, z: np.ndarray) -> np.ndarray | None:
         """From an entry (where the trigger holds), the whole task at the full rate, the
@@ -374,12 +369,11 @@ class Manipulation(Primitive):
     def _max_curvature(self, v: float) -> float:
         return max_curvature(v, self.task.max_turn_rate, self._tightest)
 
-    def _edge(self, z_from: np.ndarray, v: float, k: float, duration: float, tau_rate: float,
-              end_tau: float | None = None, end_xy: tuple[float, float] | None = None) -> Edge:
+    def _edge(self, z_from: np.ndarray, v: float, k: float, duration: float,
+              tau_rate: float) -> Edge:
+        """The steered edge: v and curvature k for duration, tau rising at tau_rate."""
         x, y, theta = arc_end(z_from, v, k, duration)
-        if end_xy is not None:
-            x, y = end_xy
-        tau = min(z_from[TAU] + tau_rate * duration, 1.0) if end_tau is None else end_tau
+        tau = min(z_from[TAU] + tau_rate * duration, 1.0)
         end = state(x, y, wrap_angle(theta), v, tau)
         return ArcEdge(self.name, z_from.copy(), end, duration, duration, v, k, tau_rate,
                        self.max_sagitta)

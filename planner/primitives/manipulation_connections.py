@@ -14,6 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
+from planner.compiled_hypot import compiled_hypot
 from planner.compiled_planar import compiled_to_local, compiled_to_world, compiled_wrap_angle
 from planner.primitives.arc import arc_step
 
@@ -26,12 +27,12 @@ def max_curvature(v: float, max_turn_rate: float, tightest: float) -> float:
 
 
 @njit("UniTuple(float64, 4)(float64, float64, float64, float64, float64, float64, float64,"
-      " float64, float64, float64, float64, float64, float64)", cache=True)
+      " float64, float64, float64, float64, float64)", cache=True)
 def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: float,
-                   y1: float, tau1: float, d: float, fastest: float, rate: float,
+                   y1: float, tau1: float, fastest: float, rate: float,
                    max_turn_rate: float, tightest: float) -> tuple[float, float, float, float]:
     """The exact arc from (x0, y0, th0) at speed v and progress tau0 onto (x1, y1) and
-    tau1, d apart: v, curvature, duration and tau's rate; NaNs where none exists. Tau
+    tau1: v, curvature, duration and tau's rate; NaNs where none exists. Tau
     must rise (to at most 1) no faster than `rate`, the start be no faster than
     `fastest`, a standing base stay put, and a moving one reach x1, y1 on an arc at its
     speed no tighter than `max_curvature`."""
@@ -39,6 +40,7 @@ def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: 
     progress = tau1 - tau0
     if progress < 1e-9 or tau1 > 1.0 or v > fastest:
         return none
+    d = compiled_hypot(x1 - x0, y1 - y0)  # (math.hypot's rounding: `compiled_hypot`)
     if v <= 1e-9:
         return none if d > 1e-9 else (0.0, 0.0, progress / rate, rate)
     if d < 1e-9:
@@ -54,20 +56,47 @@ def connection_arc(x0: float, y0: float, th0: float, v: float, tau0: float, x1: 
     return v, k, duration, progress / duration
 
 
-@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64[::1], float64, float64,"
-      " float64, float64)", cache=True)
-def connection_arcs(starts: np.ndarray, ends: np.ndarray, d: np.ndarray, fastest: float,
-                    rate: float, max_turn_rate: float, tightest: float) -> np.ndarray:
-    """`connection_arc` from each start onto its end (N or 1, 5 each, broadcast; d (N,)
-    the distances between them), as rows (N, 4). (Compiled as a whole: ChooseParent and
-    Rewire ask for every Near candidate.)"""
-    out = np.empty((d.size, 4))
-    for i in range(d.size):
+@njit("float64[:, ::1](float64[:, ::1], float64[:, ::1], float64, float64, float64, float64)",
+      cache=True)
+def connection_arcs(starts: np.ndarray, ends: np.ndarray, fastest: float, rate: float,
+                    max_turn_rate: float, tightest: float) -> np.ndarray:
+    """`connection_arc` from each start onto its end (N or 1, 5 each, broadcast), as rows
+    (N, 4). (Compiled as a whole: ChooseParent and Rewire ask for every Near candidate.)"""
+    n = max(starts.shape[0], ends.shape[0])
+    out = np.empty((n, 4))
+    for i in range(n):
         s, e = starts[min(i, starts.shape[0] - 1)], ends[min(i, ends.shape[0] - 1)]
         out[i, 0], out[i, 1], out[i, 2], out[i, 3] = connection_arc(
-            s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], d[i], fastest, rate,
-            max_turn_rate, tightest)
+            s[0], s[1], s[2], s[3], s[4], e[0], e[1], e[4], fastest, rate, max_turn_rate,
+            tightest)
     return out
+
+
+@njit("UniTuple(float64, 5)(float64, float64, float64, float64, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def connection_end(x0: float, y0: float, th0: float, v: float, k: float, duration: float,
+                   x1: float, y1: float, tau1: float
+                   ) -> tuple[float, float, float, float, float]:
+    """The state (x, y, wrapped heading, v, tau) where the edge of `connection_arc`'s arc
+    (v, curvature k, duration) from (x0, y0, th0) ends: exactly at x1, y1 when the base
+    moves, and at tau1."""
+    x, y, th = arc_step(x0, y0, th0, k, v * duration)
+    if v > 1e-9:
+        x, y = x1, y1
+    return x, y, compiled_wrap_angle(th), v, tau1
+
+
+@njit("boolean(float64[:], float64, float64, float64, float64[:], float64[:])", cache=True)
+def reproduces(start: np.ndarray, v: float, k: float, duration: float, end: np.ndarray,
+               tolerance: np.ndarray) -> bool:
+    """Whether the edge of the arc (v, k, duration) from start ends at `end`
+    (`connection_end`) within `tolerance` in each dimension, the heading's gap wrapped
+    (`Primitive.same_state`, compiled: Rewire asks of every end whose arc is cheaper)."""
+    x, y, th, v_end, tau = connection_end(start[0], start[1], start[2], v, k, duration,
+                                          end[0], end[1], end[4])
+    return abs(x - end[0]) <= tolerance[0] and abs(y - end[1]) <= tolerance[1] \
+        and abs(compiled_wrap_angle(th - end[2])) <= tolerance[2] \
+        and abs(v_end - end[3]) <= tolerance[3] and abs(tau - end[4]) <= tolerance[4]
 
 
 @njit("float64(float64, float64, float64)", cache=True)
@@ -88,17 +117,17 @@ def progress_times(starts: np.ndarray, ends: np.ndarray, rate: float) -> np.ndar
     return out
 
 
-@njit("float64[:, ::1](float64[:, ::1], float64[:], float64[::1], float64[::1], float64,"
-      " float64, float64, float64, float64, float64)", cache=True)
-def parent_arcs(starts: np.ndarray, end: np.ndarray, d: np.ndarray, costs: np.ndarray,
-                bar: float, eps: float, fastest: float, rate: float, max_turn_rate: float,
+@njit("float64[:, ::1](float64[:, ::1], float64[:], float64[::1], float64, float64,"
+      " float64, float64, float64, float64)", cache=True)
+def parent_arcs(starts: np.ndarray, end: np.ndarray, costs: np.ndarray, bar: float,
+                eps: float, fastest: float, rate: float, max_turn_rate: float,
                 tightest: float) -> np.ndarray:
     """ChooseParent's Near set in one call: of the starts (N, 5) with costs-to-come
     `costs`, those whose bound (cost + `progress_time` onto `end`) beats `bar` by eps,
     in the order of their bounds (stable), as rows (M, 6): the start's position, its
-    bound and `connection_arc` onto end (d (N,) the distances; NaNs where none)."""
-    bound = np.empty(d.size)
-    for i in range(d.size):
+    bound and `connection_arc` onto end (NaNs where none)."""
+    bound = np.empty(starts.shape[0])
+    for i in range(starts.shape[0]):
         bound[i] = costs[i] + progress_time(starts[i, 4], end[4], rate)
     order = np.nonzero(bound < bar - eps)[0]
     order = order[np.argsort(bound[order], kind="mergesort")]
@@ -108,25 +137,25 @@ def parent_arcs(starts: np.ndarray, end: np.ndarray, d: np.ndarray, costs: np.nd
         s = starts[i]
         out[r, 0], out[r, 1] = i, bound[i]
         out[r, 2], out[r, 3], out[r, 4], out[r, 5] = connection_arc(
-            s[0], s[1], s[2], s[3], s[4], end[0], end[1], end[4], d[i], fastest, rate,
+            s[0], s[1], s[2], s[3], s[4], end[0], end[1], end[4], fastest, rate,
             max_turn_rate, tightest)
     return out
 
 
-@njit("float64[:, ::1](float64[:], float64[:, ::1], float64[::1], float64, float64[::1],"
-      " float64, float64, float64, float64, float64, float64)", cache=True)
-def child_arcs(start: np.ndarray, ends: np.ndarray, d: np.ndarray, cost_from: float,
-               costs: np.ndarray, eps: float, same_speed: float, fastest: float, rate: float,
+@njit("float64[:, ::1](float64[:], float64[:, ::1], float64, float64[::1], float64,"
+      " float64[:], float64, float64, float64, float64)", cache=True)
+def child_arcs(start: np.ndarray, ends: np.ndarray, cost_from: float, costs: np.ndarray,
+               eps: float, tolerance: np.ndarray, fastest: float, rate: float,
                max_turn_rate: float, tightest: float) -> np.ndarray:
     """Rewire's Near set in one call: of the ends (N, 5) with costs-to-come `costs`, those
     whose bound through start (cost_from + `progress_time`) beats their cost by eps, in
-    order, as rows (M, 6): the end's position, `connection_arc` from start (d (N,) the
-    distances) and 1 where that arc is cheaper than the end's budget (cost - cost_from -
-    eps) at a speed within same_speed of the end's (else no edge can reproduce it), 0
-    where not."""
-    improving = np.empty(d.size, dtype=np.int64)
+    order, as rows (M, 6): the end's position, `connection_arc` from start and 1 where
+    that arc is cheaper than the end's budget (cost - cost_from - eps) at a speed within
+    tolerance[V] of the end's and its edge `reproduces` the end, 0 where not (no edge
+    can rewire it)."""
+    improving = np.empty(ends.shape[0], dtype=np.int64)
     m = 0
-    for j in range(d.size):
+    for j in range(ends.shape[0]):
         if cost_from + progress_time(start[4], ends[j, 4], rate) < costs[j] - eps:
             improving[m] = j
             m += 1
@@ -135,11 +164,13 @@ def child_arcs(start: np.ndarray, ends: np.ndarray, d: np.ndarray, cost_from: fl
         j = improving[r]
         e = ends[j]
         out[r, 0] = j
-        out[r, 1], out[r, 2], out[r, 3], out[r, 4] = connection_arc(
-            start[0], start[1], start[2], start[3], start[4], e[0], e[1], e[4], d[j],
-            fastest, rate, max_turn_rate, tightest)
-        out[r, 5] = out[r, 3] < costs[j] - cost_from - eps \
-            and abs(e[3] - start[3]) <= same_speed
+        v, k, duration, tau_rate = connection_arc(
+            start[0], start[1], start[2], start[3], start[4], e[0], e[1], e[4], fastest,
+            rate, max_turn_rate, tightest)
+        out[r, 1], out[r, 2], out[r, 3], out[r, 4] = v, k, duration, tau_rate
+        out[r, 5] = duration < costs[j] - cost_from - eps \
+            and abs(e[3] - start[3]) <= tolerance[3] \
+            and reproduces(start, v, k, duration, e, tolerance)
     return out
 
 

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from planner.planar import wrap_angle
-from planner.primitive import Primitive
+from planner.primitive import SAME_STATE_TOLERANCE, Primitive
 from planner.primitives.arc import arc_end, arc_states
+from planner.primitives.manipulation_connections import reproduces
 from planner.state import TAU, THETA, V, X, Y
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -86,6 +87,30 @@ def test_compiled_arcs_are_the_plain_arcs_bit_for_bit(manip):
     np.testing.assert_array_equal(manip._connections(starts[:50], ends[:1]),
                                   manip._connections(starts[:50], ends[:1].repeat(50, 0)))
 
+
+
+def test_connection_edges_end_on_the_arc_and_reproduce_as_same_state_says(manip):
+    """A connection's edge ends where its arc does (`arc_end`, wrapped), at the end's
+    tau and, when the base moves, exactly at its position; `reproduces` is `same_state`
+    of that end, compiled."""
+    rng = np.random.default_rng(4)
+    starts, ends = random_pairs(manip, rng, 3000)
+    reproduced = 0
+    for z_from, z_to in zip(starts, ends, strict=True):
+        arc = manip._connection(z_from, z_to)
+        if arc is None:
+            continue
+        v, k, duration, _ = arc
+        edge = manip.connect(z_from, z_to)
+        x, y, theta = arc_end(z_from, v, k, duration)
+        if v > 1e-9:
+            x, y = z_to[X], z_to[Y]
+        np.testing.assert_array_equal(edge.end, [x, y, wrap_angle(theta), v, z_to[TAU]])
+        for end in (z_to, edge.end):
+            same = manip.same_state(edge.end, end)
+            assert reproduces(z_from, v, k, duration, end, SAME_STATE_TOLERANCE) == same
+            reproduced += same
+    assert reproduced >= 100
 
 def same_edges(a, b):
     assert (a is None) == (b is None)
