@@ -214,29 +214,36 @@ class Manipulation(Primitive):
         rows = parent_arcs(starts, z_to, costs, bar, EPS, *self._arc_constants)
         if rows.shape[0] == 0:
             return None
-        names, costs = after(candidates), costs.tolist()
         best = None
         for k, lower, v, curvature, duration, tau_rate in rows.tolist():
             k = int(k)
-            if lower < bar - EPS and duration < bar - costs[k] - EPS:  # (False where no arc)
+            cost = float(costs[k])
+            if lower < bar - EPS and duration < bar - cost - EPS:
                 edge = self._connection_edge(starts[k], z_to, v, curvature, duration,
                                              tau_rate)
-                if self.valid(edge, names[k]):
-                    best, bar = (k, edge), costs[k] + edge.cost
+                if self.valid(edge, after(candidates[k])):
+                    best, bar = (k, edge), cost + edge.cost
         return best
 
     def rewiring(self, z_from: np.ndarray, cost_from: float, states: np.ndarray,
                  costs: np.ndarray, candidates: np.ndarray, after: str | None
                  ) -> tuple[np.ndarray, list[Edge | None]]:
-        """`Primitive.rewiring` with the candidates' bounds and the arcs onto those that
-        win from one compiled call (`child_arcs`): only an end with an arc cheaper than
-        its budget whose edge reproduces it gets an edge (`valid_connections`)."""
-        ends = states.take(candidates, axis=0)
-        rows = child_arcs(z_from, ends, cost_from, costs[candidates], EPS,
-                          SAME_STATE_TOLERANCE, *self._arc_constants)
-        improving = rows[:, 0].astype(np.int64)
-        return improving, self._valid_arcs(z_from, ends[improving], rows[:, 1:5],
-                                           rows[:, 5] != 0.0, after)
+        """`Primitive.rewiring` with the candidates' bounds and arcs from one compiled call
+        (`child_arcs`), less the improving ends that surely get no edge: those whose arc
+        is not cheaper than their budget or whose edge would not reproduce them, and
+        those whose edge is not valid (Rewire skips a None, and would find one again on
+        asking after an earlier rewire lowered the end's cost and with it its budget)."""
+        rows = child_arcs(z_from, states.take(candidates, axis=0), cost_from,
+                          costs[candidates], EPS, SAME_STATE_TOLERANCE, *self._arc_constants)
+        improving, edges = [], []
+        for j, v, k, duration, tau_rate in rows.tolist():
+            j = int(j)
+            edge = self._connection_edge(z_from, states[candidates[j]], v, k, duration,
+                                         tau_rate)
+            if self.valid(edge, after):
+                improving.append(j)
+                edges.append(edge)
+        return np.array(improving, dtype=np.int64), edges
 
     def valid_connections(self, z_from: np.ndarray, ends: np.ndarray, budgets: np.ndarray,
                           after: str | None) -> list[Edge | None]:
@@ -256,8 +263,7 @@ class Manipulation(Primitive):
                     usable: np.ndarray, after: str | None) -> list[Edge | None]:
         """Per end, the edge of its arc (rows v, curvature, duration, tau's rate) from
         z_from where `usable` (cheaper than its budget, reproducing the end) lets it
-        compete and it is valid; else None (Rewire's edges, `rewiring` and
-        `valid_connections`)."""
+        compete and it is valid; else None."""
         out: list[Edge | None] = [None] * len(ends)
         for j in np.flatnonzero(usable).tolist():
             edge = self._connection_edge(z_from, ends[j], *arcs[j].tolist())

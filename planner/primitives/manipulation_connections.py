@@ -123,23 +123,27 @@ def parent_arcs(starts: np.ndarray, end: np.ndarray, costs: np.ndarray, bar: flo
                 eps: float, fastest: float, rate: float, max_turn_rate: float,
                 tightest: float) -> np.ndarray:
     """ChooseParent's Near set in one call: of the starts (N, 5) with costs-to-come
-    `costs`, those whose bound (cost + `progress_time` onto `end`) beats `bar` by eps,
-    in the order of their bounds (stable), as rows (M, 6): the start's position, its
-    bound and `connection_arc` onto end (NaNs where none)."""
+    `costs`, those whose bound (cost + `progress_time` onto `end`) beats `bar` by eps
+    and whose `connection_arc` onto end does too (cost + duration; the bar only falls,
+    so no other can win), in the order of their bounds (stable), as rows (M, 6): the
+    start's position, its bound and the arc."""
     bound = np.empty(starts.shape[0])
     for i in range(starts.shape[0]):
         bound[i] = costs[i] + progress_time(starts[i, 4], end[4], rate)
     order = np.nonzero(bound < bar - eps)[0]
     order = order[np.argsort(bound[order], kind="mergesort")]
     out = np.empty((order.size, 6))
-    for r in range(order.size):
-        i = order[r]
+    m = 0
+    for i in order:
         s = starts[i]
-        out[r, 0], out[r, 1] = i, bound[i]
-        out[r, 2], out[r, 3], out[r, 4], out[r, 5] = connection_arc(
+        v, k, duration, tau_rate = connection_arc(
             s[0], s[1], s[2], s[3], s[4], end[0], end[1], end[4], fastest, rate,
             max_turn_rate, tightest)
-    return out
+        if duration < bar - costs[i] - eps:  # (False where no arc: NaN)
+            out[m, 0], out[m, 1] = i, bound[i]
+            out[m, 2], out[m, 3], out[m, 4], out[m, 5] = v, k, duration, tau_rate
+            m += 1
+    return out[:m]
 
 
 @njit("float64[:, ::1](float64[:], float64[:, ::1], float64, float64[::1], float64,"
@@ -148,30 +152,25 @@ def child_arcs(start: np.ndarray, ends: np.ndarray, cost_from: float, costs: np.
                eps: float, tolerance: np.ndarray, fastest: float, rate: float,
                max_turn_rate: float, tightest: float) -> np.ndarray:
     """Rewire's Near set in one call: of the ends (N, 5) with costs-to-come `costs`, those
-    whose bound through start (cost_from + `progress_time`) beats their cost by eps, in
-    order, as rows (M, 6): the end's position, `connection_arc` from start and 1 where
-    that arc is cheaper than the end's budget (cost - cost_from - eps) at a speed within
-    tolerance[V] of the end's and its edge `reproduces` the end, 0 where not (no edge
-    can rewire it)."""
-    improving = np.empty(ends.shape[0], dtype=np.int64)
+    whose bound through start (cost_from + `progress_time`) beats their cost by eps and
+    which an edge can rewire: `connection_arc` from start cheaper than the end's budget
+    (cost - cost_from - eps), at a speed within tolerance[V] of the end's, its edge
+    `reproduces` the end; in order, as rows (M, 5): the end's position and the arc."""
+    out = np.empty((ends.shape[0], 5))
     m = 0
     for j in range(ends.shape[0]):
-        if cost_from + progress_time(start[4], ends[j, 4], rate) < costs[j] - eps:
-            improving[m] = j
-            m += 1
-    out = np.empty((m, 6))
-    for r in range(m):
-        j = improving[r]
         e = ends[j]
-        out[r, 0] = j
+        if cost_from + progress_time(start[4], e[4], rate) >= costs[j] - eps \
+                or abs(e[3] - start[3]) > tolerance[3]:
+            continue
         v, k, duration, tau_rate = connection_arc(
             start[0], start[1], start[2], start[3], start[4], e[0], e[1], e[4], fastest,
             rate, max_turn_rate, tightest)
-        out[r, 1], out[r, 2], out[r, 3], out[r, 4] = v, k, duration, tau_rate
-        out[r, 5] = duration < costs[j] - cost_from - eps \
-            and abs(e[3] - start[3]) <= tolerance[3] \
-            and reproduces(start, v, k, duration, e, tolerance)
-    return out
+        if duration < costs[j] - cost_from - eps \
+                and reproduces(start, v, k, duration, e, tolerance):
+            out[m, 0], out[m, 1], out[m, 2], out[m, 3], out[m, 4] = j, v, k, duration, tau_rate
+            m += 1
+    return out[:m]
 
 
 @njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"

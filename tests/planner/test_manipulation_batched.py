@@ -169,9 +169,9 @@ def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip):
 
 def test_batched_rewiring_matches_the_default(manip):
     """Rewire with the bounds and arcs of a whole Near set from one compiled call picks
-    the same improving ends and builds the same edges as `Primitive.rewiring`, which
-    bounds them with `cost_many` and asks `valid_connections`; and `cost_many` is tau's
-    progress at the full rate."""
+    the same improving ends with an edge (the rest Rewire skips) and builds the same
+    edges as `Primitive.rewiring`, which bounds them with `cost_many` and asks
+    `valid_connections`; and `cost_many` is tau's progress at the full rate."""
     rng = np.random.default_rng(12)
     starts, ends = random_pairs(manip, rng, 400)
     kept = improved = 0
@@ -187,12 +187,13 @@ def test_batched_rewiring_matches_the_default(manip):
             fast = manip.rewiring(starts[k], cost_from, states, costs, candidates, None)
             slow = Primitive.rewiring(manip, starts[k], cost_from, states, costs, candidates,
                                       None)
-            np.testing.assert_array_equal(fast[0], slow[0])
+            with_edge = [e is not None for e in slow[1]]
+            np.testing.assert_array_equal(fast[0], slow[0][with_edge])
             assert fast[0].dtype == slow[0].dtype
-            for a, b in zip(fast[1], slow[1], strict=True):
+            for a, b in zip(fast[1], [e for e in slow[1] if e is not None], strict=True):
                 same_edges(a, b)
-                kept += a is not None
-            improved += fast[0].size
+            kept += fast[0].size
+            improved += slow[0].size
     assert kept >= 10 and improved > kept
     for a, b in ((starts, ends[:1]), (starts[:1], ends), (starts, ends)):
         want = np.maximum(b[:, TAU] - a[:, TAU], 0.0) / manip.task.rate
