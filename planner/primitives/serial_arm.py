@@ -187,16 +187,30 @@ def chain_frames(q: np.ndarray, mount: np.ndarray, origins: np.ndarray,
     return out
 
 
+@njit("boolean(float64[:, ::1], int64)", cache=True)
+def _same_row(q: np.ndarray, k: int) -> bool:
+    """Whether row k of q equals row k - 1 bit for bit (then so does all made of it)."""
+    for j in range(q.shape[1]):
+        a, b = q[k, j], q[k - 1, j]
+        if a != b or math.copysign(1.0, a) != math.copysign(1.0, b):  # (NaN, -0.0)
+            return False
+    return True
+
+
 @njit("float64[:, :, ::1](float64[:, ::1], float64[:, ::1], float64[:, :, ::1],"
       " float64[:, ::1], int64[::1], float64[:, ::1])", cache=True)
 def chain_points(q: np.ndarray, mount: np.ndarray, origins: np.ndarray, axes: np.ndarray,
                  links: np.ndarray, local: np.ndarray) -> np.ndarray:
     """Points (N, P, 3) fixed at local[p] (P, 3) in frame links[p] (see `_chain`) for
-    joints q (N, n): R p + t."""
+    joints q (N, n): R p + t. Joints equal to the previous row's get its points again
+    (a held grasp repeats them: the balance check's samples, two in five)."""
     n, dof = q.shape
     top, link, rotation = np.empty((dof + 1, 3, 4)), np.empty((3, 4)), np.empty((3, 3))
     out = np.empty((n, links.size, 3))
     for k in range(n):
+        if k > 0 and _same_row(q, k):
+            out[k] = out[k - 1]
+            continue
         _chain(q[k], mount, origins, axes, top, link, rotation)
         for p in range(links.size):
             f = links[p]

@@ -13,7 +13,7 @@ from tests_support import (
     rodrigues,
 )
 
-from planner.primitives.serial_arm import SerialArm
+from planner.primitives.serial_arm import SerialArm, chain_points
 from sim.robots.humanoid import humanoid_arms
 
 
@@ -47,6 +47,20 @@ def test_kinematics_match_the_plain_chain(random_arm):
     assert np.array_equal(masses, ref_masses)
     assert np.abs(random_arm.forward(q[3]) - ref_grip[3]).max() < 1e-12  # one pose (n,)
     assert np.array_equal(random_arm.centres_of_mass(q)[0], pts)
+
+
+def test_repeated_joints_get_the_points_of_their_own_pass(random_arm):
+    """Rows equal to the one before reuse its points: the same bits as each row alone
+    (and zeros of either sign, and NaNs, are not taken for repeats)."""
+    q = np.random.default_rng(2).uniform(-np.pi, np.pi, (12, random_arm.dof))
+    q[3:6] = q[2]
+    q[8, 0], q[9, 0], q[10] = 0.0, -0.0, np.nan
+    q[9, 1:] = q[8, 1:]
+    q[11] = q[10]
+    *kinematics, _ = random_arm.point_kinematics
+    each = np.concatenate([chain_points(q[k:k + 1], *kinematics) for k in range(len(q))])
+    np.testing.assert_array_equal(chain_points(q, *kinematics).view(np.int64),
+                                  each.view(np.int64))
 
 
 def test_grid_look_ups_match_plain_bilinear_interpolation():
