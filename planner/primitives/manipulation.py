@@ -28,7 +28,7 @@ from planner.primitives.arc import ArcEdge, arc_end
 from planner.primitives.arm_kinematics import ArmModel
 from planner.primitives.manipulation_connections import (
     child_arcs,
-    completion_arcs,
+    completion_targets,
     connection_arc,
     connection_arcs,
     connection_end,
@@ -308,14 +308,9 @@ class Manipulation(Primitive):
     def _completion_targets(self, entries: np.ndarray) -> np.ndarray:
         """`completion_target` of entries (N, 5) where the trigger holds."""
         task = self.task
-        mx, my = task.arm.mount_xy
-        arcs = completion_arcs(np.ascontiguousarray(entries, dtype=float), self._obj_xy[0],
-                               self._obj_xy[1], mx, my, task.engage_tau, task.duration,
-                               task.max_turn_rate, self._tightest)
-        targets = entries.copy()
-        targets[:, X], targets[:, Y], targets[:, THETA] = arcs[:, 1], arcs[:, 2], arcs[:, 3]
-        targets[:, TAU] = 1.0
-        return targets
+        return completion_targets(np.ascontiguousarray(entries, dtype=float),
+                                  *self._obj_xy, *task.arm.mount_xy, task.engage_tau,
+                                  task.duration, task.max_turn_rate, self._tightest)
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: ArcEdge, parent_primitive: str | None) -> bool:

@@ -214,3 +214,19 @@ def completion_arcs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: fl
         out[n, 0], out[n, 1], out[n, 2] = k, ex, ey
         out[n, 3] = compiled_wrap_angle(eth)
     return out
+
+
+@njit("float64[:, :](float64[:, :], float64, float64, float64, float64, float64, float64,"
+      " float64, float64)", cache=True)
+def completion_targets(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                       mount_y: float, engage_tau: float, duration: float,
+                       max_turn_rate: float, tightest: float) -> np.ndarray:
+    """Per entry (N, 5), the state its whole task ends in (`completion_target`): the end
+    of its `completion_arcs` arc at its own speed, tau 1. (Compiled with the arcs: entry
+    placement asks of every batch of candidates.)"""
+    arcs = completion_arcs(entries, obj_x, obj_y, mount_x, mount_y, engage_tau, duration,
+                           max_turn_rate, tightest)
+    out = entries.copy()
+    for n in range(entries.shape[0]):
+        out[n, 0], out[n, 1], out[n, 2], out[n, 4] = arcs[n, 1], arcs[n, 2], arcs[n, 3], 1.0
+    return out

@@ -209,8 +209,8 @@ def test_completion_arc_passes_the_object_mid_window(problems):
     """The compiled completion arc: its end lies v duration along the arc of its
     curvature, and on that arc the yaw axis is abreast of the object (no along-track
     offset) lead + w metres from the entry, w half the engaged window; bending within
-    the manipulation's turn limit."""
-    from planner.primitives.manipulation import completion_arcs
+    the manipulation's turn limit; the completion target is that end, tau 1."""
+    from planner.primitives.manipulation_connections import completion_arcs
 
     manip = problems["parallel"].primitives[1]
     task = manip.task
@@ -241,6 +241,9 @@ def test_completion_arc_passes_the_object_mid_window(problems):
             assert abs(along) < 2e-3
             abreast += 1
     assert abreast >= 10  # (random headings: most arcs never come abreast of it)
+    targets = z.copy()
+    targets[:, 0], targets[:, 1], targets[:, 2], targets[:, 4] = *arcs[:, 1:].T, 1.0
+    np.testing.assert_array_equal(manip._completion_targets(z), targets)
     stopped = z[:3].copy()
     stopped[:, 3] = 0.0
     still = completion_arcs(stopped, ox, oy, mx, my, task.engage_tau, task.duration,
