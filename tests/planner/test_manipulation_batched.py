@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from planner.planar import wrap_angle
-from planner.primitive import Primitive
+from planner.primitive import SAME_STATE_TOLERANCE, Primitive
 from planner.primitives.arc import arc_end, arc_states
+from planner.primitives.manipulation_connections import reproduces
 from planner.state import TAU, THETA, V, X, Y
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -87,6 +88,30 @@ def test_compiled_arcs_are_the_plain_arcs_bit_for_bit(manip):
                                   manip._connections(starts[:50], ends[:1].repeat(50, 0)))
 
 
+
+def test_connection_edges_end_on_the_arc_and_reproduce_as_same_state_says(manip):
+    """A connection's edge ends where its arc does (`arc_end`, wrapped), at the end's
+    tau and, when the base moves, exactly at its position; `reproduces` is `same_state`
+    of that end, compiled."""
+    rng = np.random.default_rng(4)
+    starts, ends = random_pairs(manip, rng, 3000)
+    reproduced = 0
+    for z_from, z_to in zip(starts, ends, strict=True):
+        arc = manip._connection(z_from, z_to)
+        if arc is None:
+            continue
+        v, k, duration, _ = arc
+        edge = manip.connect(z_from, z_to)
+        x, y, theta = arc_end(z_from, v, k, duration)
+        if v > 1e-9:
+            x, y = z_to[X], z_to[Y]
+        np.testing.assert_array_equal(edge.end, [x, y, wrap_angle(theta), v, z_to[TAU]])
+        for end in (z_to, edge.end):
+            same = manip.same_state(edge.end, end)
+            assert reproduces(z_from, v, k, duration, end, SAME_STATE_TOLERANCE) == same
+            reproduced += same
+    assert reproduced >= 100
+
 def same_edges(a, b):
     assert (a is None) == (b is None)
     if a is not None:
@@ -144,9 +169,9 @@ def test_batched_choose_parent_and_rewire_match_asking_each_candidate(manip):
 
 def test_batched_rewiring_matches_the_default(manip):
     """Rewire with the bounds and arcs of a whole Near set from one compiled call picks
-    the same improving ends and builds the same edges as `Primitive.rewiring`, which
-    bounds them with `cost_many` and asks `valid_connections`; and `cost_many` is tau's
-    progress at the full rate."""
+    the same improving ends with an edge (the rest Rewire skips) and builds the same
+    edges as `Primitive.rewiring`, which bounds them with `cost_many` and asks
+    `valid_connections`; and `cost_many` is tau's progress at the full rate."""
     rng = np.random.default_rng(12)
     starts, ends = random_pairs(manip, rng, 400)
     kept = improved = 0
@@ -162,12 +187,13 @@ def test_batched_rewiring_matches_the_default(manip):
             fast = manip.rewiring(starts[k], cost_from, states, costs, candidates, None)
             slow = Primitive.rewiring(manip, starts[k], cost_from, states, costs, candidates,
                                       None)
-            np.testing.assert_array_equal(fast[0], slow[0])
+            with_edge = [e is not None for e in slow[1]]
+            np.testing.assert_array_equal(fast[0], slow[0][with_edge])
             assert fast[0].dtype == slow[0].dtype
-            for a, b in zip(fast[1], slow[1], strict=True):
+            for a, b in zip(fast[1], [e for e in slow[1] if e is not None], strict=True):
                 same_edges(a, b)
-                kept += a is not None
-            improved += fast[0].size
+            kept += fast[0].size
+            improved += slow[0].size
     assert kept >= 10 and improved > kept
     for a, b in ((starts, ends[:1]), (starts[:1], ends), (starts, ends)):
         want = np.maximum(b[:, TAU] - a[:, TAU], 0.0) / manip.task.rate
