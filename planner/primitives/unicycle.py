@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -47,11 +48,29 @@ class UnicycleLimits:
 
 @dataclass
 class UnicycleEdge(Edge):
-    """Along a Dubins path, at a time-optimal speed profile."""
+    """Along a Dubins path, at a time-optimal speed profile. Both are made from the
+    compiled build's numbers (`unicycle_build.build_into`) when first asked for: the
+    search keeps many more edges than it samples or checks."""
 
-    path: DubinsPath
-    profile: SpeedProfile
+    radius: float
+    word: int
+    phases: np.ndarray  # the profile's rows s0, t0, v0, acc (4, phases)
+    segments: tuple[float, float, float]  # the path's segments (metres)
+    profile_length: float
+    end_speed: float
     max_sagitta: float
+
+    @cached_property
+    def path(self) -> DubinsPath:
+        start = self.start
+        return DubinsPath((float(start[X]), float(start[Y]), float(start[THETA])),
+                          self.radius, WORDS[self.word], self.segments)
+
+    @cached_property
+    def profile(self) -> SpeedProfile:
+        s0, t0, v0, acc = self.phases
+        return SpeedProfile(s0, t0, v0, acc, self.profile_length, self.duration,
+                            self.end_speed)
 
     def geometry(self) -> tuple[np.ndarray, float]:
         return self.path.polyline(self.max_sagitta)
@@ -148,6 +167,7 @@ class UnicycleLocomotion(Primitive):
         self.alternatives = alternatives
         self.turn_in_place = turn_in_place
         self._radii = np.array(limits.radii())
+        self._radius_of = self._radii.tolist()  # (plain floats, for the edges)
 
     def members(self, states: np.ndarray, origin: np.ndarray) -> np.ndarray:
         """The nodes on one of the sheets (tau values) locomotion drives on; one state
@@ -259,9 +279,8 @@ class UnicycleLocomotion(Primitive):
         (`word_free`: the verdict of the edge's polyline)."""
         if not isinstance(edge, UnicycleEdge):
             return super().valid(edge, parent_primitive)
-        path = edge.path
-        return word_free(np.array(path.start), path.radius, WORDS.index(path.word),
-                         np.array(path.lengths), edge.max_sagitta, *self.space.world.arrays())
+        return word_free(edge.start[:THETA + 1], edge.radius, edge.word, np.array(edge.segments),
+                         edge.max_sagitta, *self.space.world.arrays())
 
     def choose_parent(self, z_to: np.ndarray, states: np.ndarray, costs: np.ndarray,
                       candidates: np.ndarray, after: Callable[[np.ndarray], np.ndarray],
@@ -328,17 +347,14 @@ class UnicycleLocomotion(Primitive):
         """The edge of option (r, w) from `build_into`'s numbers. An exact edge ends in
         z_to itself, which its motion reaches up to round-off; one toward a sample ends
         where its motion does."""
-        n, length, duration, end_speed, *rest = meta.tolist()
-        n = int(n)
-        profile = SpeedProfile(phases[0, :n], phases[1, :n], phases[2, :n], phases[3, :n],
-                               length, duration, end_speed)
-        a, b, c, x, y, theta = rest
+        n, length, duration, end_speed, a, b, c, x, y, theta = meta.tolist()
         end = z_to.copy() if exact else state(x, y, theta, end_speed, z_from[TAU])
+        rows = phases[:, :int(n)]
         if w == TURN:
+            profile = SpeedProfile(*rows, length, duration, end_speed)
             return PointTurnEdge.build(self.name, z_from, a, b, profile, c,
                                        self.limits.max_turn_rate, end)
-        path = DubinsPath((float(z_from[X]), float(z_from[Y]), float(z_from[THETA])),
-                          float(self._radii[r]), WORDS[w], (a, b, c))
-        return UnicycleEdge(self.name, z_from.copy(), end, duration, duration, path, profile,
+        return UnicycleEdge(self.name, z_from.copy(), end, duration, duration,
+                            self._radius_of[r], w, rows, (a, b, c), length, end_speed,
                             self.max_sagitta)
 
