@@ -68,19 +68,34 @@ def mod2pi(a: float) -> float:
 
 
 @njit(cache=True)
+def _advance(x: float, y: float, th: float, sin_th: float, cos_th: float, k: float,
+             ds: float) -> tuple[float, float, float, float, float]:
+    """The pose after arc length ds at curvature k (0: straight), in closed form, from a
+    pose whose heading's sine and cosine are known; with the new heading's sine and
+    cosine, which the next segment steps from (a path's segments pay one each)."""
+    if k == 0.0:
+        return x + ds * cos_th, y + ds * sin_th, th, sin_th, cos_th
+    th1 = th + k * ds
+    sin1, cos1 = math.sin(th1), math.cos(th1)
+    return x + (sin1 - sin_th) / k, y - (cos1 - cos_th) / k, th1, sin1, cos1
+
+
+@njit(cache=True)
 def _step_from(x: float, y: float, th: float, sin_th: float, cos_th: float, k: float,
                ds: float) -> tuple[float, float, float]:
-    """`_step` from a pose whose heading's sine and cosine are known."""
-    if k == 0.0:
-        return x + ds * cos_th, y + ds * sin_th, th
-    th1 = th + k * ds
-    return x + (math.sin(th1) - sin_th) / k, y - (math.cos(th1) - cos_th) / k, th1
+    """`_advance`'s pose."""
+    x, y, th, _, _ = _advance(x, y, th, sin_th, cos_th, k, ds)
+    return x, y, th
 
 
-@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64)", cache=True)
-def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, float, float]:
-    """The pose after arc length ds at curvature k (0: straight), in closed form."""
-    return _step_from(x, y, th, math.sin(th), math.cos(th), k, ds)
+@njit(cache=True)
+def _word_end(x: float, y: float, th: float, radius: float, word: int, l0: float, l1: float,
+              l2: float) -> tuple[float, float, float]:
+    """The end pose of the path of WORDS[word] with segments l0, l1, l2 (metres)."""
+    sin_th, cos_th = math.sin(th), math.cos(th)
+    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 0] / radius, l0)
+    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 1] / radius, l1)
+    return _step_from(x, y, th, sin_th, cos_th, _SIGNS[word, 2] / radius, l2)
 
 
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, int64, float64, float64,"
@@ -88,9 +103,7 @@ def _step(x: float, y: float, th: float, k: float, ds: float) -> tuple[float, fl
 def path_end(x: float, y: float, th: float, radius: float, word: int, l0: float, l1: float,
              l2: float) -> tuple[float, float, float]:
     """The end pose of the path of WORDS[word] with segments l0, l1, l2 (metres)."""
-    x, y, th = _step(x, y, th, _SIGNS[word, 0] / radius, l0)
-    x, y, th = _step(x, y, th, _SIGNS[word, 1] / radius, l1)
-    return _step(x, y, th, _SIGNS[word, 2] / radius, l2)
+    return _word_end(x, y, th, radius, word, l0, l1, l2)
 
 
 @njit(cache=True)
@@ -98,11 +111,12 @@ def _segment_starts_into(x: float, y: float, th: float, curvatures: np.ndarray,
                          lengths: np.ndarray, frames: np.ndarray) -> None:
     """Each segment's start pose and the sine and cosine of its heading, (n, 5) rows of
     frames: what every pose along the path steps from."""
+    sin_th, cos_th = math.sin(th), math.cos(th)
     for k in range(lengths.size):
-        sin_th, cos_th = math.sin(th), math.cos(th)
         frames[k, 0], frames[k, 1], frames[k, 2] = x, y, th
         frames[k, 3], frames[k, 4] = sin_th, cos_th
-        x, y, th = _step_from(x, y, th, sin_th, cos_th, curvatures[k], lengths[k])
+        x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, curvatures[k],
+                                            lengths[k])
 
 
 @njit(cache=True)
@@ -321,9 +335,8 @@ def word_lands(x0: float, y0: float, th0: float, x1: float, y1: float, th1: floa
                radius: float, word: int, lengths: np.ndarray) -> bool:
     """Whether the word's solution (segment lengths for a unit radius), integrated at
     `radius`, lands on the goal."""
-    x, y, th = x0, y0, th0
-    for k in range(3):
-        x, y, th = _step(x, y, th, _SIGNS[word, k] / radius, radius * lengths[k])
+    x, y, th = _word_end(x0, y0, th0, radius, word, radius * lengths[0], radius * lengths[1],
+                         radius * lengths[2])
     err = math.hypot(x - x1, y - y1) + abs(compiled_wrap_angle(th - th1)) * radius
     return err < 1e-6 * max(1.0, radius)
 
