@@ -90,9 +90,10 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
                max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float,
                vertices: np.ndarray, marks: np.ndarray, frames: np.ndarray) -> bool:
     """`polyline_free` of the word's `polyline_of`, computing its vertices in a spread
-    order (every 2^k-th first, then the ones halfway between, ...) and stopping at the
-    first one out of bounds or inside a box: where a path collides, a few vertices
-    tell. `vertices` (K, 2), `marks` (K,) and `frames` (4, 5) are scratch."""
+    order (every 2^k-th first, then the ones halfway between, ...; the start, a node of
+    the tree, last) and stopping at the first one out of bounds or inside a box: where
+    a path collides, a few vertices tell, and the verdict is the same in any order.
+    `vertices` (K, 2), `marks` (K,) and `frames` (4, 5) are scratch."""
     marks, sagitta = polyline_frames(z_from[X], z_from[Y], z_from[THETA], turn_radius, w, seg,
                                      max_sagitta, frames, marks)
     m = marks.size
@@ -102,17 +103,19 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
     gap = 1
     while gap * 2 < m:
         gap *= 2
-    start, step = 0, gap  # the multiples of gap, then those of each half with an odd factor
-    while step >= 1:
+    start, step = gap, gap  # the multiples of gap, then those of each half with an odd factor
+    while True:
         for i in range(start, m, step):
             x, y = vertex_at(frames, seg, marks[i])
             if not (point_in_bounds(x, y, bounds, sagitta) and point_clear(x, y, boxes, r2)):
                 return False
             pts[i, 0], pts[i, 1] = x, y
-        gap //= 2
-        start, step = gap, 2 * gap
-        if gap == 0:
+        if start == 0:
             break
+        gap //= 2
+        start, step = gap, 2 * gap  # (gap 0: the start alone)
+        if gap == 0:
+            step = m
     return m == 1 or segments_clear(pts[:m], boxes, r)
 
 

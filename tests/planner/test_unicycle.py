@@ -292,6 +292,36 @@ def test_compiled_edge_numbers_match_the_readable_build(open_world, limits, turn
     assert checked > 300
 
 
+def test_an_edge_makes_the_readable_path_and_profile_when_asked(locomotion, limits):
+    """A Dubins edge keeps the build's numbers and makes its path and speed profile on
+    first use: those of building the option with time_optimal, truncated, and the
+    Dubins path of its cut segments."""
+    from planner.primitives.dubins import WORDS
+    from planner.primitives.unicycle import UnicycleEdge
+
+    rng = np.random.default_rng(5)
+    checked = 0
+    for _ in range(60):
+        a, b = (np.r_[rng.uniform(-1, 1, 2), rng.uniform(-3, 3), rng.uniform(0, 0.3), 0]
+                for _ in range(2))
+        for exact, edges in ((False, locomotion.steer_options(a, b)),
+                             (True, locomotion.connect_options(a, b))):
+            for edge in edges:
+                assert isinstance(edge, UnicycleEdge)
+                r = locomotion._radius_of.index(edge.radius)
+                profile, rest = _readable_edge(locomotion, a, b, r, edge.word, exact)
+                for field in ("s0", "t0", "v0", "acc"):
+                    np.testing.assert_array_equal(getattr(edge.profile, field),
+                                                  getattr(profile, field))
+                assert (edge.profile.length, edge.profile.duration, edge.profile.end_speed) \
+                    == (profile.length, profile.duration, profile.end_speed)
+                assert edge.path.word == WORDS[edge.word] and edge.path.radius == edge.radius
+                assert edge.path.start == tuple(a[:3].tolist())
+                assert edge.path.lengths == tuple(rest[:3])
+                checked += 1
+    assert checked > 100
+
+
 def test_compiled_edge_check_agrees_with_the_swept_polyline(limits):
     """Locomotion's own validity (the early-exit sweep) against the generic check of
     the edge's polyline, among obstacles."""
