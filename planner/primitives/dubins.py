@@ -157,46 +157,46 @@ def _chord_pieces(length: float, curvature: float, step: float) -> int:
 
 
 @njit(cache=True)
-def chord_marks_into(curvatures: np.ndarray, lengths: np.ndarray, step: float,
-                     marks: np.ndarray) -> np.ndarray:
-    """The arc lengths of a path's chord vertices into marks[:M] (a new array where
-    marks is shorter): the start, each arc cut into equal chords no longer than `step`
-    of arc, each straight segment's end."""
-    m = 1
-    for k in range(lengths.size):
-        m += _chord_pieces(lengths[k], curvatures[k], step)
-    out = marks[:m] if marks.size >= m else np.empty(m)
-    out[0] = 0.0
-    m, s0 = 1, 0.0
-    for k in range(lengths.size):
-        pieces = _chord_pieces(lengths[k], curvatures[k], step)
-        for j in range(1, pieces + 1):
-            out[m] = s0 + lengths[k] * j / pieces
-            m += 1
-        s0 += lengths[k]
-    return out
-
-
-@njit(cache=True)
 def polyline_frames(x: float, y: float, theta: float, radius: float, word: int,
-                    lengths: np.ndarray, max_sagitta: float, frames: np.ndarray,
-                    marks: np.ndarray) -> tuple[np.ndarray, float]:
-    """What `polyline_of`'s vertices are computed from, without computing them: the
-    path's frames (4, 5) (`_segment_starts_into`'s rows, then the curvatures), the
-    vertices' arc lengths (into marks, see `chord_marks_into`) and the sagitta. Vertex
-    i is `vertex_at(frames, lengths, marks[i])`, in any order."""
+                    lengths: np.ndarray, max_sagitta: float, frames: np.ndarray
+                    ) -> tuple[int, float]:
+    """What `polyline_of`'s vertices are computed from, without computing any: the
+    path's frames (6, 5) (`_segment_starts_into`'s rows, then the curvatures, each
+    segment's chord count and its start's arc length), the number of vertices M and
+    the sagitta. Vertex i is `vertex_at(frames, lengths, chord_mark(frames, lengths, i))`,
+    in any order: a sweep that stops after a few pays for those few alone."""
     step = 2.0 * radius * math.acos(max(1.0 - max_sagitta / radius, -1.0))
     curvatures = frames[3, :3]
     for k in range(3):
         curvatures[k] = _SIGNS[word, k] / radius
     _segment_starts_into(x, y, theta, curvatures, lengths, frames[:3])
-    out = chord_marks_into(curvatures, lengths, step, marks)
+    m, s0 = 1, 0.0
+    for k in range(3):
+        frames[4, k] = _chord_pieces(lengths[k], curvatures[k], step)
+        frames[5, k] = s0
+        m += int(frames[4, k])
+        s0 += lengths[k]
     longest_arc = 0.0
     for k in range(3):
         if _SIGNS[word, k] != 0.0:
             longest_arc = max(longest_arc, lengths[k])
     chord_angle = min(step, longest_arc) / radius
-    return out, radius * (1.0 - math.cos(chord_angle / 2.0))
+    return m, radius * (1.0 - math.cos(chord_angle / 2.0))
+
+
+@njit(cache=True)
+def chord_mark(frames: np.ndarray, lengths: np.ndarray, i: int) -> float:
+    """The arc length of vertex i in [0, M) of the path that `polyline_frames` described:
+    the start, then each arc cut into equal chords no longer than its step of arc, each
+    straight segment's end."""
+    if i == 0:
+        return 0.0
+    left = i - 1
+    k = 0
+    while k < 2 and left >= frames[4, k]:
+        left -= int(frames[4, k])
+        k += 1
+    return frames[5, k] + lengths[k] * (left + 1) / int(frames[4, k])
 
 
 @njit(cache=True)
@@ -213,12 +213,11 @@ def polyline_of(x: float, y: float, theta: float, radius: float, word: int,
     """`DubinsPath.polyline` of the path of WORDS[word] from (x, y, theta): chord
     vertices (M, 2), each arc's chords spanning no more than leaves `max_sagitta`
     between chord and arc, and the largest sagitta they leave."""
-    frames = np.empty((4, 5))
-    marks, sagitta = polyline_frames(x, y, theta, radius, word, lengths, max_sagitta, frames,
-                                     np.empty(0))
-    pts = np.empty((marks.size, 2))
-    for i in range(marks.size):
-        pts[i, 0], pts[i, 1] = vertex_at(frames, lengths, marks[i])
+    frames = np.empty((6, 5))
+    m, sagitta = polyline_frames(x, y, theta, radius, word, lengths, max_sagitta, frames)
+    pts = np.empty((m, 2))
+    for i in range(m):
+        pts[i, 0], pts[i, 1] = vertex_at(frames, lengths, chord_mark(frames, lengths, i))
     return pts, sagitta
 
 

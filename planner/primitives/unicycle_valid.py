@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
-from planner.primitives.dubins import cut_lengths, polyline_frames, vertex_at
+from planner.primitives.dubins import chord_mark, cut_lengths, polyline_frames, vertex_at
 from planner.primitives.unicycle_options import (
     NONE,
     TURN,
@@ -59,12 +59,12 @@ def _option_free(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int, metres: n
                  timing: np.ndarray, radii: np.ndarray, max_speed: float, turn_rate: float,
                  accel: float, budget: float, max_sagitta: float, bounds: np.ndarray,
                  boxes: np.ndarray, radius: float, work: np.ndarray, vertices: np.ndarray,
-                 marks: np.ndarray, frames: np.ndarray) -> int:
+                 frames: np.ndarray) -> int:
     """Whether the exact option (r, w), a timed word or the turn, is cheaper than
     `budget` (1), free of the obstacles as well (2), or neither (0): the edge the
     primitive would build, swept as `Edge.geometry` sweeps it (a Dubins path cut to its
-    profile's length; a turn's straight drive onto z_to). `work`, `vertices`, `marks`
-    and `frames` are scratch (see `_word_free`)."""
+    profile's length; a turn's straight drive onto z_to). `work`, `vertices` and
+    `frames` are scratch (see `_word_free`)."""
     if w == TURN:
         _, _, _, turn1, turn2, _, drive, _ = point_turn_plan(z_from, z_to, max_speed, turn_rate,
                                                              accel, True, work)
@@ -82,21 +82,20 @@ def _option_free(z_from: np.ndarray, z_to: np.ndarray, r: int, w: int, metres: n
     if length < seg[0] + seg[1] + seg[2]:  # the profile ends a hair short: so does the path
         cut_lengths(seg, length)
     return 2 if _word_free(z_from, radii[r], w, seg, max_sagitta, bounds, boxes, radius, vertices,
-                           marks, frames) else 1
+                           frames) else 1
 
 
 @njit(cache=True)
 def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
                max_sagitta: float, bounds: np.ndarray, boxes: np.ndarray, radius: float,
-               vertices: np.ndarray, marks: np.ndarray, frames: np.ndarray) -> bool:
+               vertices: np.ndarray, frames: np.ndarray) -> bool:
     """`polyline_free` of the word's `polyline_of`, computing its vertices in a spread
     order (every 2^k-th first, then the ones halfway between, ...; the start, a node of
     the tree, last) and stopping at the first one out of bounds or inside a box: where
     a path collides, a few vertices tell, and the verdict is the same in any order.
-    `vertices` (K, 2), `marks` (K,) and `frames` (4, 5) are scratch."""
-    marks, sagitta = polyline_frames(z_from[X], z_from[Y], z_from[THETA], turn_radius, w, seg,
-                                     max_sagitta, frames, marks)
-    m = marks.size
+    `vertices` (K, 2) and `frames` (6, 5) are scratch."""
+    m, sagitta = polyline_frames(z_from[X], z_from[Y], z_from[THETA], turn_radius, w, seg,
+                                 max_sagitta, frames)
     pts = vertices if vertices.shape[0] >= m else np.empty((m, 2))
     r = radius + sagitta
     r2 = r * r
@@ -106,7 +105,7 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
     start, step = gap, gap  # the multiples of gap, then those of each half with an odd factor
     while True:
         for i in range(start, m, step):
-            x, y = vertex_at(frames, seg, marks[i])
+            x, y = vertex_at(frames, seg, chord_mark(frames, seg, i))
             if not (point_in_bounds(x, y, bounds, sagitta) and point_clear(x, y, boxes, r2)):
                 return False
             pts[i, 0], pts[i, 1] = x, y
@@ -126,7 +125,7 @@ def word_free(pose: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
     """`_word_free` of the path of word w with segments seg from pose (x, y, theta), with
     its own scratch: the swept-disc verdict of a Dubins edge on its own."""
     return _word_free(pose, turn_radius, w, seg, max_sagitta, bounds, boxes, radius,
-                      np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
+                      np.empty((256, 2)), np.empty((6, 5)))
 
 
 @njit("int64(float64[:, :], int64, float64, int64, int64, int64)", cache=True)
@@ -155,7 +154,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
     (what is solved stays there); `scratch`: `option_scratch`."""
     if z_from[TAU] != z_to[TAU]:
         return -1, NONE  # locomotion keeps tau
-    live, shortest, rows, pending, work, vertices, marks, frames = scratch
+    live, shortest, rows, pending, work, vertices, frames = scratch
     unit, metres, bound, held, landing, timing = known
     n_r = radii.size
     # the first option: the fastest of each radius's shortest word (and the turn)
@@ -187,7 +186,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
         return -1, NONE
     verdict = _option_free(z_from, z_to, best_r, best_w, metres, timing, radii, max_speed,
                            turn_rate, accel, budget, max_sagitta, bounds, boxes, radius, work,
-                           vertices, marks, frames)
+                           vertices, frames)
     if verdict != 1:
         return (best_r, best_w) if verdict == 2 else (-1, NONE)
     # the alternatives that beat the budget, in `option_table`'s order (rank, then key:
@@ -222,7 +221,7 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
         r, w = int(rows[k, 2]), int(rows[k, 3])
         verdict = _option_free(z_from, z_to, r, w, metres, timing, radii, max_speed, turn_rate,
                                accel, budget, max_sagitta, bounds, boxes, radius, work,
-                               vertices, marks, frames)
+                               vertices, frames)
         if verdict == 0:
             break
         if verdict == 2:
@@ -232,11 +231,11 @@ def first_valid_option(z_from: np.ndarray, z_to: np.ndarray, budget: float,
 
 @njit(cache=True)
 def option_scratch(n_r: int) -> tuple:
-    """live, shortest, rows, pending, work, vertices, marks, frames: the scratch of
+    """live, shortest, rows, pending, work, vertices, frames: the scratch of
     `first_valid_option`, for a kernel to reuse across calls."""
     return (np.empty(n_r, dtype=np.bool_), np.empty(n_r, dtype=np.int64),
             np.empty((n_r * N_WORDS + 1, 4)), np.empty((n_r * N_WORDS, 4)), np.empty(WORK_SHAPE),
-            np.empty((256, 2)), np.empty(256), np.empty((4, 5)))
+            np.empty((256, 2)), np.empty((6, 5)))
 
 
 @njit("Tuple((int64[:], int64[:]))(float64[:, :], float64[:, :], float64[:], float64[:],"

@@ -122,7 +122,7 @@ def test_least_bound_never_exceeds_the_least_duration():
 def _sweeps(starts, ends, radius, world_bounds, boxes, disc, max_sagitta):
     """Both sweeps of each pair's landing words: the early-exit one and the full one."""
     out = []
-    vertices, marks, frames = np.empty((256, 2)), np.empty(256), np.empty((4, 5))
+    vertices, frames = np.empty((256, 2)), np.empty((6, 5))
     for i in range(starts.shape[0]):
         a, b = starts[i], ends[i]
         rows = word_lengths(a[0], a[1], a[2], b[0], b[1], b[2], radius)
@@ -131,7 +131,7 @@ def _sweeps(starts, ends, radius, world_bounds, boxes, disc, max_sagitta):
                 continue
             seg = rows[w].copy()
             early = _word_free(a, radius, w, seg, max_sagitta, world_bounds, boxes, disc,
-                               vertices, marks, frames)
+                               vertices, frames)
             pts, sagitta = polyline_of(a[0], a[1], a[2], radius, w, seg, max_sagitta)
             full = polyline_free(pts, world_bounds, boxes, disc + sagitta, sagitta)
             out.append((early, full))
