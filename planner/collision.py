@@ -134,6 +134,19 @@ def point_clear(x: float, y: float, boxes: np.ndarray, r2: float) -> bool:
 
 
 @njit(cache=True)
+def segment_clear(ax: float, ay: float, bx: float, by: float, boxes: np.ndarray,
+                  r: float) -> bool:
+    """Whether segment a-b is farther than r from every box: `segments_clear`'s verdict
+    on one of its segments, for a caller that suspects that one."""
+    r2 = r * r
+    for k in range(boxes.shape[0]):
+        if _segment_hits_box(ax, ay, bx, by, boxes[k, 0], boxes[k, 1], boxes[k, 2], boxes[k, 3],
+                             r, r2):
+            return False
+    return True
+
+
+@njit(cache=True)
 def segments_clear(points: np.ndarray, boxes: np.ndarray, r: float) -> bool:
     """Whether every segment of the polyline `points` (M >= 2, 2) is farther than r
     from every box. A box that the polyline's bounding box, grown by r, misses is

@@ -15,7 +15,13 @@ import math
 import numpy as np
 from numba import njit
 
-from planner.collision import point_clear, point_in_bounds, polyline_free, segments_clear
+from planner.collision import (
+    point_clear,
+    point_in_bounds,
+    polyline_free,
+    segment_clear,
+    segments_clear,
+)
 from planner.primitives.dubins import chord_mark, cut_lengths, polyline_frames, vertex_at
 from planner.primitives.unicycle_options import (
     NONE,
@@ -93,12 +99,22 @@ def _word_free(z_from: np.ndarray, turn_radius: float, w: int, seg: np.ndarray,
     order (every 2^k-th first, then the ones halfway between, ...; the start, a node of
     the tree, last) and stopping at the first one out of bounds or inside a box: where
     a path collides, a few vertices tell, and the verdict is the same in any order.
+    A straight middle is one chord, which crosses a box between vertices that are clear
+    of it more often than not: it is tested first, ahead of them all.
     `vertices` (K, 2) and `frames` (6, 5) are scratch."""
     m, sagitta = polyline_frames(z_from[X], z_from[Y], z_from[THETA], turn_radius, w, seg,
                                  max_sagitta, frames)
     pts = vertices if vertices.shape[0] >= m else np.empty((m, 2))
     r = radius + sagitta
     r2 = r * r
+    if w < 4 and frames[4, 1] == 1.0:  # (LSL RSR LSR RSL: the middle, if any, is straight)
+        j = int(frames[4, 0])  # its chord runs from vertex j to j + 1
+        ax, ay = vertex_at(frames, seg, chord_mark(frames, seg, j))
+        bx, by = vertex_at(frames, seg, chord_mark(frames, seg, j + 1))
+        if not (point_in_bounds(ax, ay, bounds, sagitta)
+                and point_in_bounds(bx, by, bounds, sagitta)
+                and segment_clear(ax, ay, bx, by, boxes, r)):
+            return False
     gap = 1
     while gap * 2 < m:
         gap *= 2

@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from planner.collision import DiscWorld, polyline_free
-from planner.primitives.dubins import polyline_of, word_lengths
+from planner.primitives.dubins import cut_lengths, polyline_of, word_lengths
 from planner.primitives.unicycle_options import (
     fastest_word_bound,
     fastest_words,
@@ -119,8 +119,9 @@ def test_least_bound_never_exceeds_the_least_duration():
 
 
 @njit
-def _sweeps(starts, ends, radius, world_bounds, boxes, disc, max_sagitta):
-    """Both sweeps of each pair's landing words: the early-exit one and the full one."""
+def _sweeps(starts, ends, radius, world_bounds, boxes, disc, max_sagitta, keep):
+    """Both sweeps of each pair's landing words, cut to `keep` of their length (as a
+    profile may end them): the early-exit one and the full one."""
     out = []
     vertices, frames = np.empty((256, 2)), np.empty((6, 5))
     for i in range(starts.shape[0]):
@@ -130,6 +131,7 @@ def _sweeps(starts, ends, radius, world_bounds, boxes, disc, max_sagitta):
             if math.isnan(rows[w, 0]):
                 continue
             seg = rows[w].copy()
+            cut_lengths(seg, keep * (seg[0] + seg[1] + seg[2]))
             early = _word_free(a, radius, w, seg, max_sagitta, world_bounds, boxes, disc,
                                vertices, frames)
             pts, sagitta = polyline_of(a[0], a[1], a[2], radius, w, seg, max_sagitta)
@@ -144,8 +146,9 @@ def test_early_exit_sweep_agrees_with_the_full_polyline_check():
     bounds, boxes, disc = world.arrays()
     rng = np.random.default_rng(3)
     starts, ends = random_states(rng, 300), random_states(rng, 300)
-    for radius, max_sagitta in ((0.12, 0.003), (0.7, 0.003), (0.3, 0.0005)):
-        pairs = _sweeps(starts, ends, radius, bounds, boxes, disc, max_sagitta)
+    for radius, max_sagitta, keep in ((0.12, 0.003, 1.0), (0.7, 0.003, 1.0),
+                                      (0.3, 0.0005, 1.0), (0.12, 0.003, 0.6)):
+        pairs = _sweeps(starts, ends, radius, bounds, boxes, disc, max_sagitta, keep)
         assert all(early == full for early, full in pairs)
         assert 0 < sum(full for _, full in pairs) < len(pairs)
 
