@@ -106,6 +106,10 @@ class Manipulation(Primitive):
         #: what the compiled connections take after the pairs: the fastest trim speed,
         #: tau's full rate and the turn limits (`connection_arc`)
         self._arc_constants = (self._fastest, self._rate, task.max_turn_rate, self._tightest)
+        #: what the compiled completion arcs take after the entries: the object, the yaw
+        #: axis' mount, engage_tau, the task's duration (`completion_targets`)
+        self.completion_constants = (*self._obj_xy, *task.arm.mount_xy, task.engage_tau,
+                                     task.duration)
         #: the trigger's (`trigger_holds`) object x, y, yaw axis mount x, y, reach, lead
         #: time and fastest speed
         self.trigger_constants = (self._obj_xy[0], self._obj_xy[1], *task.arm.mount_xy,
@@ -307,10 +311,9 @@ class Manipulation(Primitive):
 
     def _completion_targets(self, entries: np.ndarray) -> np.ndarray:
         """`completion_target` of entries (N, 5) where the trigger holds."""
-        task = self.task
         return completion_targets(np.ascontiguousarray(entries, dtype=float),
-                                  *self._obj_xy, *task.arm.mount_xy, task.engage_tau,
-                                  task.duration, task.max_turn_rate, self._tightest)
+                                  *self.completion_constants, self.task.max_turn_rate,
+                                  self._tightest)
 
     # -- Unfeasible ------------------------------------------------------------------
     def unfeasible(self, edge: ArcEdge, parent_primitive: str | None) -> bool:

@@ -17,6 +17,7 @@ from numba import njit
 from planner.collision import point_clear, point_in_bounds, polyline_free
 from planner.compiled_planar import compiled_wrap_angle
 from planner.primitives.arc import arc_chords, arc_samples, arc_step
+from planner.primitives.manipulation_connections import completion_targets, connection_arcs
 from planner.primitives.manipulation_trigger import trigger_holds
 from planner.state import THETA, V, X, Y
 
@@ -170,8 +171,9 @@ class EntryPlacement:
         if not entries.shape[0]:
             return None
         m = self.primitive
-        arcs = m._connections(entries, m._completion_targets(entries))
-        samples, edge = completion_samples(entries, arcs, m.check_step)
+        arcs, samples, edge = completion_runs(np.ascontiguousarray(entries, dtype=float),
+                                              *m.completion_constants, *m._arc_constants,
+                                              m.check_step)
         if not samples.shape[0]:
             return None
         reaches = m._arm_reaches_each(samples, edge, entries.shape[0])
@@ -338,6 +340,25 @@ def completion_samples(entries: np.ndarray, arcs: np.ndarray, check_step: float
             edge[row:row + n[e]] = e
             row += n[e]
     return out, edge
+
+
+@njit("Tuple((float64[:, ::1], float64[:, :], int64[:]))(float64[:, ::1], float64, float64,"
+      " float64, float64, float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def completion_runs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, engage_tau: float, duration: float, fastest: float,
+                    rate: float, max_turn_rate: float, tightest: float, check_step: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each entry's (M, 5) completion arc, the exact connection (`connection_arcs`)
+    onto its `completion_targets`, with `completion_samples` along them: what
+    `first_completing` checks, in one compiled call (each call returns its arrays
+    boxed, and every candidate placed asks)."""
+    targets = np.ascontiguousarray(completion_targets(entries, obj_x, obj_y, mount_x,
+                                                      mount_y, engage_tau, duration,
+                                                      max_turn_rate, tightest))
+    arcs = connection_arcs(entries, targets, fastest, rate, max_turn_rate, tightest)
+    samples, edge = completion_samples(entries, arcs, check_step)
+    return arcs, samples, edge
 
 
 @njit("int64(float64[:, :], float64[:, ::1], boolean[::1], float64, float64[:],"

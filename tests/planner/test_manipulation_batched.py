@@ -10,6 +10,7 @@ from planner.planar import wrap_angle
 from planner.primitive import SAME_STATE_TOLERANCE, Primitive
 from planner.primitives.arc import arc_end, arc_states
 from planner.primitives.manipulation_connections import reproduces
+from planner.primitives.manipulation_entries import completion_runs, completion_samples
 from planner.state import TAU, THETA, V, X, Y
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -317,3 +318,18 @@ def test_sample_in_one_round_is_drawing_each_try_in_turn(manip, tries):
         np.testing.assert_array_equal(manip.sample(rng, tries), reference_sample(manip, ref,
                                                                                  tries))
     assert rng.random() == ref.random()
+
+
+def test_completion_runs_in_one_call_are_the_connections_onto_the_targets(manip):
+    """The fused completion kernel gives bit for bit what asking for the completion
+    targets, the connections onto them and the samples along them in turn gives."""
+    rng = np.random.default_rng(12)
+    starts, _ = random_pairs(manip, rng, 300)
+    for n in (0, 1, 4, 300):
+        entries = np.ascontiguousarray(starts[:n])
+        arcs = manip._connections(entries, manip._completion_targets(entries))
+        samples, edge = completion_samples(entries, arcs, manip.check_step)
+        fused = completion_runs(entries, *manip.completion_constants, *manip._arc_constants,
+                                manip.check_step)
+        for a, b in zip(fused, (arcs, samples, edge), strict=True):
+            np.testing.assert_array_equal(a, b)
