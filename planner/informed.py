@@ -19,6 +19,7 @@ lists, image-space indices) holds anew.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -139,8 +140,8 @@ class InformedSearch:
         self.prims = primitives
         #: tau values a sample with tau left open (NaN) may take: the locomotion sheets
         self._sheets = np.array(sorted({0.0, bounds.goal_tau}))
-        self._open = [np.array([d for d in (V,) if d not in p.space.dims], dtype=int)
-                      for p in primitives]
+        #: whether a primitive's samples leave the speed open (its image space lacks it)
+        self._speed_open = [V not in p.space.dims for p in primitives]
         #: the search's generator, for samples near the best plan (None: none drawn)
         self.rng = rng
         #: states along the best plan so far, per primitive: those it ran (prune sets it)
@@ -187,18 +188,15 @@ class InformedSearch:
               best: float) -> tuple[np.ndarray, bool] | None:
         """The first sample of `batch` (state, reach exactly) through which a plan
         cheaper than `best` could pass, with tau pinned where only one sheet can; None if
-        none. Dimensions outside the primitive's image space are left open unless the
-        sample is to be reached exactly (a full state). One compiled call judges the
+        none. The speed, where the primitive's image space lacks it, is left open unless
+        the sample is to be reached exactly (a full state). One compiled call judges the
         batch (`first_admitted`)."""
         probes = np.array([z for z, _ in batch])
-        open_dims = self._open[pi]
-        if open_dims.size:
+        if self._speed_open[pi]:
             for k, (_, exact) in enumerate(batch):
                 if not exact:
-                    probes[k, open_dims] = np.nan
-        b = self.bounds
-        k, sheet = first_admitted(probes, self._sheets, best - EPS, b.lengths.bank,
-                                  b.task is not None, b.terms)
+                    probes[k, V] = np.nan
+        k, sheet = first_admitted(probes, self._sheets, best - EPS, *self._admit_constants)
         if k < 0:
             return None
         z, exact = batch[k]
@@ -206,6 +204,13 @@ class InformedSearch:
             z = z.copy()
             z[TAU] = self._sheets[sheet]
         return z, exact
+
+    @functools.cached_property
+    def _admit_constants(self) -> tuple:
+        """What `first_admitted` takes after the states, the sheets and the bar (the
+        bounds' path lengths are built when first asked for)."""
+        b = self.bounds
+        return b.lengths.bank, b.task is not None, b.terms
 
     def near_best(self, pi: int, rng: np.random.Generator) -> tuple[np.ndarray, bool] | None:
         """A state of primitive pi near the best plan, and whether to reach it exactly;
