@@ -91,10 +91,12 @@ class EntryPlacement:
             (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
         k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
         constants = self._placement_constants(v)
+        survivors, last = np.zeros((tries, 5)), np.zeros(5)
         start = 0
         for count in CHUNKS + (tries,):
-            z, start, last = surviving_candidates(start, count, v, r_min, *draws, gx, gy,
-                                                  k_max, *constants)
+            found, start = surviving_candidates(survivors, last, start, count, v, r_min,
+                                                *draws, gx, gy, k_max, *constants)
+            z = survivors[:found]
             passing = self._first_completing(z)
             if passing is not None:
                 return z[passing], True
@@ -281,25 +283,24 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     return z, ok
 
 
-@njit("Tuple((float64[:, :], int64, float64[:]))(int64, int64, float64, float64, float64[:],"
-      " int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64, float64,"
-      " float64, float64, float64[:], float64, float64, float64, float64, float64, float64,"
-      " float64, float64, float64[:], float64[:, :], float64)", cache=True)
-def surviving_candidates(start: int, count: int, v: float, r_min: float, a_draws: np.ndarray,
-                         side: np.ndarray, flip: np.ndarray, bend: np.ndarray,
-                         k_draws: np.ndarray, u: np.ndarray, gx: float, gy: float,
-                         k_max: float, w: float, lead: float, along: np.ndarray,
-                         reach: float, obj_x: float, obj_y: float, mount_x: float,
-                         mount_y: float, trigger_reach: float, lead_time: float,
-                         fastest: float, bounds: np.ndarray, boxes: np.ndarray,
-                         radius: float) -> tuple[np.ndarray, int, np.ndarray]:
+@njit("UniTuple(int64, 2)(float64[:, ::1], float64[::1], int64, int64, float64, float64,"
+      " float64[:], int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64,"
+      " float64, float64, float64, float64[:], float64, float64, float64, float64, float64,"
+      " float64, float64, float64, float64[:], float64[:, :], float64)", cache=True)
+def surviving_candidates(z: np.ndarray, last: np.ndarray, start: int, count: int, v: float,
+                         r_min: float, a_draws: np.ndarray, side: np.ndarray,
+                         flip: np.ndarray, bend: np.ndarray, k_draws: np.ndarray,
+                         u: np.ndarray, gx: float, gy: float, k_max: float, w: float,
+                         lead: float, along: np.ndarray, reach: float, obj_x: float,
+                         obj_y: float, mount_x: float, mount_y: float, trigger_reach: float,
+                         lead_time: float, fastest: float, bounds: np.ndarray,
+                         boxes: np.ndarray, radius: float) -> tuple[int, int]:
     """`EntryPlacement.place`'s candidates from their draws (`entry_pass`, then
     `place_candidate`; an empty `flip` or `k_draws`: none drawn), in order from candidate
-    `start` on: the next `count` that survive (<= count, 5), the candidate after the
-    last of them (or the end), and the last candidate tested (5,). `place` tests only
-    as many as it checks in full."""
-    z = np.zeros((count, 5))
-    last = np.zeros(5)
+    `start` on: the next `count` that survive, written to the first rows of z (>= count,
+    5), and the last candidate tested to `last` (5,) (the caller's buffers: a compiled
+    call returns its own arrays boxed); how many survived and the candidate after the
+    last of them (or the end). `place` tests only as many as it checks in full."""
     found, i = 0, start
     while i < a_draws.size and found < count:
         a, heading, k = entry_pass(a_draws[i], side[i], flip[i] if flip.size > 0 else math.nan,
@@ -314,7 +315,7 @@ def surviving_candidates(start: int, count: int, v: float, r_min: float, a_draws
             z[found] = last
             found += 1
         i += 1
-    return z[:found], i, last
+    return found, i
 
 
 @njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:, ::1], float64)", cache=True)
