@@ -17,6 +17,7 @@ from numba import njit
 from planner.collision import point_clear, point_in_bounds, polyline_free
 from planner.compiled_planar import compiled_wrap_angle
 from planner.primitives.arc import arc_chords, arc_samples, arc_step
+from planner.primitives.manipulation_connections import completion_targets, connection_arcs
 from planner.primitives.manipulation_trigger import trigger_holds
 from planner.state import THETA, V, X, Y
 
@@ -90,10 +91,12 @@ class EntryPlacement:
             (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
         k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
         constants = self._placement_constants(v)
+        survivors, last = np.zeros((tries, 5)), np.zeros(5)
         start = 0
         for count in CHUNKS + (tries,):
-            z, start, last = surviving_candidates(start, count, v, r_min, *draws, gx, gy,
-                                                  k_max, *constants)
+            found, start = surviving_candidates(survivors, last, start, count, v, r_min,
+                                                *draws, gx, gy, k_max, *constants)
+            z = survivors[:found]
             passing = self._first_completing(z)
             if passing is not None:
                 return z[passing], True
@@ -170,8 +173,9 @@ class EntryPlacement:
         if not entries.shape[0]:
             return None
         m = self.primitive
-        arcs = m._connections(entries, m._completion_targets(entries))
-        samples, edge = completion_samples(entries, arcs, m.check_step)
+        arcs, samples, edge = completion_runs(np.ascontiguousarray(entries, dtype=float),
+                                              *m.completion_constants, *m._arc_constants,
+                                              m.check_step)
         if not samples.shape[0]:
             return None
         reaches = m._arm_reaches_each(samples, edge, entries.shape[0])
@@ -279,25 +283,24 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
     return z, ok
 
 
-@njit("Tuple((float64[:, :], int64, float64[:]))(int64, int64, float64, float64, float64[:],"
-      " int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64, float64,"
-      " float64, float64, float64[:], float64, float64, float64, float64, float64, float64,"
-      " float64, float64, float64[:], float64[:, :], float64)", cache=True)
-def surviving_candidates(start: int, count: int, v: float, r_min: float, a_draws: np.ndarray,
-                         side: np.ndarray, flip: np.ndarray, bend: np.ndarray,
-                         k_draws: np.ndarray, u: np.ndarray, gx: float, gy: float,
-                         k_max: float, w: float, lead: float, along: np.ndarray,
-                         reach: float, obj_x: float, obj_y: float, mount_x: float,
-                         mount_y: float, trigger_reach: float, lead_time: float,
-                         fastest: float, bounds: np.ndarray, boxes: np.ndarray,
-                         radius: float) -> tuple[np.ndarray, int, np.ndarray]:
+@njit("UniTuple(int64, 2)(float64[:, ::1], float64[::1], int64, int64, float64, float64,"
+      " float64[:], int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64,"
+      " float64, float64, float64, float64[:], float64, float64, float64, float64, float64,"
+      " float64, float64, float64, float64[:], float64[:, :], float64)", cache=True)
+def surviving_candidates(z: np.ndarray, last: np.ndarray, start: int, count: int, v: float,
+                         r_min: float, a_draws: np.ndarray, side: np.ndarray,
+                         flip: np.ndarray, bend: np.ndarray, k_draws: np.ndarray,
+                         u: np.ndarray, gx: float, gy: float, k_max: float, w: float,
+                         lead: float, along: np.ndarray, reach: float, obj_x: float,
+                         obj_y: float, mount_x: float, mount_y: float, trigger_reach: float,
+                         lead_time: float, fastest: float, bounds: np.ndarray,
+                         boxes: np.ndarray, radius: float) -> tuple[int, int]:
     """`EntryPlacement.place`'s candidates from their draws (`entry_pass`, then
     `place_candidate`; an empty `flip` or `k_draws`: none drawn), in order from candidate
-    `start` on: the next `count` that survive (<= count, 5), the candidate after the
-    last of them (or the end), and the last candidate tested (5,). `place` tests only
-    as many as it checks in full."""
-    z = np.zeros((count, 5))
-    last = np.zeros(5)
+    `start` on: the next `count` that survive, written to the first rows of z (>= count,
+    5), and the last candidate tested to `last` (5,) (the caller's buffers: a compiled
+    call returns its own arrays boxed); how many survived and the candidate after the
+    last of them (or the end). `place` tests only as many as it checks in full."""
     found, i = 0, start
     while i < a_draws.size and found < count:
         a, heading, k = entry_pass(a_draws[i], side[i], flip[i] if flip.size > 0 else math.nan,
@@ -312,7 +315,7 @@ def surviving_candidates(start: int, count: int, v: float, r_min: float, a_draws
             z[found] = last
             found += 1
         i += 1
-    return z[:found], i, last
+    return found, i
 
 
 @njit("Tuple((float64[:, :], int64[:]))(float64[:, :], float64[:, ::1], float64)", cache=True)
@@ -338,6 +341,25 @@ def completion_samples(entries: np.ndarray, arcs: np.ndarray, check_step: float
             edge[row:row + n[e]] = e
             row += n[e]
     return out, edge
+
+
+@njit("Tuple((float64[:, ::1], float64[:, :], int64[:]))(float64[:, ::1], float64, float64,"
+      " float64, float64, float64, float64, float64, float64, float64, float64, float64)",
+      cache=True)
+def completion_runs(entries: np.ndarray, obj_x: float, obj_y: float, mount_x: float,
+                    mount_y: float, engage_tau: float, duration: float, fastest: float,
+                    rate: float, max_turn_rate: float, tightest: float, check_step: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each entry's (M, 5) completion arc, the exact connection (`connection_arcs`)
+    onto its `completion_targets`, with `completion_samples` along them: what
+    `first_completing` checks, in one compiled call (each call returns its arrays
+    boxed, and every candidate placed asks)."""
+    targets = np.ascontiguousarray(completion_targets(entries, obj_x, obj_y, mount_x,
+                                                      mount_y, engage_tau, duration,
+                                                      max_turn_rate, tightest))
+    arcs = connection_arcs(entries, targets, fastest, rate, max_turn_rate, tightest)
+    samples, edge = completion_samples(entries, arcs, check_step)
+    return arcs, samples, edge
 
 
 @njit("int64(float64[:, :], float64[:, ::1], boolean[::1], float64, float64[:],"
