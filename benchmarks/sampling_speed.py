@@ -125,8 +125,9 @@ def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> Non
     informed = baseline["informed_baseline"]
     new = admits[0][0]
     goal = build_problem(load_scenario(name), seed=0, mode=mode)[0].goal
-    old = informed.InformedSearch(informed.time_bounds(new.bounds.start, new.prims, goal),
-                                  new.prims, None)
+    # time_bounds moved from informed.py to informed_bounds.py: a baseline may hold either
+    bounds_of = getattr(informed, "time_bounds", None) or baseline["bounds_baseline"].time_bounds
+    old = informed.InformedSearch(bounds_of(new.bounds.start, new.prims, goal), new.prims, None)
     same = all(same_sample(old.admit(pi, batch, best), out)
                for _, pi, batch, best, out in admits)
 

@@ -18,7 +18,6 @@ lists, image-space indices) holds anew.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from collections.abc import Callable
@@ -26,19 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.collision import DiscWorld
-from planner.geodesic import GeodesicDistance
-from planner.goal import GoalRegion, PoseGoal
 from planner.image_space import ImageSpace, dims_index
-from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
+from planner.informed_bounds import TimeBounds, first_admitted
 from planner.planar import wrap_angle
-from planner.primitive import Edge, Primitive
+from planner.primitive import EPS, Edge, Primitive
 from planner.primitives.manipulation import Manipulation
-from planner.primitives.unicycle import UnicycleLocomotion
-from planner.state import TAU, THETA, XY, V, X, Y
+from planner.state import TAU, THETA, V, X, Y
 from planner.tree import ROOT, Tree
 
-EPS = 1e-9
 #: draws per informed sample before the round gives up (the set may be tiny), and
 #: how many are judged at once: one, then batches
 SAMPLE_TRIES = 16
@@ -69,44 +63,6 @@ ENTRY_TRIES = 16
 JOINT_SHARE = 0.3
 NEW_JOINT_SHARE = 0.5
 JOINT_STEP = np.array([0.03, 0.03, 0.1, 0.03, 0.0])
-
-
-def time_bounds(start: np.ndarray, primitives: list[Primitive],
-                goal: GoalRegion) -> TimeBounds | None:
-    """The bounds of a problem made of unicycle locomotion (and at most one
-    manipulation) toward a pose goal; None for any other problem (no informed search)."""
-    loco = [p for p in primitives if isinstance(p, UnicycleLocomotion)]
-    manip = [p for p in primitives if isinstance(p, Manipulation)]
-    if not isinstance(goal, PoseGoal) or len(loco) != 1 or len(manip) > 1 \
-            or len(loco) + len(manip) != len(primitives):
-        return None
-    if goal.tau not in (0.0, 1.0) or (goal.tau == 1.0) != bool(manip):
-        return None
-    lim = loco[0].limits
-    task = TaskBounds.of(manip[0]) if manip else None
-    start = np.asarray(start, dtype=float).copy()
-    world = loco[0].space.world
-    # a path ends anywhere in the goal's disc and tau rises anywhere in the object's:
-    # around the obstacles that keep clear of such a disc, its centre's distance less
-    # its radius bounds the path's
-    to_goal = _geodesic(world, (goal.x, goal.y), goal.tolerance)
-    to_object = _geodesic(world, task.object_xy, task.radius) if task else None
-    return TimeBounds(start, (goal.x, goal.y), goal.tolerance, goal.tau, lim.max_speed,
-                      lim.max_accel, task, from_start=_geodesic(world, start[XY], 0.0),
-                      to_goal=to_goal, to_object=to_object)
-
-
-def _geodesic(world: DiscWorld, centre, radius: float) -> GeodesicDistance | None:
-    """Path lengths to `centre` around the obstacles that keep clear of the disc of
-    `radius` about it; None where no obstacle is left (the straight line is as good)."""
-    b = world.boxes
-    cx, cy = float(centre[0]), float(centre[1])
-    gap = np.hypot(np.maximum.reduce([b[:, 0] - cx, np.zeros(len(b)), cx - b[:, 2]]),
-                   np.maximum.reduce([b[:, 1] - cy, np.zeros(len(b)), cy - b[:, 3]]))
-    clear = b[gap - world.radius > radius + EPS]
-    if len(clear) == 0:
-        return None
-    return GeodesicDistance(dataclasses.replace(world, boxes=clear), (cx, cy))
 
 
 @dataclass(frozen=True)

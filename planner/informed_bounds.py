@@ -16,11 +16,12 @@ built from what every plan must do:
 
 The formulas are compiled once (`_sheet_bounds`); `time_bounds_kernel` applies them to
 arrays of states and `first_admitted` to a sampler's batch, which it judges in one call,
-path lengths included.
+path lengths included. `time_bounds` builds a problem's bounds, where it has them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -28,9 +29,13 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from planner.collision import DiscWorld
 from planner.geodesic import BANK, GeodesicDistance, PathLengths, source_length
+from planner.goal import GoalRegion, PoseGoal
+from planner.primitive import EPS, Primitive
 from planner.primitives.manipulation import Manipulation
 from planner.primitives.speed_profile import least_run_time
+from planner.primitives.unicycle import UnicycleLocomotion
 from planner.state import TAU, XY, V, X, Y
 
 #: the path lengths' sources in a `TimeBounds.lengths` bank
@@ -215,3 +220,41 @@ def first_admitted(states: np.ndarray, sheets: np.ndarray, below: float, lengths
         if admitted:
             return i, first
     return -1, -1
+
+
+def time_bounds(start: np.ndarray, primitives: list[Primitive],
+                goal: GoalRegion) -> TimeBounds | None:
+    """The bounds of a problem made of unicycle locomotion (and at most one
+    manipulation) toward a pose goal; None for any other problem (no informed search)."""
+    loco = [p for p in primitives if isinstance(p, UnicycleLocomotion)]
+    manip = [p for p in primitives if isinstance(p, Manipulation)]
+    if not isinstance(goal, PoseGoal) or len(loco) != 1 or len(manip) > 1 \
+            or len(loco) + len(manip) != len(primitives):
+        return None
+    if goal.tau not in (0.0, 1.0) or (goal.tau == 1.0) != bool(manip):
+        return None
+    lim = loco[0].limits
+    task = TaskBounds.of(manip[0]) if manip else None
+    start = np.asarray(start, dtype=float).copy()
+    world = loco[0].space.world
+    # a path ends anywhere in the goal's disc and tau rises anywhere in the object's:
+    # around the obstacles that keep clear of such a disc, its centre's distance less
+    # its radius bounds the path's
+    to_goal = _geodesic(world, (goal.x, goal.y), goal.tolerance)
+    to_object = _geodesic(world, task.object_xy, task.radius) if task else None
+    return TimeBounds(start, (goal.x, goal.y), goal.tolerance, goal.tau, lim.max_speed,
+                      lim.max_accel, task, from_start=_geodesic(world, start[XY], 0.0),
+                      to_goal=to_goal, to_object=to_object)
+
+
+def _geodesic(world: DiscWorld, centre, radius: float) -> GeodesicDistance | None:
+    """Path lengths to `centre` around the obstacles that keep clear of the disc of
+    `radius` about it; None where no obstacle is left (the straight line is as good)."""
+    b = world.boxes
+    cx, cy = float(centre[0]), float(centre[1])
+    gap = np.hypot(np.maximum.reduce([b[:, 0] - cx, np.zeros(len(b)), cx - b[:, 2]]),
+                   np.maximum.reduce([b[:, 1] - cy, np.zeros(len(b)), cy - b[:, 3]]))
+    clear = b[gap - world.radius > radius + EPS]
+    if len(clear) == 0:
+        return None
+    return GeodesicDistance(dataclasses.replace(world, boxes=clear), (cx, cy))

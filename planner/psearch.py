@@ -29,7 +29,8 @@ import numpy as np
 
 from planner.goal import GoalRegion
 from planner.graph import PrimitiveGraph
-from planner.informed import InformedSearch, time_bounds
+from planner.informed import InformedSearch
+from planner.informed_bounds import time_bounds
 from planner.primitive import EPS, Edge, Primitive
 from planner.search_result import SearchResult
 from planner.state import XY

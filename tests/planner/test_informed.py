@@ -23,9 +23,8 @@ from planner.informed import (
     NEW_JOINT_SHARE,
     PATH_STEP,
     InformedSearch,
-    time_bounds,
 )
-from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted
+from planner.informed_bounds import TaskBounds, TimeBounds, first_admitted, time_bounds
 from planner.planar import wrap_angle
 from planner.primitives.speed_profile import least_run_time
 from planner.psearch import PSearch
