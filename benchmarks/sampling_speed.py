@@ -62,9 +62,9 @@ def load_baseline(rev: str, folder: Path) -> dict:
 
 
 def record(name: str, mode: str, iterations: int | None) -> tuple[list, list, list]:
-    """The admit calls, the steps near the best plan (the plan's states they were drawn
-    from) and the entry samples (generator state before and after) of one plan of seed
-    0."""
+    """The admit calls, the steps near the best plan (the plan's states, entries and
+    joints they were drawn from) and the entry samples (generator state before and
+    after) of one plan of seed 0."""
     from planner.informed import InformedSearch
     from planner.primitives.manipulation_entries import EntryPlacement
     from scenarios.problem import plan_scenario
@@ -82,7 +82,7 @@ def record(name: str, mode: str, iterations: int | None) -> tuple[list, list, li
     def recorded_near_best(self, pi, rng):
         before = copy.deepcopy(rng.bit_generator.state)
         out = near_best(self, pi, rng)
-        nears.append((self._along, self._entries, pi, before, out,
+        nears.append((self._along, self._entries, self._joints, pi, before, out,
                       copy.deepcopy(rng.bit_generator.state)))
         return out
 
@@ -142,8 +142,8 @@ def compare(baseline: dict, name: str, mode: str, iterations: int | None) -> Non
 
     def replay_near(searcher, check=False):
         ok = True
-        for along, entries_of, pi, before, out, after in nears:
-            searcher._along, searcher._entries = along, entries_of
+        for along, entries_of, joints, pi, before, out, after in nears:
+            searcher._along, searcher._entries, searcher._joints = along, entries_of, joints
             rng.bit_generator.state = before
             z = searcher.near_best(pi, rng)
             ok = ok and (not check or (same_sample(z, out)
