@@ -18,7 +18,8 @@ from planner.goal import PoseGoal
 from planner.image_space import ImageSpace
 from planner.plan import Plan
 from planner.primitive import Primitive
-from planner.primitives.manipulation import Manipulation, ManipulationTask
+from planner.primitives.manipulation import Manipulation
+from planner.primitives.manipulation_task import ManipulationTask
 from planner.primitives.unicycle import UnicycleLimits, UnicycleLocomotion
 from planner.psearch import BiasSampler, Problem, PSearch, SearchResult, SearchSettings
 from scenarios.schema import ScenarioError
