@@ -88,22 +88,15 @@ def _step_from(x: float, y: float, th: float, sin_th: float, cos_th: float, k: f
     return x, y, th
 
 
-@njit(cache=True)
-def _word_end(x: float, y: float, th: float, radius: float, word: int, l0: float, l1: float,
-              l2: float) -> tuple[float, float, float]:
-    """The end pose of the path of WORDS[word] with segments l0, l1, l2 (metres)."""
-    sin_th, cos_th = math.sin(th), math.cos(th)
-    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 0] / radius, l0)
-    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 1] / radius, l1)
-    return _step_from(x, y, th, sin_th, cos_th, _SIGNS[word, 2] / radius, l2)
-
-
 @njit("UniTuple(float64, 3)(float64, float64, float64, float64, int64, float64, float64,"
       " float64)", cache=True)
 def path_end(x: float, y: float, th: float, radius: float, word: int, l0: float, l1: float,
              l2: float) -> tuple[float, float, float]:
     """The end pose of the path of WORDS[word] with segments l0, l1, l2 (metres)."""
-    return _word_end(x, y, th, radius, word, l0, l1, l2)
+    sin_th, cos_th = math.sin(th), math.cos(th)
+    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 0] / radius, l0)
+    x, y, th, sin_th, cos_th = _advance(x, y, th, sin_th, cos_th, _SIGNS[word, 1] / radius, l1)
+    return _step_from(x, y, th, sin_th, cos_th, _SIGNS[word, 2] / radius, l2)
 
 
 @njit(cache=True)
@@ -334,8 +327,8 @@ def word_lands(x0: float, y0: float, th0: float, x1: float, y1: float, th1: floa
                radius: float, word: int, lengths: np.ndarray) -> bool:
     """Whether the word's solution (segment lengths for a unit radius), integrated at
     `radius`, lands on the goal."""
-    x, y, th = _word_end(x0, y0, th0, radius, word, radius * lengths[0], radius * lengths[1],
-                         radius * lengths[2])
+    x, y, th = path_end(x0, y0, th0, radius, word, radius * lengths[0], radius * lengths[1],
+                        radius * lengths[2])
     err = math.hypot(x - x1, y - y1) + abs(compiled_wrap_angle(th - th1)) * radius
     return err < 1e-6 * max(1.0, radius)
 
