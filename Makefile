@@ -3,7 +3,7 @@ PYTHON ?= python3.11
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-# the compiled kernels in numba's cache (.numba_cache/, see planner/kernel_cache.py), made
+# the compiled kernels in numba's cache (~/.cache/locoman, see planner/kernel_cache.py), made
 # again when a source of the packages that hold kernels changes
 WARM := $(VENV)/.kernels-warm
 KERNEL_SOURCES := $(shell find planner models controllers sim -name '*.py' 2>/dev/null)
@@ -72,4 +72,4 @@ bench: install
 	$(PY) benchmarks/sim_speed.py
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .numba_cache
+	rm -rf $(VENV) .pytest_cache .ruff_cache .numba_cache "$${XDG_CACHE_HOME:-$$HOME/.cache}/locoman"

@@ -1,4 +1,5 @@
-"""The kernels' cache folder is keyed by the kernel sources, so an edit never loads stale code."""
+"""The kernels' cache folder is keyed by the kernel sources, so an edit never loads stale code,
+and not by where they lie, so a copy of the same sources loads what another compiled."""
 
 import os
 import shutil
@@ -6,10 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numba
 import pytest
 
+from planner import kernel_cache
 from planner.kernel_cache import ROOT, kernel_sources, sources_digest
+from planner.primitives import dubins
 
 # does a straight Dubins word land on its goal (after planar.wrap_angle is edited: no)
 LANDS = (
@@ -32,8 +34,16 @@ def edit(path: Path, old: str, new: str) -> None:
     path.write_text(text.replace(old, new, 1))
 
 
+NOTICE = "compiling the planner's kernels into"
+
+
 def test_the_cache_folder_is_named_after_the_sources():
-    assert Path(numba.config.CACHE_DIR).name == f"kernels-{sources_digest()}"
+    assert kernel_cache.kernel_folder.name == f"kernels-{sources_digest()}"
+
+
+def test_a_kernel_is_filed_by_its_path_inside_the_tree():
+    assert Path(dubins.word_lands.stats.cache_path) == (
+        kernel_cache.kernel_folder / "planner" / "primitives")
 
 
 def test_the_sources_are_the_kernel_files_and_what_they_import():
@@ -56,17 +66,27 @@ def test_a_one_line_edit_changes_the_key_only_where_it_matters(tmp_path):
 def test_an_edit_of_an_inlined_callee_in_another_file_recompiles_its_callers(tmp_path):
     """dubins.word_lands inlines planar.wrap_angle: numba's own per-file key would load
     the old word_lands from the cache after wrap_angle changed."""
-    root = copy_planner(tmp_path)
-    env = dict(os.environ, PYTHONPATH=str(root), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    root = copy_planner(tmp_path / "a")
+    elsewhere = copy_planner(tmp_path / "b")
 
-    def lands() -> str:
-        run = subprocess.run([sys.executable, "-c", LANDS], env=env, cwd=root,
+    def lands(tree: Path = root, compiles: bool = False) -> str:
+        env = dict(os.environ, PYTHONPATH=str(tree), NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+        run = subprocess.run([sys.executable, "-c", LANDS], env=env, cwd=tree,
                              capture_output=True, text=True, timeout=600)
         assert run.returncode == 0, run.stderr
+        assert (NOTICE in run.stderr) == compiles, run.stderr  # said once, when it compiles
         return run.stdout.strip()
 
-    assert lands() == "True"
+    assert lands(compiles=True) == "True"
     assert lands() == "True"  # loaded from the cache
+    assert lands(elsewhere) == "True"  # the same sources elsewhere: loaded, not compiled
     edit(root / "planner" / "planar.py", "return (angle + math.pi) % TWO_PI - math.pi",
          "return (angle + math.pi) % TWO_PI - math.pi + 1.0")
-    assert lands() == "False"
+    assert lands(compiles=True) == "False"
+
+
+def test_a_function_outside_the_tree_is_left_to_numbas_own_locators(tmp_path):
+    outside = tmp_path / "elsewhere.py"
+    outside.write_text("def f():\n    return 1\n")
+    assert kernel_cache.SourceTreeLocator.from_function(edit, str(outside)) is None
+    assert kernel_cache.SourceTreeLocator.from_function(edit, dubins.__file__) is not None
