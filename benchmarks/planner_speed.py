@@ -7,9 +7,11 @@ solution and the plan's cost, both modes; and the compiled kernels' cold-start c
 
 Times are wall clock and CPU time of this process (on a shared machine the CPU time is
 the steadier of the two). `--cold` imports and plans 50 iterations in fresh interpreters:
-with an empty numba cache (the raw compile: what a first plan pays without the warm-up),
-after `locoman warmup` filled an empty cache (what the first `locoman plan` after `make
-install` pays), and once more after that (what every later run pays).
+with an empty numba cache (the raw compile: what a first plan pays when nothing compiled
+the kernels before it), after the install's compile filled an empty cache (what `pip
+install` runs, build_support/kernel_build.py: what the first `locoman plan` after an
+install pays), and once more after that (what every later run pays); and the install's
+compile itself.
 """
 
 from __future__ import annotations
@@ -30,6 +32,9 @@ COLD_SNIPPET = (
     "plan_scenario(load_scenario('mm_table_grasp'), seed=0, max_iterations=50); "
     "print(time.perf_counter() - t, time.process_time())"
 )
+
+#: what `pip install` runs (build_support/kernel_build.py)
+INSTALL_COMPILE = "from planner.kernel_cache import compile_kernels; compile_kernels()"
 
 
 def measure(name: str, mode: str, seeds: int) -> dict:
@@ -65,14 +70,23 @@ def _cold_plan(cache: str) -> tuple[float, float]:
 
 
 def cold_start() -> dict[str, tuple[float, float]]:
-    """(wall s, CPU s) of import + 50 iterations: empty cache, after the warm-up, later."""
-    with tempfile.TemporaryDirectory() as empty, tempfile.TemporaryDirectory() as warmed:
+    """(wall s, CPU s) of import + 50 iterations: empty cache, after the install's compile,
+    later; and of the install's compile."""
+    with tempfile.TemporaryDirectory() as empty, tempfile.TemporaryDirectory() as installed:
         raw = _cold_plan(empty)
-        subprocess.run([sys.executable, "-m", "scenarios", "warmup"], capture_output=True,
-                       check=True, env=dict(os.environ, NUMBA_CACHE_DIR=warmed))
+        wall, cpu = time.perf_counter(), _children_cpu()
+        subprocess.run([sys.executable, "-c", INSTALL_COMPILE], capture_output=True,
+                       check=True, env=dict(os.environ, NUMBA_CACHE_DIR=installed))
+        install = (time.perf_counter() - wall, _children_cpu() - cpu)
         return {"empty cache (raw compile)": raw,
-                "first plan after locoman warmup": _cold_plan(warmed),
-                "a later plan": _cold_plan(warmed)}
+                "the install's compile (pip install)": install,
+                "first plan after the install": _cold_plan(installed),
+                "a later plan": _cold_plan(installed)}
+
+
+def _children_cpu() -> float:
+    times = os.times()
+    return times.children_user + times.children_system
 
 
 def main() -> None:
