@@ -113,7 +113,7 @@ def main() -> None:
 def print_cold_start() -> None:
     print("import + 50 iterations of mm_table_grasp, fresh interpreter:")
     for what, (wall, cpu) in cold_start().items():
-        print(f"  {what:<34} {wall:6.2f} s wall {cpu:6.2f} s CPU", flush=True)
+        print(f"  {what:<36} {wall:6.2f} s wall {cpu:6.2f} s CPU", flush=True)
 
 
 if __name__ == "__main__":

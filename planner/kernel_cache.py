@@ -5,8 +5,9 @@ numba keys a file's cached kernels by that file's content only, while a kernel c
 inlined the code of the kernels it calls from other files and the values of the constants
 it imports: after an edit there the caller would still load the old code from the cache.
 So the cache folder is named after the content of every source file of the project that
-uses numba and of the project modules those import from (and numpy's version, whose
-functions the kernels inline): a change in any of them compiles all kernels afresh, a
+uses numba and of the project modules those import from (and the versions of numpy,
+whose functions the kernels inline, and of numba, which would discard another version's
+kernels and overwrite them): a change in any of them compiles all kernels afresh, a
 change elsewhere compiles nothing.
 
 numba's own locators also file a kernel under a hash of its source folder's absolute path,
@@ -67,8 +68,9 @@ def kernel_sources(root: Path = ROOT) -> list[Path]:
 
 
 def sources_digest(root: Path = ROOT) -> str:
-    """A hash of the names and contents of `kernel_sources` and of numpy's version."""
-    digest = hashlib.sha256(numpy.__version__.encode() + b"\0")
+    """A hash of the names and contents of `kernel_sources` and of numpy's and numba's
+    versions."""
+    digest = hashlib.sha256(f"numpy {numpy.__version__} numba {numba.__version__}\0".encode())
     for path in kernel_sources(root):
         digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes()
                       + b"\0")
