@@ -4,11 +4,11 @@ and found again by every copy of the same sources on this machine.
 numba keys a file's cached kernels by that file's content only, while a kernel carries
 inlined the code of the kernels it calls from other files and the values of the constants
 it imports: after an edit there the caller would still load the old code from the cache.
-So the cache folder is named after the content of every source file of the project that
-uses numba and of the project modules those import from (and the versions of numpy,
-whose functions the kernels inline, and of numba, which would discard another version's
-kernels and overwrite them): a change in any of them compiles all kernels afresh, a
-change elsewhere compiles nothing.
+So a file's kernels are cached in a folder named after the content of that file and of
+every project module it imports, directly or through others (`source_key`): an edit
+recompiles the kernels of the edited file and of the files that import it, and nothing
+else. Above those folders, one per numba and numpy version (numba discards another
+version's kernels; the kernels inline numpy's functions).
 
 numba's own locators also file a kernel under a hash of its source folder's absolute path,
 so a fresh clone, a copy or an installed wheel of the very same sources would compile all
@@ -22,6 +22,7 @@ install, `locoman warmup`, a first plan), every later run loads them. Imported f
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 import os
@@ -39,40 +40,57 @@ from numba.core import caching, event
 ROOT = Path(__file__).resolve().parent.parent
 #: the packages whose sources may define kernels
 KERNEL_PACKAGES = ("planner", "models", "controllers", "sim")
-#: a source file that mentions this may define or call kernels
-MARK = b"numba"
-#: the project modules a source imports from
-IMPORT = re.compile(rb"^\s*(?:from|import)\s+((?:%s)(?:\.\w+)*)"
-                    % "|".join(KERNEL_PACKAGES).encode(), re.MULTILINE)
-#: folders of earlier source trees kept beside the current one (~5 MB each)
-KEEP_EARLIER = 8
+#: `from <project module> import <names>` (names: a line, or a parenthesised list)
+FROM_IMPORT = re.compile(rb"^[ \t]*from[ \t]+((?:%s)(?:\.\w+)*)[ \t]+import[ \t]+(\([^)]*\)|.*)"
+                         % "|".join(KERNEL_PACKAGES).encode(), re.MULTILINE)
+#: `import <project module>`
+PLAIN_IMPORT = re.compile(rb"^[ \t]*import[ \t]+((?:%s)(?:\.\w+)*)"
+                          % "|".join(KERNEL_PACKAGES).encode(), re.MULTILINE)
+#: folders of earlier versions of a file's kernels kept beside the current one
+KEEP_EARLIER = 4
 #: numba's locators, tried (in this order) for any function that is not the project's
 NUMBA_LOCATORS = ("UserProvidedCacheLocator", "InTreeCacheLocator", "UserWideCacheLocator",
                   "IPythonCacheLocator", "ZipCacheLocator")
 
-#: the folder this source tree's kernels are cached in (set by `key_numba_cache`)
+#: the folder the kernels are cached in, for this numba and numpy (set by `key_numba_cache`)
 kernel_folder: Path | None = None
 
 
-def kernel_sources(root: Path = ROOT) -> list[Path]:
-    """The sources that use numba and the project modules they import from."""
-    texts = {path: path.read_bytes() for package in KERNEL_PACKAGES
-             for path in (root / package).rglob("*.py")}
-    using = [path for path, text in texts.items() if MARK in text]
-    found = set(using)
-    for path in using:
-        for module in IMPORT.findall(texts[path]):
-            stem = root.joinpath(*module.decode().split("."))
-            found.update(p for p in (stem.with_suffix(".py"), stem / "__init__.py") if p.is_file())
+def _module_files(root: Path, dotted: str) -> list[Path]:
+    stem = root.joinpath(*dotted.split("."))
+    return [path for path in (stem.with_suffix(".py"), stem / "__init__.py") if path.is_file()]
+
+
+def imported_files(text: bytes, root: Path = ROOT) -> set[Path]:
+    """The project's source files that a source text imports (`from package import module`
+    included; a word of the import that names no module is passed over)."""
+    found: set[Path] = set()
+    for module, names in FROM_IMPORT.findall(text):
+        found.update(_module_files(root, module.decode()))
+        for name in re.findall(rb"\w+", names.split(b"#")[0] if b"(" not in names else names):
+            found.update(_module_files(root, f"{module.decode()}.{name.decode()}"))
+    for module in PLAIN_IMPORT.findall(text):
+        found.update(_module_files(root, module.decode()))
+    return found
+
+
+def kernel_sources(path: Path, root: Path = ROOT) -> list[Path]:
+    """path and every project source it imports, directly or through others."""
+    found, todo = {path}, [path]
+    while todo:
+        for imported in imported_files(todo.pop().read_bytes(), root):
+            if imported not in found:
+                found.add(imported)
+                todo.append(imported)
     return sorted(found)
 
 
-def sources_digest(root: Path = ROOT) -> str:
-    """A hash of the names and contents of `kernel_sources` and of numpy's and numba's
-    versions."""
-    digest = hashlib.sha256(f"numpy {numpy.__version__} numba {numba.__version__}\0".encode())
-    for path in kernel_sources(root):
-        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes()
+@functools.cache
+def source_key(path: Path, root: Path = ROOT) -> str:
+    """A hash of the names and contents of `kernel_sources(path)`."""
+    digest = hashlib.sha256()
+    for source in kernel_sources(path, root):
+        digest.update(source.relative_to(root).as_posix().encode() + b"\0" + source.read_bytes()
                       + b"\0")
     return digest.hexdigest()[:16]
 
@@ -98,21 +116,33 @@ def cache_base() -> Path | None:
 
 
 def _in_tree(py_file: str) -> bool:
-    return Path(py_file).resolve().is_relative_to(ROOT)
+    """Whether py_file is a source of KERNEL_PACKAGES (in site-packages, ROOT holds other
+    packages too: their kernels stay where numba puts them)."""
+    path = Path(py_file).resolve()
+    return any(path.is_relative_to(ROOT / package) for package in KERNEL_PACKAGES)
 
 
 class SourceTreeLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-    """Files a kernel of this source tree under `kernel_folder` / its folder's path inside
-    the tree: the same place for every copy of the same sources."""
+    """Files the kernels of a source file of this tree under `kernel_folder` / the file's
+    folder inside the tree / its name and `source_key`: the same place for every copy of
+    the same sources, another place after an edit of the file or of what it imports."""
 
     def __init__(self, py_func, py_file: str) -> None:
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        inside = Path(py_file).resolve().parent.relative_to(ROOT)
-        self._cache_path = str(kernel_folder / inside)
+        path = Path(py_file).resolve()
+        self._cache_path = kernel_folder.joinpath(
+            path.parent.relative_to(ROOT), f"{path.stem}-{source_key(path)}")
 
     def get_cache_path(self) -> str:
-        return self._cache_path
+        return str(self._cache_path)
+
+    def ensure_cache_path(self) -> None:
+        """Also drops all but the KEEP_EARLIER newest folders of the file's earlier
+        versions, when its current one is new."""
+        if not self._cache_path.exists():
+            _prune(self._cache_path.parent, f"{self._cache_path.name.rsplit('-', 1)[0]}-*")
+        super().ensure_cache_path()
 
     @classmethod
     def from_function(cls, py_func, py_file: str) -> SourceTreeLocator | None:
@@ -132,25 +162,27 @@ class _CompileNotice(event.Listener):
         if self.told or not _in_tree(ev.data["dispatcher"].py_func.__code__.co_filename):
             return
         self.told = True
-        print(f"locoman: compiling the planner's kernels into {kernel_folder} (not cached "
-              "for these sources on this machine yet; all of them take ~90 s of CPU, once; "
-              "`locoman warmup` does it ahead)", file=sys.stderr, flush=True)
+        print(f"locoman: compiling planner kernels into {kernel_folder}: not cached for "
+              "these sources on this machine yet (all of them take ~90 s of CPU, once; after "
+              "an edit, those of the edited file and of the files importing it; `locoman "
+              "warmup` compiles them ahead)", file=sys.stderr, flush=True)
 
     def on_end(self, ev: event.Event) -> None:
         pass
 
 
 def key_numba_cache() -> Path | None:
-    """Cache this source tree's kernels (those defined after this) in its own folder, found
-    by `SourceTreeLocator`; on a new folder, drop all but the KEEP_EARLIER newest folders
-    of earlier trees."""
+    """Cache this source tree's kernels (those defined after this) in the folder for this
+    numba and numpy, where `SourceTreeLocator` files them by source; a new one drops the
+    folders of earlier layouts and versions but the KEEP_EARLIER newest."""
     global kernel_folder
     base = cache_base()
     if base is None:
         return None
-    folder = base / f"kernels-{sources_digest()}"
+    folder = base / f"numba-{numba.__version__}-numpy-{numpy.__version__}"
     if not folder.exists():
-        _prune(base)
+        _prune(base, "kernels-*", keep=0)  # the layout before kernels were filed by source
+        _prune(base, "numba-*")
     kernel_folder = folder
     ours = f"{__name__}.{SourceTreeLocator.__name__}"
     numba_order = (numba.config.CACHE_LOCATOR_CLASSES or ",".join(NUMBA_LOCATORS)).split(",")
@@ -169,10 +201,11 @@ def compile_kernels() -> None:
         importlib.import_module(info.name)
 
 
-def _prune(base: Path) -> None:
+def _prune(folder: Path, pattern: str, keep: int = KEEP_EARLIER) -> None:
+    """Remove all but the `keep` newest entries of folder matching pattern."""
     try:
-        earlier = sorted(base.glob("kernels-*"), key=lambda p: p.stat().st_mtime, reverse=True)
+        earlier = sorted(folder.glob(pattern), key=lambda p: p.stat().st_mtime, reverse=True)
     except OSError:
         return
-    for old in earlier[KEEP_EARLIER:]:
+    for old in earlier[keep:]:
         shutil.rmtree(old, ignore_errors=True)

@@ -11,6 +11,7 @@ cannot reach shows up instead of costing the first user its compile time.
 from __future__ import annotations
 
 import importlib
+import os
 import pkgutil
 import sys
 import time
@@ -58,10 +59,11 @@ class WarmupReport:
     def format(self) -> str:
         compiled = sum(k.compiled for k in self.kernels)
         loaded = sum(k.signatures - k.compiled for k in self.kernels)
-        dirs = sorted({k.cache_dir for k in self.kernels if k.cache_dir})
+        dirs = [k.cache_dir for k in self.kernels if k.cache_dir]  # one per source file
         return (f"warmup: {len(self.kernels)} kernels ready after {self.cpu_s:.1f} s CPU "
                 f"({compiled} signatures compiled, {loaded} loaded from the cache) "
-                f"by planning {', '.join(self.scenarios)}; cache: {', '.join(dirs) or 'none'}")
+                f"by planning {', '.join(self.scenarios)}; cache: "
+                f"{os.path.commonpath(dirs) if dirs else 'none'}")
 
 
 def import_kernel_modules() -> None:

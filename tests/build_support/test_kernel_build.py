@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from planner.kernel_cache import ROOT, sources_digest
+from planner import kernel_cache
+from planner.kernel_cache import ROOT, source_key
 
 BACKEND = ROOT / "build_support" / "kernel_build.py"
 # a fresh interpreter: were planar's kernels compiled (misses) or loaded (hits)?
@@ -30,7 +31,8 @@ def test_the_kernels_go_where_a_later_run_loads_them(backend, monkeypatch, tmp_p
     monkeypatch.setattr(backend, "COMPILE", "import planner.compiled_planar")  # a small part
     backend.compile_kernels()
     assert "kernels ready" in capsys.readouterr().err
-    folder = tmp_path / f"kernels-{sources_digest()}" / "planner"
+    folder = (tmp_path / kernel_cache.kernel_folder.name / "planner"
+              / f"planar-{source_key(ROOT / 'planner' / 'planar.py')}")
     assert list(folder.glob("planar.wrap_angle-*.nbi"))  # filed by where it is in the tree
     later = subprocess.run([sys.executable, "-c", LOADED], cwd=tmp_path, capture_output=True,
                            text=True, check=True)

@@ -1,5 +1,6 @@
-"""The kernels' cache folder is keyed by the kernel sources, so an edit never loads stale code,
-and not by where they lie, so a copy of the same sources loads what another compiled."""
+"""A file's kernels are cached under a key of its source and of what it imports, so an edit
+never loads stale code and recompiles only what depends on it; and not under where the
+sources lie, so a copy of the same sources loads what another compiled."""
 
 import os
 import shutil
@@ -7,10 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numba
+import numpy
 import pytest
 
 from planner import kernel_cache
-from planner.kernel_cache import ROOT, kernel_sources, sources_digest
+from planner.kernel_cache import ROOT, imported_files, kernel_sources, source_key
 from planner.primitives import dubins
 
 # does a straight Dubins word land on its goal (after planar.wrap_angle is edited: no)
@@ -34,32 +37,48 @@ def edit(path: Path, old: str, new: str) -> None:
     path.write_text(text.replace(old, new, 1))
 
 
-NOTICE = "compiling the planner's kernels into"
+NOTICE = "compiling planner kernels into"
+DUBINS = Path("planner/primitives/dubins.py")
 
 
-def test_the_cache_folder_is_named_after_the_sources():
-    assert kernel_cache.kernel_folder.name == f"kernels-{sources_digest()}"
+def test_the_cache_folder_is_named_after_numba_and_numpy():
+    assert kernel_cache.kernel_folder.name == f"numba-{numba.__version__}-numpy-{numpy.__version__}"
 
 
-def test_a_kernel_is_filed_by_its_path_inside_the_tree():
+def test_a_kernel_is_filed_by_its_path_inside_the_tree_and_its_sources_key():
     assert Path(dubins.word_lands.stats.cache_path) == (
-        kernel_cache.kernel_folder / "planner" / "primitives")
+        kernel_cache.kernel_folder / "planner" / "primitives"
+        / f"dubins-{source_key(ROOT / DUBINS)}")
 
 
-def test_the_sources_are_the_kernel_files_and_what_they_import():
-    names = {p.relative_to(ROOT).as_posix() for p in kernel_sources()}
-    assert {"planner/collision.py", "planner/primitives/dubins.py",
-            "planner/planar.py", "planner/state.py"} <= names  # the last two: imported
-    assert "planner/psearch.py" not in names
+def test_the_sources_of_a_file_are_it_and_what_it_imports_through_others():
+    names = {p.relative_to(ROOT).as_posix() for p in kernel_sources(ROOT / DUBINS)}
+    # compiled_planar imports planar: dubins' kernels inline planar.wrap_angle
+    assert names == {"planner/primitives/dubins.py", "planner/compiled_planar.py",
+                     "planner/planar.py"}
 
 
-def test_a_one_line_edit_changes_the_key_only_where_it_matters(tmp_path):
+def test_every_form_of_import_names_its_file():
+    found = imported_files(b"from planner.primitives import (\n    dubins,  # Dubins\n"
+                           b"    speed_profile as profile,\n)\nimport planner.planar\n"
+                           b"from planner.state import X, V  # not modules\n")
+    assert {p.relative_to(ROOT).as_posix() for p in found} == {
+        "planner/primitives/__init__.py", "planner/primitives/dubins.py",
+        "planner/primitives/speed_profile.py", "planner/planar.py", "planner/state.py"}
+
+
+def test_a_one_line_edit_changes_the_keys_of_what_depends_on_it_only(tmp_path):
     root = copy_planner(tmp_path)
-    before = sources_digest(root)
+    files = [root / DUBINS, root / "planner" / "neighbour_selection.py"]
+    before = [source_key(path, root) for path in files]
     edit(root / "planner" / "psearch.py", '"""', '"""Edited. ')
-    assert sources_digest(root) == before  # no kernel reads psearch.py
+    source_key.cache_clear()
+    assert [source_key(path, root) for path in files] == before  # no kernel reads psearch.py
     edit(root / "planner" / "planar.py", "return (angle + math.pi)", "return (angle + math.pi )")
-    assert sources_digest(root) != before  # dubins' kernels inline wrap_angle
+    source_key.cache_clear()
+    after = [source_key(path, root) for path in files]
+    assert after[0] != before[0]  # dubins' kernels inline wrap_angle
+    assert after[1] == before[1]  # neighbour_selection imports nothing of the planner's
 
 
 @pytest.mark.slow
@@ -90,3 +109,5 @@ def test_a_function_outside_the_tree_is_left_to_numbas_own_locators(tmp_path):
     outside.write_text("def f():\n    return 1\n")
     assert kernel_cache.SourceTreeLocator.from_function(edit, str(outside)) is None
     assert kernel_cache.SourceTreeLocator.from_function(edit, dubins.__file__) is not None
+    beside = ROOT / "benchmarks" / "planner_speed.py"  # in the checkout, not a kernel package
+    assert kernel_cache.SourceTreeLocator.from_function(edit, str(beside)) is None
