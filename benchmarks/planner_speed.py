@@ -4,6 +4,7 @@ solution and the plan's cost, both modes; and the compiled kernels' cold-start c
     python benchmarks/planner_speed.py                 # seeds 0-3, bundled budgets
     python benchmarks/planner_speed.py --seeds 8 --cold
     python benchmarks/planner_speed.py --cold-only
+    python benchmarks/planner_speed.py --iterations 2000   # the issue's budget for both
 
 Times are wall clock and CPU time of this process (on a shared machine the CPU time is
 the steadier of the two). `--cold` imports and plans 50 iterations in fresh interpreters:
@@ -37,7 +38,7 @@ COLD_SNIPPET = (
 INSTALL_COMPILE = "from planner.kernel_cache import compile_kernels; compile_kernels()"
 
 
-def measure(name: str, mode: str, seeds: int) -> dict:
+def measure(name: str, mode: str, seeds: int, iterations: int | None = None) -> dict:
     from scenarios.problem import plan_scenario
     from scenarios.schema import load_scenario
 
@@ -46,7 +47,7 @@ def measure(name: str, mode: str, seeds: int) -> dict:
     rows = []
     for seed in range(seeds):
         wall, cpu = time.perf_counter(), time.process_time()
-        plan, result = plan_scenario(scenario, seed=seed, mode=mode)
+        plan, result = plan_scenario(scenario, seed=seed, mode=mode, max_iterations=iterations)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
         rows.append(dict(wall=wall, cpu=cpu, it=result.iterations, cost=result.cost,
                          first=result.first_solution_time_s, stopped=result.stopped_by))
@@ -92,6 +93,8 @@ def _children_cpu() -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=4)
+    parser.add_argument("--iterations", type=int, default=None,
+                        help="iterations per plan (default: each scenario's own budget)")
     parser.add_argument("--cold", action="store_true", help="also measure the cold start")
     parser.add_argument("--cold-only", action="store_true", help="only the cold start")
     args = parser.parse_args()
@@ -101,7 +104,7 @@ def main() -> None:
           f"{'first s':>8} {'cost s':>7} {'found':>6} {'by time':>7}")
     for name in SCENARIOS:
         for mode in MODES:
-            r = measure(name, mode, args.seeds)
+            r = measure(name, mode, args.seeds, args.iterations)
             print(f"{r['scenario']:<24} {r['mode']:<10} {r['iterations']:>5} {r['wall_s']:>7.2f} "
                   f"{r['cpu_s']:>7.2f} {r['it_per_s']:>6.0f} {r['first_s']:>8.3f} "
                   f"{r['cost']:>7.2f} {r['found']:>3}/{r['seeds']:<2} {r['by_time']:>7}",
