@@ -107,12 +107,11 @@ def cache_base() -> Path | None:
     """NUMBA_CACHE_DIR if set, else the user's cache folder, else `.numba_cache/` in a
     writable checkout; None when none can be written (numba then compiles every run)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
-        return Path(os.environ["NUMBA_CACHE_DIR"])
-    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "locoman"
-    for base in (user, ROOT / ".numba_cache"):
-        if _writable(base):
-            return base
-    return None
+        candidates = [Path(os.environ["NUMBA_CACHE_DIR"])]
+    else:
+        user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "locoman"
+        candidates = [user, ROOT / ".numba_cache"]
+    return next((base for base in candidates if _writable(base)), None)
 
 
 def _in_tree(py_file: str) -> bool:
@@ -162,10 +161,15 @@ class _CompileNotice(event.Listener):
         if self.told or not _in_tree(ev.data["dispatcher"].py_func.__code__.co_filename):
             return
         self.told = True
-        print(f"locoman: compiling planner kernels into {kernel_folder}: not cached for "
-              "these sources on this machine yet (all of them take ~90 s of CPU, once; after "
-              "an edit, those of the edited file and of the files importing it; `locoman "
-              "warmup` compiles them ahead)", file=sys.stderr, flush=True)
+        if kernel_folder is None:
+            where = ("(~90 s of CPU for all): no cache folder of ours could be written "
+                     "(NUMBA_CACHE_DIR when set, else ~/.cache/locoman, else .numba_cache/ in "
+                     "the checkout), so numba keeps them where it can, if anywhere")
+        else:
+            where = (f"into {kernel_folder}: not cached for these sources on this machine yet "
+                     "(all of them take ~90 s of CPU, once; after an edit, those of the edited "
+                     "file and of the files importing it; `locoman warmup` compiles them ahead)")
+        print(f"locoman: compiling planner kernels {where}", file=sys.stderr, flush=True)
 
     def on_end(self, ev: event.Event) -> None:
         pass
@@ -177,19 +181,17 @@ def key_numba_cache() -> Path | None:
     folders of earlier layouts and versions but the KEEP_EARLIER newest."""
     global kernel_folder
     base = cache_base()
-    if base is None:
-        return None
-    folder = base / f"numba-{numba.__version__}-numpy-{numpy.__version__}"
-    if not folder.exists():
-        _prune(base, "kernels-*", keep=0)  # the layout before kernels were filed by source
-        _prune(base, "numba-*")
-    kernel_folder = folder
+    if base is not None:
+        kernel_folder = base / f"numba-{numba.__version__}-numpy-{numpy.__version__}"
+        if not kernel_folder.exists():
+            _prune(base, "kernels-*", keep=0)  # the layout before kernels were filed by source
+            _prune(base, "numba-*")
     ours = f"{__name__}.{SourceTreeLocator.__name__}"
     numba_order = (numba.config.CACHE_LOCATOR_CLASSES or ",".join(NUMBA_LOCATORS)).split(",")
     if ours not in numba_order:
         numba.config.CACHE_LOCATOR_CLASSES = ",".join([ours, *numba_order])
         event.register("numba:compile", _CompileNotice())
-    return folder
+    return kernel_folder
 
 
 def compile_kernels() -> None:

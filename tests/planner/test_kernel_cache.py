@@ -111,3 +111,19 @@ def test_a_function_outside_the_tree_is_left_to_numbas_own_locators(tmp_path):
     assert kernel_cache.SourceTreeLocator.from_function(edit, dubins.__file__) is not None
     beside = ROOT / "benchmarks" / "planner_speed.py"  # in the checkout, not a kernel package
     assert kernel_cache.SourceTreeLocator.from_function(edit, str(beside)) is None
+
+
+def test_a_cache_dir_that_is_no_folder_is_left_alone_and_said(tmp_path):
+    """NUMBA_CACHE_DIR naming a file: nothing is written there, the kernels still run (numba
+    keeps them where it can) and the notice says that no folder of ours could be used."""
+    root = copy_planner(tmp_path / "tree")
+    not_a_folder = tmp_path / "notes.txt"
+    not_a_folder.write_text("mine")
+    env = dict(os.environ, PYTHONPATH=str(root), NUMBA_CACHE_DIR=str(not_a_folder))
+    run = subprocess.run([sys.executable, "-c", "from planner.compiled_planar import "
+                          "compiled_wrap_angle as wrap; print(wrap(4.0))"], env=env, cwd=root,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert float(run.stdout) == pytest.approx(4.0 - 2 * 3.141592653589793)
+    assert "no cache folder of ours could be written" in run.stderr
+    assert not_a_folder.read_text() == "mine"
