@@ -96,6 +96,7 @@ def source_key(path: Path, root: Path = ROOT) -> str:
 
 
 def _writable(folder: Path) -> bool:
+    """Whether folder is one (made if missing) that this process can write in."""
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError:
@@ -105,7 +106,7 @@ def _writable(folder: Path) -> bool:
 
 def cache_base() -> Path | None:
     """NUMBA_CACHE_DIR if set, else the user's cache folder, else `.numba_cache/` in a
-    writable checkout; None when none can be written (numba then compiles every run)."""
+    writable checkout; None when none can be written (numba's own locators then decide)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         candidates = [Path(os.environ["NUMBA_CACHE_DIR"])]
     else:
