@@ -74,11 +74,19 @@ def imported_files(text: bytes, root: Path = ROOT) -> set[Path]:
     return found
 
 
+@functools.cache
+def read_source(path: Path, root: Path = ROOT) -> tuple[bytes, frozenset[Path]]:
+    """A source file's text and the project files it imports: read once per process, as
+    every kernel file's key walks the files it imports."""
+    text = path.read_bytes()
+    return text, frozenset(imported_files(text, root))
+
+
 def kernel_sources(path: Path, root: Path = ROOT) -> list[Path]:
     """path and every project source it imports, directly or through others."""
     found, todo = {path}, [path]
     while todo:
-        for imported in imported_files(todo.pop().read_bytes(), root):
+        for imported in read_source(todo.pop(), root)[1]:
             if imported not in found:
                 found.add(imported)
                 todo.append(imported)
@@ -90,8 +98,8 @@ def source_key(path: Path, root: Path = ROOT) -> str:
     """A hash of the names and contents of `kernel_sources(path)`."""
     digest = hashlib.sha256()
     for source in kernel_sources(path, root):
-        digest.update(source.relative_to(root).as_posix().encode() + b"\0" + source.read_bytes()
-                      + b"\0")
+        digest.update(source.relative_to(root).as_posix().encode() + b"\0"
+                      + read_source(source, root)[0] + b"\0")
     return digest.hexdigest()[:16]
 
 

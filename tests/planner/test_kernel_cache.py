@@ -67,15 +67,21 @@ def test_every_form_of_import_names_its_file():
         "planner/primitives/speed_profile.py", "planner/planar.py", "planner/state.py"}
 
 
+def forget_sources() -> None:
+    """Sources are read once per process: after an edit, read them again."""
+    source_key.cache_clear()
+    kernel_cache.read_source.cache_clear()
+
+
 def test_a_one_line_edit_changes_the_keys_of_what_depends_on_it_only(tmp_path):
     root = copy_planner(tmp_path)
     files = [root / DUBINS, root / "planner" / "neighbour_selection.py"]
     before = [source_key(path, root) for path in files]
     edit(root / "planner" / "psearch.py", '"""', '"""Edited. ')
-    source_key.cache_clear()
+    forget_sources()
     assert [source_key(path, root) for path in files] == before  # no kernel reads psearch.py
     edit(root / "planner" / "planar.py", "return (angle + math.pi)", "return (angle + math.pi )")
-    source_key.cache_clear()
+    forget_sources()
     after = [source_key(path, root) for path in files]
     assert after[0] != before[0]  # dubins' kernels inline wrap_angle
     assert after[1] == before[1]  # neighbour_selection imports nothing of the planner's
