@@ -203,13 +203,15 @@ def key_numba_cache() -> Path | None:
     return kernel_folder
 
 
-def compile_kernels() -> None:
-    """Import every module of `planner`: each kernel has a signature or is called by one
-    that has, so all of them are compiled (or loaded from the cache) afterwards."""
-    import planner
-
-    for info in pkgutil.walk_packages(planner.__path__, "planner."):
-        importlib.import_module(info.name)
+def compile_kernels(packages: tuple[str, ...] = ("planner",)) -> None:
+    """Import every module of `packages`: each kernel has a signature or is called by one
+    that has, so all of them are compiled (or loaded from the cache) afterwards. The
+    kernels are all in `planner`, which needs numpy and numba alone (the install's build
+    environment has no more); `locoman warmup` imports every KERNEL_PACKAGES module."""
+    for name in packages:
+        package = importlib.import_module(name)
+        for info in pkgutil.walk_packages(package.__path__, f"{name}."):
+            importlib.import_module(info.name)
 
 
 def _prune(folder: Path, pattern: str, keep: int = KEEP_EARLIER) -> None:

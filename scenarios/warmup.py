@@ -10,16 +10,17 @@ cannot reach shows up instead of costing the first user its compile time.
 
 from __future__ import annotations
 
-import importlib
 import os
-import pkgutil
 import sys
 import time
 from dataclasses import dataclass, field
 
 from numba.core.registry import CPUDispatcher
 
-from planner.kernel_cache import KERNEL_PACKAGES  # where kernels may be (scenarios calls them)
+from planner.kernel_cache import (  # where kernels may be (scenarios calls them)
+    KERNEL_PACKAGES,
+    compile_kernels,
+)
 from scenarios.problem import plan_scenario
 from scenarios.schema import MODES, SCENARIO_DIR, load_scenario
 
@@ -66,14 +67,6 @@ class WarmupReport:
                 f"{os.path.commonpath(dirs) if dirs else 'none'}")
 
 
-def import_kernel_modules() -> None:
-    """Import every module of KERNEL_PACKAGES (compiling the kernels that have signatures)."""
-    for name in KERNEL_PACKAGES:
-        package = importlib.import_module(name)
-        for info in pkgutil.walk_packages(package.__path__, f"{name}."):
-            importlib.import_module(info.name)
-
-
 def one_scenario_per_robot() -> list[str]:
     """The first bundled scenario (by name) of each robot."""
     by_robot: dict[str, str] = {}
@@ -97,7 +90,7 @@ def project_kernels() -> list[tuple[str, CPUDispatcher]]:
 
 def warm_up(iterations: int = DEFAULT_ITERATIONS) -> WarmupReport:
     """Compile (or load from the cache) every kernel a plan or a run uses."""
-    import_kernel_modules()
+    compile_kernels(KERNEL_PACKAGES)
     names = one_scenario_per_robot()
     for name in names:
         scenario = load_scenario(name)
