@@ -207,32 +207,34 @@ class PSearch:
         once chained, so it had better be whole); the goal only from a node cheaper than
         the best plan (no edge costs less than nothing). `coords`: by `_index_new`."""
         tree, goal = self.tree, self.problem.goal
-        z, best = tree.states[node], self._goal_cost() if self.goal_nodes else None
+        z, best = tree.states[node], self._goal_cost() if self.goal_nodes else math.inf
         if goal.reached(z):
             self.goal_nodes.append(node)
             return
-        if coords[goal.primitive] is not None and (best is None or tree.cost[node] < best):
+        if coords[goal.primitive] is not None and tree.cost[node] < best:
             end = self._try_edge(node, goal.primitive, goal.connection_target(z), best)
             if end is not None:
                 self._index_new(end)
                 self.goal_nodes.append(end)
         for qi, q in enumerate(self.prims):
             if coords[qi] is not None and qi != goal.primitive:
-                end = self._try_edge(node, qi, q.completion_target(z))
+                target = q.completion_target(z)
+                end = None if target is None else \
+                    self._try_edge(node, qi, target, self._cost_cap(target))
                 if end is not None:
                     self._connect_directly(end, self._index_new(end))
 
     def _try_edge(self, node: int, qi: int, target: np.ndarray | None,
-                  best: float | None = None) -> int | None:
-        """Connect `node` to `target` with primitive qi, where `best` is given only by an
-        edge that makes the target cheaper than it (none dearer built or checked: +EPS,
-        one left out loses even with round-off); the new node, or None."""
+                  best: float = math.inf) -> int | None:
+        """Connect `node` to `target` with primitive qi, only by an edge that makes the
+        target cheaper than `best` (none dearer built or checked: +EPS, one left out
+        loses even with round-off); the new node, or None."""
         tree, q = self.tree, self.prims[qi]
         if target is None:
             return None
-        edge = q.connect(tree.states[node], target) if best is None else \
+        edge = q.connect(tree.states[node], target) if best == math.inf else \
             next(q.connect_options(tree.states[node], target, best - tree.cost[node] + EPS), None)
-        if edge is None or best is not None and tree.cost[node] + edge.cost >= best:
+        if edge is None or tree.cost[node] + edge.cost >= best:
             return None
         if not q.valid(edge, self._origin_names(node)):
             return None
@@ -303,18 +305,33 @@ class PSearch:
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
                        z_new: np.ndarray) -> tuple[int, Edge | None]:
         """The cheapest valid way into z_new: from i_near by `edge`, or from a Near node
-        (with no `edge`, i_near too is only a candidate)."""
+        (with no `edge`, i_near too is only a candidate); none (edge None) once a plan
+        exists if no way makes z_new cheap enough to lie on a cheaper one
+        (`_cost_cap`)."""
         tree = self.tree
-        if edge is not None:
-            near = near[near != i_near]
+        cap = self._cost_cap(z_new)
+        if edge is not None and tree.cost[i_near] + edge.cost < cap:
+            near, bar = near[near != i_near], tree.cost[i_near] + edge.cost
+        else:
+            edge, bar = None, cap
         if near.size == 0:
             return i_near, edge
-        bar = tree.cost[i_near] + edge.cost if edge is not None else math.inf
         found = p.choose_parent(z_new, tree.states, tree.cost, near, self._origin_names, bar)
         if found is None:
             return i_near, edge
         k, best_edge = found
         return int(near[k]), best_edge
+
+    def _cost_cap(self, z: np.ndarray) -> float:
+        """What reaching z may cost at most for a plan through it to beat the best one:
+        its cost less the admissible bound on the time from z to the goal (inf before a
+        plan, or without informed search). A node dearer than that could lead to a
+        cheaper plan only after some rewire made it cheaper, and the informed search
+        samples where such nodes would lie anyway; rejecting it spares its ChooseParent
+        most candidates and the tree the node."""
+        if self.informed is None or not math.isfinite(self.best_cost):
+            return math.inf
+        return self.best_cost - self.informed.bounds.cost_to_go_of(z)
 
     def _rewire(self, new: int, coords: list[np.ndarray | None], pi: int,
                 near_pi: np.ndarray) -> None:

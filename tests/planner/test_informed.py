@@ -71,6 +71,9 @@ def test_cost_to_go_bound_is_below_the_rest_of_the_plan(uninformed):
     assert np.all(bounds.through(result.tree.states[path]) <= result.cost + 1e-9)
     # and not vacuous: the bound through the start is most of the plan's cost
     assert bounds.through(planner.problem.start[None])[0] > 0.6 * result.cost
+    # and one state at a time (every new node asks) as for all at once
+    states = result.tree.states[:len(result.tree)]
+    assert [bounds.cost_to_go_of(z) for z in states] == bounds.cost_to_go(states).tolist()
 
 
 @pytest.mark.slow
@@ -225,6 +228,36 @@ def test_after_the_first_plan_samples_can_improve_it_and_goal_bias_stops(scenari
             probe = np.array([probe, probe])
             probe[:, 4] = [0.0, 1.0]
         assert bounds.through(np.atleast_2d(probe)).min() < best
+
+
+
+@pytest.mark.parametrize("mode", ["parallel", "sequential"])
+def test_after_the_first_plan_every_new_node_could_lie_on_a_cheaper_plan(scenario, mode):
+    """ChooseParent and a primitive's completion add a node only if its cost plus the
+    bound on its time to the goal beats the best plan at that moment (`_cost_cap`);
+    with the cap lifted, many a node added does not."""
+    hopeless = {}
+    for capped in (True, False):
+        problem, s = build_problem(scenario, seed=4, mode=mode, max_iterations=600,
+                                   time_limit=1e9)
+        planner = PSearch(problem, s)
+        if not capped:
+            planner._cost_cap = lambda z: math.inf
+        added, local = [], planner._local_rrt_star
+
+        def record(pi, z, exact=False, planner=planner, added=added, local=local):
+            tree, best, n = planner.tree, planner.best_cost, len(planner.tree)
+            local(pi, z, exact)
+            if math.isfinite(best) and planner.tree is tree:  # (no prune in between)
+                added.extend((tree.cost[k], tree.states[k].copy(), best)
+                             for k in range(n, len(tree)))
+
+        planner._local_rrt_star = record
+        assert planner.solve().found and added
+        costs, states, best = (np.array(column) for column in zip(*added, strict=True))
+        hopeless[capped] = np.count_nonzero(
+            costs + planner.informed.bounds.cost_to_go(states) >= best)
+    assert hopeless[True] == 0 and hopeless[False] > 10
 
 
 @pytest.fixture(scope="module")

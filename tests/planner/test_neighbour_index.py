@@ -224,7 +224,7 @@ def test_indexed_scenario_search_grows_the_same_tree_as_brute_force(monkeypatch)
     trees = []
     for threshold in (10**9, 32):
         monkeypatch.setattr(neighbour_index, "MIN_INDEXED", threshold)
-        trees.append(plan_scenario(scenario, seed=1, max_iterations=400, time_limit=1e9)[1].tree)
+        trees.append(plan_scenario(scenario, seed=1, max_iterations=800, time_limit=1e9)[1].tree)
     brute, indexed = trees
     assert len(brute) == len(indexed) > 300
     n = len(brute)
