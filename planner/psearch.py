@@ -10,7 +10,8 @@ every candidate that can reach the new node, and Rewire through every primitive 
 can start at the new node. Costs are cached and propagated after each rewire. The loop
 is anytime: it keeps improving after the first solution and records cost over time;
 from then on an informed search (planner/informed.py) samples only where a cheaper plan
-could pass, prunes what cannot lead to one, and stops goal biasing.
+could pass, prunes what cannot lead to one, and stops goal biasing; and no node is added
+that is too dear already to lie on one (its cost plus the bound on its time to the goal).
 
 Two shortcuts serve what RRT* would otherwise find only through many lucky samples:
 bias samples that must be reached exactly (manipulation entries, placed so the task can
@@ -205,7 +206,8 @@ class PSearch:
         lucky samples: the goal (reaching it needs v = 0 exactly), and the completion of
         a primitive that may run from here (a moving manipulation cannot be rewired
         once chained, so it had better be whole); the goal only from a node cheaper than
-        the best plan (no edge costs less than nothing). `coords`: by `_index_new`."""
+        the best plan (no edge costs less than nothing), a completion only where it could
+        lie on a cheaper plan (`_cost_cap`). `coords`: by `_index_new`."""
         tree, goal = self.tree, self.problem.goal
         z, best = tree.states[node], self._goal_cost() if self.goal_nodes else math.inf
         if goal.reached(z):
