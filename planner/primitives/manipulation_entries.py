@@ -31,6 +31,9 @@ NO_RUN = np.zeros(0)
 NO_DRAWS = np.zeros(0)
 #: how many candidates `first_completing` and `place` judge at a time before the rest
 CHUNKS = (1, 2, 4)
+#: how many candidates `place` draws at a time before the rest: one of the first few
+#: most often completes, and drawing all of them at once cost more than the placement
+DRAW_BLOCKS = (16, 64)
 
 
 class EntryPlacement:
@@ -82,47 +85,45 @@ class EntryPlacement:
         and in reach (else the last of `tries` candidates). A moving candidate runs a
         constant-curvature arc (a third straight, the rest bending either way up to the
         manipulation's limit), tangent to the reach circle in the engaged window's
-        middle. All candidates' numbers are drawn at once (`_pass_draws`); the trigger
-        and points along each arc are tested in order only as far as the survivors
-        asked for (`CHUNKS`: the first passing one is most often the first, else
-        among the next few), the full check on them until one passes."""
-        draws = self._pass_draws(rng, v, tries)
+        middle. The candidates' numbers are drawn a block at a time (`DRAW_BLOCKS`,
+        then the rest; `_pass_draws`); within a block the trigger and points along
+        each arc are tested in order only as far as the survivors asked for (`CHUNKS`:
+        the first passing one is most often the first, else among the next few), the
+        full check on them until one passes."""
         gx, gy = (math.nan, math.nan) if self.toward is None else \
             (self.toward[0] - self.primitive._obj[0], self.toward[1] - self.primitive._obj[1])
         k_max = self.primitive._max_curvature(v) if v > 0.0 else 0.0
         constants = self._placement_constants(v)
         survivors, last = np.zeros((tries, 5)), np.zeros(5)
-        start = 0
-        for count in CHUNKS + (tries,):
-            found, start = surviving_candidates(survivors, last, start, count, v, r_min,
-                                                *draws, gx, gy, k_max, *constants)
-            z = survivors[:found]
-            passing = self._first_completing(z)
-            if passing is not None:
-                return z[passing], True
-            if start == tries:
-                break
+        for size in draw_blocks(tries):
+            draws = self._pass_draws(rng, v, size)
+            start = 0
+            for count in CHUNKS + (size,):
+                found, start = surviving_candidates(survivors, last, start, count, v, r_min,
+                                                    *draws, gx, gy, k_max, *constants)
+                z = survivors[:found]
+                passing = self._first_completing(z)
+                if passing is not None:
+                    return z[passing], True
+                if start == size:
+                    break
         return last, False
 
-    def _pass_draws(self, rng: np.random.Generator, v: float, tries: int) -> tuple:
-        """`place`'s numbers for `tries` candidates, as (tries,) arrays drawn in the order
-        and the way numpy draws them for: the yaw axis's angle from the object
-        (rng.uniform(-pi, pi), as a uniform [0, 1) draw), the tangent's side
-        (rng.choice([-0.5, 0.5]) as integers draws it), whether to turn toward where the
-        robot goes next (none without `toward`); a stop's heading step (rng.normal(0,
-        0.3)), a moving one's straight-or-bent and curvature draws (rng.uniform(-k_max,
-        k_max), as a uniform [0, 1) draw); and the radius's. Consecutive uniform
-        draws are one call: the same stream."""
-        a = rng.random(tries)
-        side = rng.integers(0, 2, tries)
+    def _pass_draws(self, rng: np.random.Generator, v: float, n: int) -> tuple:
+        """`place`'s numbers for n candidates, (n,) arrays, in one uniform [0, 1) call,
+        a row each: the yaw axis's angle from the object, the tangent's side (below
+        half: the right), whether to turn toward where the robot goes next (none
+        without `toward`), a moving one's straight-or-bent and curvature draws, and the
+        radius's; a stop's heading step (normal(0, 0.3)) after them. (numpy's integers
+        costs 15 us a call, whatever the count, and `place` most often needs one of the
+        first few candidates.)"""
         flips = int(self.toward is not None)
-        if v == 0.0:
-            flip = rng.random(tries) if flips else NO_DRAWS
-            bend = rng.normal(0.0, 0.3, tries)
-            return a, side, flip, bend, NO_DRAWS, rng.random(tries)
-        draws = rng.random((flips + 3) * tries).reshape(flips + 3, tries)
-        flip = draws[0] if flips else NO_DRAWS
-        return a, side, flip, draws[flips], draws[flips + 1], draws[flips + 2]
+        moving = 2 if v > 0.0 else 0
+        u = rng.random((3 + flips + moving) * n).reshape(3 + flips + moving, n)
+        flip = u[2] if flips else NO_DRAWS
+        if not moving:
+            return u[0], u[1], flip, 0.0 + 0.3 * rng.standard_normal(n), NO_DRAWS, u[-1]
+        return u[0], u[1], flip, u[2 + flips], u[3 + flips], u[-1]
 
     def candidates(self, v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
                    k: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -183,6 +184,17 @@ class EntryPlacement:
         return None if j < 0 else j
 
 
+def draw_blocks(tries: int) -> list[int]:
+    """The sizes of `place`'s blocks of `tries` candidates: DRAW_BLOCKS, then the rest."""
+    sizes, left = [], tries
+    for size in DRAW_BLOCKS + (tries,):
+        if left <= 0:
+            break
+        sizes.append(min(size, left))
+        left -= sizes[-1]
+    return sizes
+
+
 @njit("float64(float64, float64, float64)", cache=True)
 def pass_radius(reach: float, w: float, k: float) -> float:
     """The farthest the arm's yaw axis may pass the object in the engaged window's middle
@@ -200,10 +212,10 @@ def pass_radii(reach: float, w: float, k: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit("UniTuple(float64, 3)(float64, int64, float64, float64, float64, float64, float64,"
+@njit("UniTuple(float64, 3)(float64, float64, float64, float64, float64, float64, float64,"
       " float64)", cache=True)
-def entry_pass(a_draw: float, side: int, flip: float, bend: float, k_draw: float, gx: float,
-               gy: float, k_max: float) -> tuple[float, float, float]:
+def entry_pass(a_draw: float, side: float, flip: float, bend: float, k_draw: float,
+               gx: float, gy: float, k_max: float) -> tuple[float, float, float]:
     """One of `EntryPlacement.place`'s passes from its draws (`_pass_draws`): the yaw
     axis's angle a from the object, the heading (the tangent there on the drawn side;
     mostly the one that carries on toward (gx, gy) from the object, where `flip` was
@@ -212,7 +224,7 @@ def entry_pass(a_draw: float, side: int, flip: float, bend: float, k_draw: float
     either way). Each number is made as numpy's uniform makes it from its [0, 1)
     draw, low + (high - low) draw."""
     a = -math.pi + (math.pi - -math.pi) * a_draw
-    heading = a + math.pi + (side - 0.5) * math.pi  # tangent there
+    heading = a + math.pi + (-0.5 if side < 0.5 else 0.5) * math.pi  # tangent there
     if flip < 0.8 and math.cos(heading) * gx + math.sin(heading) * gy < 0:
         heading = heading + math.pi
     k = 0.0
@@ -284,7 +296,7 @@ def entry_candidates(v: float, r_min: float, a: np.ndarray, heading: np.ndarray,
 
 
 @njit("UniTuple(int64, 2)(float64[:, ::1], float64[::1], int64, int64, float64, float64,"
-      " float64[:], int64[:], float64[:], float64[:], float64[:], float64[:], float64, float64,"
+      " float64[:], float64[:], float64[:], float64[:], float64[:], float64[:], float64, float64,"
       " float64, float64, float64, float64[:], float64, float64, float64, float64, float64,"
       " float64, float64, float64, float64[:], float64[:, :], float64)", cache=True)
 def surviving_candidates(z: np.ndarray, last: np.ndarray, start: int, count: int, v: float,

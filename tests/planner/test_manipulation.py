@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from planner.planar import to_world
-from planner.primitives.manipulation_entries import EntryPlacement
+from planner.primitives.manipulation_entries import EntryPlacement, draw_blocks
 from planner.state import TAU
 from scenarios.problem import build_problem
 from scenarios.schema import load_scenario
@@ -147,9 +147,9 @@ def test_entries_at_the_speed_cap_keep_the_grasp_in_reach(problems):
     task = manip.task
     rng = np.random.default_rng(3)
     placed = [manip.entries.place(rng, task.max_base_speed, task.reach * np.sqrt(0.3), 400)
-              for _ in range(20)]
+              for _ in range(60)]
     entries = [z for z, ok in placed if ok]
-    assert len(entries) >= 12
+    assert len(entries) >= 36
     bends = []
     for z in entries:
         assert z[3] == task.max_base_speed
@@ -352,27 +352,29 @@ def test_completion_samples_are_the_edges_own_samples(problems):
 
 
 def _reference_place(placement, rng, v, r_min, tries):
-    """`EntryPlacement.place` as plain numpy draws it, one array per call, and checks
-    every candidate: the first that survives and completes, else the last."""
+    """`EntryPlacement.place` as plain numpy makes it, block by block (16, 64, the rest:
+    a row of uniform draws per number, a stop's heading step after them), checking
+    every candidate of a block: the first that survives and completes, else the last."""
     m = placement.primitive
-    a = rng.uniform(-np.pi, np.pi, tries)
-    side = rng.integers(0, 2, tries) - 0.5
-    heading = a + np.pi + side * np.pi
-    if placement.toward is not None:
-        gx, gy = placement.toward[0] - m._obj[0], placement.toward[1] - m._obj[1]
-        flip = (rng.random(tries) < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
-        heading = heading + np.where(flip, np.pi, 0.0)
-    if v == 0.0:
-        k = np.zeros(tries)
-        heading = heading + rng.normal(0.0, 0.3, tries)
-    else:
-        k_max = m._max_curvature(v)
-        k = np.where(rng.random(tries) < 1 / 3, 0.0, rng.uniform(-k_max, k_max, tries))
-    u = rng.random(tries)
-    z, ok = placement.candidates(v, r_min, a, heading, k, u)
-    for i in np.flatnonzero(ok):
-        if placement.first_completing(z[i:i + 1]) == 0:
-            return z[i], True
+    toward = placement.toward is not None
+    for n in draw_blocks(tries):
+        u = rng.random((3 + toward + 2 * (v > 0.0), n))
+        a = -np.pi + 2 * np.pi * u[0]
+        heading = a + np.pi + np.where(u[1] < 0.5, -0.5, 0.5) * np.pi
+        if toward:
+            gx, gy = placement.toward[0] - m._obj[0], placement.toward[1] - m._obj[1]
+            flip = (u[2] < 0.8) & (np.cos(heading) * gx + np.sin(heading) * gy < 0)
+            heading = heading + np.where(flip, np.pi, 0.0)
+        if v == 0.0:
+            k = np.zeros(n)
+            heading = heading + rng.normal(0.0, 0.3, n)
+        else:
+            k_max = m._max_curvature(v)
+            k = np.where(u[2 + toward] < 1 / 3, 0.0, -k_max + 2 * k_max * u[3 + toward])
+        z, ok = placement.candidates(v, r_min, a, heading, k, u[-1])
+        for i in np.flatnonzero(ok):
+            if placement.first_completing(z[i:i + 1]) == 0:
+                return z[i], True
     return z[-1], False
 
 
@@ -399,6 +401,13 @@ def test_lazy_placement_is_the_plain_placement(problems, mode):
                     assert rng.bit_generator.state == plain.bit_generator.state
                     outcomes.add(completes)
     assert outcomes == {True, False}
+
+
+def test_placement_draws_a_few_candidates_first_then_the_rest():
+    assert draw_blocks(400) == [16, 64, 320]
+    assert draw_blocks(40) == [16, 24]
+    assert draw_blocks(3) == [3]
+    assert draw_blocks(80) == [16, 64]
 
 
 def test_pass_radii_are_the_pass_radius(problems):
