@@ -92,11 +92,12 @@ class TimeBounds:
         """Lower bound on the time from each state to the goal."""
         return self._bounds(states, NO_SHEETS)[:, 0, 1]
 
-    def cost_to_go_of(self, z: np.ndarray) -> float:
-        """`cost_to_go` of one state (5,), float64 (asked of every new node: the kernel
-        straight away)."""
-        return float(time_bounds_kernel(z[None], NO_SHEETS, self.lengths.bank,
-                                        self.task is not None, self.terms)[0, 0, 1])
+    def bounds_of(self, z: np.ndarray) -> tuple[float, float]:
+        """`cost_to_come` and `cost_to_go` of one state (5,), float64 (asked of every
+        new node: the kernel straight away)."""
+        come, go = time_bounds_kernel(z[None], NO_SHEETS, self.lengths.bank,
+                                      self.task is not None, self.terms)[0, 0].tolist()
+        return come, go
 
     def through(self, states: np.ndarray) -> np.ndarray:
         """Lower bound on the cost of any plan through each state."""

@@ -190,10 +190,13 @@ class PSearch:
             if edge is None or edge.duration <= EPS:                       # ObstacleFree
                 return  # (a zero-length edge would only duplicate its parent)
             z_new = edge.end
+        cap = self._cost_cap(z_new)
+        if cap == -math.inf:
+            return  # (no way into z_new can lie on a cheaper plan)
         near = self._near_set(pi, z_new, p.candidate_mask)                   # Near
         if exact and self.plan_nodes.size:
             near = self._with_plan_nodes(pi, near, z_new)
-        parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new)
+        parent, best_edge = self._choose_parent(p, near, i_near, edge, z_new, cap)
         if best_edge is None or best_edge.duration <= EPS:
             return
         new = tree.add(best_edge.end, parent, pi, best_edge, best_edge.cost)
@@ -221,8 +224,8 @@ class PSearch:
         for qi, q in enumerate(self.prims):
             if coords[qi] is not None and qi != goal.primitive:
                 target = q.completion_target(z)
-                end = None if target is None else \
-                    self._try_edge(node, qi, target, self._cost_cap(target))
+                cap = -math.inf if target is None else self._cost_cap(target)
+                end = None if cap == -math.inf else self._try_edge(node, qi, target, cap)
                 if end is not None:
                     self._connect_directly(end, self._index_new(end))
 
@@ -305,13 +308,11 @@ class PSearch:
         return self._gamma[pi] * (math.log(n + 1) / (n + 1)) ** (1 / self.dim)
 
     def _choose_parent(self, p: Primitive, near: np.ndarray, i_near: int, edge: Edge | None,
-                       z_new: np.ndarray) -> tuple[int, Edge | None]:
+                       z_new: np.ndarray, cap: float) -> tuple[int, Edge | None]:
         """The cheapest valid way into z_new: from i_near by `edge`, or from a Near node
-        (with no `edge`, i_near too is only a candidate); none (edge None) once a plan
-        exists if no way makes z_new cheap enough to lie on a cheaper one
-        (`_cost_cap`)."""
+        (with no `edge`, i_near too is only a candidate); none (edge None) if no way
+        costs less than `cap` (`_cost_cap`)."""
         tree = self.tree
-        cap = self._cost_cap(z_new)
         if edge is not None and tree.cost[i_near] + edge.cost < cap:
             near, bar = near[near != i_near], tree.cost[i_near] + edge.cost
         else:
@@ -327,13 +328,16 @@ class PSearch:
     def _cost_cap(self, z: np.ndarray) -> float:
         """What reaching z may cost at most for a plan through it to beat the best one:
         its cost less the admissible bound on the time from z to the goal (inf before a
-        plan, or without informed search). A node dearer than that could lead to a
-        cheaper plan only after some rewire made it cheaper, and the informed search
-        samples where such nodes would lie anyway; rejecting it spares its ChooseParent
-        most candidates and the tree the node."""
+        plan, or without informed search; -inf where the bound on the time from the
+        start to z already reaches that: no way into z can). A node dearer than that
+        could lead to a cheaper plan only after some rewire made it cheaper, and the
+        informed search samples where such nodes would lie anyway; rejecting it spares
+        its ChooseParent most candidates and the tree the node."""
         if self.informed is None or not math.isfinite(self.best_cost):
             return math.inf
-        return self.best_cost - self.informed.bounds.cost_to_go_of(z)
+        come, go = self.informed.bounds.bounds_of(z)
+        cap = self.best_cost - go
+        return cap if come < cap else -math.inf
 
     def _rewire(self, new: int, coords: list[np.ndarray | None], pi: int,
                 near_pi: np.ndarray) -> None:

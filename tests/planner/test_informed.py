@@ -73,7 +73,8 @@ def test_cost_to_go_bound_is_below_the_rest_of_the_plan(uninformed):
     assert bounds.through(planner.problem.start[None])[0] > 0.6 * result.cost
     # and one state at a time (every new node asks) as for all at once
     states = result.tree.states[:len(result.tree)]
-    assert [bounds.cost_to_go_of(z) for z in states] == bounds.cost_to_go(states).tolist()
+    assert [bounds.bounds_of(z) for z in states] == list(zip(
+        bounds.cost_to_come(states).tolist(), bounds.cost_to_go(states).tolist(), strict=True))
 
 
 @pytest.mark.slow
