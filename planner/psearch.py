@@ -327,12 +327,12 @@ class PSearch:
 
     def _cost_cap(self, z: np.ndarray) -> float:
         """What reaching z may cost at most for a plan through it to beat the best one:
-        its cost less the admissible bound on the time from z to the goal (inf before a
-        plan, or without informed search; -inf where the bound on the time from the
-        start to z already reaches that: no way into z can). A node dearer than that
-        could lead to a cheaper plan only after some rewire made it cheaper, and the
-        informed search samples where such nodes would lie anyway; rejecting it spares
-        its ChooseParent most candidates and the tree the node."""
+        the best plan's cost less the admissible bound on the time from z to the goal
+        (inf before a plan, or without informed search; -inf where the bound on the time
+        from the start to z already reaches that: no way into z can). A node dearer than
+        that could lead to a cheaper plan only after some rewire made it cheaper, and
+        the informed search samples where such nodes would lie anyway; rejecting it
+        spares its ChooseParent most candidates and the tree the node."""
         if self.informed is None or not math.isfinite(self.best_cost):
             return math.inf
         come, go = self.informed.bounds.bounds_of(z)
