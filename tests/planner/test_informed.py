@@ -269,6 +269,25 @@ def informed(scenario):
     return planner
 
 
+def test_the_cost_cap_is_the_best_cost_less_the_time_to_go_where_a_way_in_can_beat_it(
+        informed):
+    """`_cost_cap`: best - h_lb(z), or -inf where g_lb(z) already reaches that (the
+    search then drops a steered state before Near); inf before a plan."""
+    rng = np.random.default_rng(5)
+    loco, best = informed.prims[0], informed.best_cost
+    kinds = set()
+    for _ in range(200):
+        z = loco.sample(rng)
+        z[4] = rng.choice([0.0, 1.0])
+        come, go = informed.informed.bounds.bounds_of(z)
+        cap = informed._cost_cap(z)
+        assert cap == (best - go if come < best - go else -math.inf)
+        kinds.add(cap == -math.inf)
+    assert kinds == {True, False}
+    fresh = PSearch(informed.problem, informed.settings)
+    assert fresh._cost_cap(z) == math.inf
+
+
 def test_a_batch_is_judged_as_its_bounds_on_each_sheet_say(informed):
     """The compiled judge of a batch against the plain rule on `through_sheets`: the
     first state with some sheet below the limit, pinned to the first such sheet unless
