@@ -177,16 +177,18 @@ def path_length(px: float, py: float, sx: float, sy: float, vertices: np.ndarray
     direct = math.hypot(px - sx, py - sy)
     if not _blocked(px, py, sx, sy, normals, offsets):
         return direct
-    # judged in order of the path's length, the first vertex in sight is it
+    # judged in order of the path's length, the first vertex in sight is it: the
+    # shortest left is picked each time (the first one or two most often are in sight)
     via = np.empty(vertices.shape[0])
     for j in range(vertices.shape[0]):
         via[j] = math.hypot(px - vertices[j, 0], py - vertices[j, 1]) + to_vertex[j]
-    for j in np.argsort(via):
-        if via[j] == math.inf:
-            break
+    while True:
+        j = np.argmin(via)
+        if via[j] == math.inf:  # (tried, or no path from the source)
+            return direct
         if not _blocked(px, py, vertices[j, 0], vertices[j, 1], normals, offsets):
             return via[j]
-    return direct
+        via[j] = math.inf
 
 
 @njit(f"float64(int64, float64, float64, {BANK})", cache=True)
