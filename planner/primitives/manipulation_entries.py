@@ -24,8 +24,9 @@ from planner.state import THETA, V, X, Y
 if TYPE_CHECKING:
     from planner.primitives.manipulation import Manipulation
 
-#: shares of a moving candidate's task run at which its arc must be free (a stop: none)
-RUN_SHARES = np.linspace(0.0, 1.0, 7)
+#: shares of a moving candidate's task run at which its arc must be free (a stop: none;
+#: 0, the entry itself, is checked first anyway)
+RUN_SHARES = np.linspace(0.0, 1.0, 7)[1:]
 NO_RUN = np.zeros(0)
 #: the draws `place` makes none of (an empty array)
 NO_DRAWS = np.zeros(0)
@@ -47,6 +48,11 @@ class EntryPlacement:
         #: share of entry samples standing still (the rest split between the fastest
         #: trim speed and any speed below it)
         self.stop_share = stop_share
+        #: RUN_SHARES nearest the engaged window's middle first, where the run passes the
+        #: object and most runs that collide hit its support (the verdict is the same in
+        #: any order; there, a point or two tell most of them)
+        middle = (1.0 + primitive.task.engage_tau) / 2.0
+        self._run_shares = RUN_SHARES[np.argsort(np.abs(RUN_SHARES - middle), kind="stable")]
 
     def sample(self, rng: np.random.Generator, tries: int = 400) -> np.ndarray:
         """A free base state where the trigger holds and from which the manipulation can
@@ -137,7 +143,7 @@ class EntryPlacement:
         `place_candidate` takes them after its draws."""
         m = self.primitive
         task = m.task
-        along = v * task.duration * RUN_SHARES if v > 0.0 else NO_RUN
+        along = v * task.duration * self._run_shares if v > 0.0 else NO_RUN
         return (self.half_window(v), task.lead(v), along, task.reach, *m.trigger_constants,
                 *m.space.world.arrays())
 
