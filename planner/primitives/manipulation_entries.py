@@ -118,7 +118,7 @@ class EntryPlacement:
     def _pass_draws(self, rng: np.random.Generator, v: float, n: int) -> tuple:
         """`place`'s numbers for n candidates, (n,) arrays, in one uniform [0, 1) call,
         a row each: the yaw axis's angle from the object, the tangent's side (below
-        half: the right), whether to turn toward where the robot goes next (none
+        half or not, `entry_pass`), whether to turn toward where the robot goes next (none
         without `toward`), a moving one's straight-or-bent and curvature draws, and the
         radius's; a stop's heading step (normal(0, 0.3)) after them. (numpy's integers
         costs 15 us a call, whatever the count, and `place` most often needs one of the
