@@ -23,9 +23,9 @@ import subprocess
 import sys
 from pathlib import Path
 
+from planner_speed import MODES, SCENARIOS  # (a script beside this one: what it measures)
+
 ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ("mm_table_grasp", "humanoid_remove_object")
-MODES = ("parallel", "sequential")
 #: a worker: one line "scenario mode iterations seed" in, one line [cpu s, cost] out
 WORKER = r"""
 import json, sys, time

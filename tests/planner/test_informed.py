@@ -231,7 +231,6 @@ def test_after_the_first_plan_samples_can_improve_it_and_goal_bias_stops(scenari
         assert bounds.through(np.atleast_2d(probe)).min() < best
 
 
-
 @pytest.mark.parametrize("mode", ["parallel", "sequential"])
 def test_after_the_first_plan_every_new_node_could_lie_on_a_cheaper_plan(scenario, mode):
     """ChooseParent and a primitive's completion add a node only if its cost plus the
